@@ -1,0 +1,390 @@
+"""Arm, task and model descriptions: frozen dataclasses validated on construction.
+
+Units are SI throughout (m, kg, s, rad, N, Pa). The plane of motion is X-Z with
+gravity acting along -Z (paper Section 5.1, eq. 5.3); joint angles are measured
+counter-clockwise, link i's absolute angle being the cumulative sum of the joint
+angles (ERRATA item 7).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields, replace
+from typing import Any, Literal
+
+import numpy as np
+
+from flexarm.errors import ConfigError
+
+__all__ = [
+    "Arm",
+    "Limits",
+    "Link",
+    "ModelOptions",
+    "Payload",
+    "Scenario",
+    "Task",
+]
+
+
+def _positive(key: str, value: float) -> float:
+    value = _real(key, value)
+    if not value > 0.0:
+        raise ConfigError(key, value, "must be a positive number")
+    return value
+
+
+def _nonneg(key: str, value: float) -> float:
+    value = _real(key, value)
+    if value < 0.0:
+        raise ConfigError(key, value, "must be zero or positive")
+    return value
+
+
+def _real(key: str, value: Any) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
+        raise ConfigError(key, value, "must be a number")
+    value = float(value)
+    if not math.isfinite(value):
+        raise ConfigError(key, value, "must be a finite number")
+    return value
+
+
+def _vector(key: str, value: Any, n: int | None = None, positive: bool = False) -> tuple:
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        raise ConfigError(key, value, "must be a list of numbers")
+    try:
+        items = tuple(value)
+    except TypeError:
+        raise ConfigError(key, value, "must be a list of numbers") from None
+    if n is not None and len(items) != n:
+        raise ConfigError(key, list(items), f"must have {n} entries (one per joint/coordinate)")
+    check = _positive if positive else _real
+    return tuple(check(f"{key}[{i}]", v) for i, v in enumerate(items))
+
+
+@dataclass(frozen=True)
+class Link:
+    """One link, modelled as a uniform beam (paper Table 3).
+
+    Parameters
+    ----------
+    length : float
+        Link length l_i, m.
+    area : float
+        Cross-section area A_i, m^2.
+    density : float
+        Mass density rho_i, kg/m^3.
+    second_moment : float
+        Second moment of area I_i of the cross-section, m^4.
+    youngs_modulus : float
+        Young's modulus E_i, Pa.
+    shear_modulus : float
+        Shear modulus G_i, Pa (see ERRATA item 3 on the paper's value).
+    shear_factor : float
+        Timoshenko shear correction factor k (5/6 for a rectangle, ERRATA item 4).
+    elements : int
+        Number of finite elements along the link (flexible models only).
+    """
+
+    length: float
+    area: float
+    density: float
+    second_moment: float
+    youngs_modulus: float
+    shear_modulus: float
+    shear_factor: float = 5.0 / 6.0
+    elements: int = 4
+
+    def __post_init__(self) -> None:
+        for name in ("length", "area", "density", "second_moment", "youngs_modulus",
+                     "shear_modulus"):
+            object.__setattr__(self, name, _positive(f"links.{name}", getattr(self, name)))
+        k = _positive("links.shear_factor", self.shear_factor)
+        if k > 1.0:
+            raise ConfigError("links.shear_factor", k, "must be in (0, 1]")
+        object.__setattr__(self, "shear_factor", k)
+        if isinstance(self.elements, bool) or not isinstance(self.elements, (int, np.integer)):
+            raise ConfigError("links.elements", self.elements, "must be an integer >= 1")
+        if not 1 <= int(self.elements) <= 200:
+            raise ConfigError("links.elements", self.elements, "must be an integer in [1, 200]")
+        object.__setattr__(self, "elements", int(self.elements))
+
+    @property
+    def mass(self) -> float:
+        """Link mass rho*A*l, kg."""
+        return self.density * self.area * self.length
+
+    @property
+    def line_density(self) -> float:
+        """Mass per unit length rho*A, kg/m."""
+        return self.density * self.area
+
+
+@dataclass(frozen=True)
+class Payload:
+    """Tip payload: point mass m_tip and rotary inertia I_tip (eq. 2.3)."""
+
+    mass: float = 0.0
+    inertia: float = 0.0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "mass", _nonneg("payload.mass", self.mass))
+        object.__setattr__(self, "inertia", _nonneg("payload.inertia", self.inertia))
+
+
+@dataclass(frozen=True)
+class Limits:
+    """Per-joint limits (eq. 3.2).
+
+    Parameters
+    ----------
+    velocity : tuple of float, shape (m,)
+        k_v, rad/s.
+    acceleration : tuple of float, shape (m,)
+        k_a, rad/s^2.
+    torque : tuple of float, shape (m,)
+        tau_max, N m.
+    position : tuple of (float, float), shape (m, 2), optional
+        Joint ranges [lo, hi], rad; None means unlimited.
+    """
+
+    velocity: tuple[float, ...]
+    acceleration: tuple[float, ...]
+    torque: tuple[float, ...]
+    position: tuple[tuple[float, float], ...] | None = None
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "velocity", _vector("limits.velocity", self.velocity,
+                                                     positive=True))
+        m = len(self.velocity)
+        if m == 0:
+            raise ConfigError("limits.velocity", [], "must have one entry per joint")
+        object.__setattr__(self, "acceleration", _vector("limits.acceleration",
+                                                         self.acceleration, m, positive=True))
+        object.__setattr__(self, "torque", _vector("limits.torque", self.torque, m,
+                                                   positive=True))
+        if self.position is not None:
+            try:
+                rows = list(self.position)
+            except TypeError:
+                raise ConfigError("limits.position", self.position,
+                                  "must be a list of [lo, hi] pairs, one per joint") from None
+            if len(rows) != m:
+                raise ConfigError("limits.position", rows,
+                                  f"must have {m} [lo, hi] pairs (one per joint)")
+            pairs = []
+            for i, row in enumerate(rows):
+                lo, hi = _vector(f"limits.position[{i}]", row, 2)
+                if not lo < hi:
+                    raise ConfigError(f"limits.position[{i}]", [lo, hi], "needs lo < hi")
+                pairs.append((lo, hi))
+            object.__setattr__(self, "position", tuple(pairs))
+
+    @property
+    def n(self) -> int:
+        """Number of joints the limits are given for."""
+        return len(self.velocity)
+
+
+@dataclass(frozen=True)
+class Task:
+    """Point-to-point task in the X-Z plane.
+
+    Parameters
+    ----------
+    start, goal : tuple of float, shape (2,)
+        End-effector points (x, z), m.
+    elbow : int
+        +1 selects theta_2 > 0, -1 selects theta_2 < 0 (two-link closed form);
+        for m > 2 links the sign of the last joint of the seed configuration.
+    duration : float
+        Transfer time T, s.
+    tolerance : float
+        End-point accuracy epsilon, m (ERRATA item 5: deformed tip, Cartesian).
+    singularity_margin : float
+        Minimum distance of theta_2..theta_m from 0 and +-pi, rad.
+    """
+
+    start: tuple[float, float]
+    goal: tuple[float, float]
+    elbow: int = 1
+    duration: float = 1.0
+    tolerance: float = 0.02
+    singularity_margin: float = 0.05
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "start", _vector("task.start", self.start, 2))
+        object.__setattr__(self, "goal", _vector("task.goal", self.goal, 2))
+        if self.elbow not in (1, -1) or isinstance(self.elbow, bool):
+            raise ConfigError("task.elbow", self.elbow, "must be +1 (theta2 > 0) or -1")
+        object.__setattr__(self, "elbow", int(self.elbow))
+        object.__setattr__(self, "duration", _positive("task.duration", self.duration))
+        object.__setattr__(self, "tolerance", _positive("task.tolerance", self.tolerance))
+        margin = _nonneg("task.singularity_margin", self.singularity_margin)
+        if margin >= math.pi / 2:
+            raise ConfigError("task.singularity_margin", margin, "must be in [0, pi/2)")
+        object.__setattr__(self, "singularity_margin", margin)
+
+
+ModelKind = Literal["rigid", "small", "large"]
+
+
+@dataclass(frozen=True)
+class ModelOptions:
+    """Dynamics model choice and its options (the ``[model]`` table).
+
+    Parameters
+    ----------
+    kind : {"rigid", "small", "large"}
+        Rigid links, small-deformation (linear) Timoshenko elements, or
+        large-deformation Timoshenko elements with the Green strains of eq. (2.2).
+    kinematics : {"paper", "complete"}
+        "paper": link i+1's frame turns with the joint angles only (eq. 2.4);
+        "complete": it also turns with link i's tip section rotation.
+    rotary_inertia : bool
+        Include the rho*I*psi_dot^2 term absent from eq. (2.3).
+    shear : {"standard", "paper"}
+        Shear energy 1/2 kGA gamma^2 (standard) or the literal 1/2 kGA Lambda^2
+        of eq. (2.5) with Lambda = gamma/2 (ERRATA item 4).
+    initial : {"static", "undeformed"}
+        Start from static equilibrium under gravity, or undeformed.
+    damping_mass, damping_stiffness : float
+        Rayleigh damping coefficients alpha (1/s) and beta (s) of the flexible
+        coordinates; 0 (no damping) by default.
+    time_step : float
+        Integrator step, s.
+    newton_tol : float
+        Relative tolerance of the implicit integrator's Newton iterations.
+    grid : int
+        Number of time samples of the constraint grid (planning).
+    """
+
+    kind: ModelKind = "rigid"
+    kinematics: Literal["paper", "complete"] = "paper"
+    rotary_inertia: bool = False
+    shear: Literal["standard", "paper"] = "standard"
+    initial: Literal["static", "undeformed"] = "static"
+    damping_mass: float = 0.0
+    damping_stiffness: float = 0.0
+    time_step: float = 1e-3
+    newton_tol: float = 1e-10
+    grid: int = 401
+
+    def __post_init__(self) -> None:
+        choices = {
+            "kind": ("rigid", "small", "large"),
+            "kinematics": ("paper", "complete"),
+            "shear": ("standard", "paper"),
+            "initial": ("static", "undeformed"),
+        }
+        for name, allowed in choices.items():
+            if getattr(self, name) not in allowed:
+                raise ConfigError(f"model.{name}", getattr(self, name),
+                                  "must be one of " + ", ".join(map(repr, allowed)))
+        if not isinstance(self.rotary_inertia, bool):
+            raise ConfigError("model.rotary_inertia", self.rotary_inertia,
+                              "must be true or false")
+        for name in ("damping_mass", "damping_stiffness"):
+            object.__setattr__(self, name, _nonneg(f"model.{name}", getattr(self, name)))
+        dt = _positive("model.time_step", self.time_step)
+        if dt > 0.1:
+            raise ConfigError("model.time_step", dt, "must be in (0, 0.1] s")
+        object.__setattr__(self, "time_step", dt)
+        tol = _positive("model.newton_tol", self.newton_tol)
+        if tol >= 1e-2:
+            raise ConfigError("model.newton_tol", tol, "must be in (0, 1e-2)")
+        object.__setattr__(self, "newton_tol", tol)
+        if isinstance(self.grid, bool) or not isinstance(self.grid, (int, np.integer)) \
+                or not 11 <= int(self.grid) <= 100001:
+            raise ConfigError("model.grid", self.grid, "must be an integer in [11, 100001]")
+        object.__setattr__(self, "grid", int(self.grid))
+
+
+@dataclass(frozen=True)
+class Arm:
+    """A planar serial arm of m links with a tip payload.
+
+    Parameters
+    ----------
+    links : tuple of Link, length m
+        Base to tip.
+    payload : Payload
+        Tip mass and inertia.
+    limits : Limits
+        Joint limits, one entry per link.
+    gravity : float
+        Gravitational acceleration along -Z, m/s^2 (0 for a horizontal plane).
+    name : str
+        Free text.
+    """
+
+    links: tuple[Link, ...]
+    limits: Limits
+    payload: Payload = field(default_factory=Payload)
+    gravity: float = 9.81
+    name: str = "arm"
+
+    def __post_init__(self) -> None:
+        links = tuple(self.links)
+        if not links:
+            raise ConfigError("links", [], "needs at least one [[links]] table")
+        for i, link in enumerate(links):
+            if not isinstance(link, Link):
+                raise ConfigError(f"links[{i}]", link, "must be a Link")
+        object.__setattr__(self, "links", links)
+        if self.limits.n != len(links):
+            raise ConfigError("limits.velocity", list(self.limits.velocity),
+                              f"must have {len(links)} entries, one per link")
+        object.__setattr__(self, "gravity", _nonneg("gravity", self.gravity))
+
+    @property
+    def n_links(self) -> int:
+        """Number of links (= joints) m."""
+        return len(self.links)
+
+    @property
+    def lengths(self) -> np.ndarray:
+        """Link lengths, shape (m,)."""
+        return np.array([lk.length for lk in self.links])
+
+    @property
+    def masses(self) -> np.ndarray:
+        """Link masses, shape (m,)."""
+        return np.array([lk.mass for lk in self.links])
+
+    def with_payload(self, mass: float, inertia: float | None = None) -> Arm:
+        """Copy with another payload (inertia kept unless given)."""
+        inertia = self.payload.inertia if inertia is None else inertia
+        return replace(self, payload=Payload(mass=mass, inertia=inertia))
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """Everything one run needs: the arm, the task and the model options."""
+
+    arm: Arm
+    task: Task
+    model: ModelOptions = field(default_factory=ModelOptions)
+
+    def __post_init__(self) -> None:
+        reach = float(self.arm.lengths.sum())
+        for key in ("start", "goal"):
+            point = np.asarray(getattr(self.task, key))
+            r = float(np.hypot(*point))
+            inner = _inner_reach(self.arm.lengths)
+            if r > reach * (1 + 1e-12) or r < inner * (1 - 1e-12):
+                raise ConfigError(f"task.{key}", list(getattr(self.task, key)),
+                                  f"is out of reach: distance from the base {r:.6g} m must lie "
+                                  f"in [{inner:.6g}, {reach:.6g}] m")
+
+
+def _inner_reach(lengths: np.ndarray) -> float:
+    """Smallest reachable radius of a planar chain with unlimited joints."""
+    longest = float(lengths.max())
+    return max(0.0, longest - float(lengths.sum() - longest))
+
+
+def dataclass_keys(cls: type) -> list[str]:
+    """Field names of a dataclass (the config keys of its table)."""
+    return [f.name for f in fields(cls)]

@@ -1,0 +1,206 @@
+"""Rigid-link dynamics of a planar m-link chain in the vertical X-Z plane.
+
+Links are uniform slender rods (mass on the centerline only, as eq. 2.3 with
+w = 0: the rod's inertia about its centre is m l^2 / 12), the payload a point
+mass m_tip with rotary inertia I_tip at the tip. Gravity acts along -Z.
+
+The equations of motion are those of eq. (3.1) with no flexible coordinates,
+
+.. math:: M(q) \\ddot q + C(q, \\dot q) + Q(q) = \\tau .
+
+Inverse dynamics use the recursive Newton-Euler algorithm, vectorized over any
+leading axes (time samples, candidates). M, C and Q are obtained from it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from flexarm.arm import Arm
+
+__all__ = [
+    "coriolis",
+    "energy",
+    "forward_dynamics",
+    "gravity",
+    "inverse_dynamics",
+    "mass_matrix",
+    "simulate_torques",
+]
+
+
+def _params(arm: Arm, payload_mass, payload_inertia):
+    lengths = arm.lengths
+    masses = arm.masses
+    mt = arm.payload.mass if payload_mass is None else payload_mass
+    it = arm.payload.inertia if payload_inertia is None else payload_inertia
+    return lengths, masses, np.asarray(mt, dtype=float), np.asarray(it, dtype=float)
+
+
+def _perp(v: np.ndarray) -> np.ndarray:
+    """Rotate (x, z) by +90 degrees: omega x v for a unit out-of-plane omega."""
+    return np.stack([-v[..., 1], v[..., 0]], axis=-1)
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+
+
+def inverse_dynamics(arm: Arm, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray,
+                     payload_mass: float | np.ndarray | None = None,
+                     payload_inertia: float | np.ndarray | None = None,
+                     gravity: float | None = None) -> np.ndarray:
+    """Joint torques tau = M(q) q_ddot + C(q, q_dot) + Q(q) (eq. 3.1, rigid).
+
+    Parameters
+    ----------
+    arm : Arm
+    q, dq, ddq : array, shape (..., m)
+        Joint angles, rates and accelerations.
+    payload_mass, payload_inertia : float or array broadcastable to (...), optional
+        Override the arm's payload (used by the DLCC problem).
+    gravity : float, optional
+        Override the arm's gravity.
+
+    Returns
+    -------
+    array, shape (..., m)
+        Joint torques, N m, counter-clockwise positive.
+    """
+    lengths, masses, mt, it = _params(arm, payload_mass, payload_inertia)
+    g = arm.gravity if gravity is None else gravity
+    q, dq, ddq = np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in (q, dq, ddq)))
+    m = q.shape[-1]
+    phi = np.cumsum(q, -1)
+    om = np.cumsum(dq, -1)
+    al = np.cumsum(ddq, -1)
+    e = np.stack([np.cos(phi), np.sin(phi)], -1)         # (..., m, 2) link directions
+    # forward pass: acceleration of each joint, with gravity as a base acceleration +g z
+    a = np.zeros(q.shape[:-1] + (2,))
+    a[..., 1] = g
+    a_joint = []
+    a_com = []
+    for i in range(m):
+        r = lengths[i] * e[..., i, :]
+        w2 = om[..., i, None] ** 2
+        a_joint.append(a)
+        a_com.append(a + al[..., i, None] * _perp(0.5 * r) - w2 * 0.5 * r)
+        a = a + al[..., i, None] * _perp(r) - w2 * r
+    a_tip = a
+    # backward pass: force and moment transmitted through each joint
+    f = mt[..., None] * a_tip                            # force on the payload
+    n = it * al[..., m - 1]                              # moment about the tip
+    tau = np.empty(q.shape)
+    for i in reversed(range(m)):
+        r = lengths[i] * e[..., i, :]
+        rc = 0.5 * r
+        inertia_c = masses[i] * lengths[i] ** 2 / 12.0
+        fi = masses[i] * a_com[i]
+        n = n + inertia_c * al[..., i] + _cross(rc, fi) + _cross(r, f)
+        f = f + fi
+        tau[..., i] = n
+    return tau
+
+
+def gravity(arm: Arm, q: np.ndarray, **kw) -> np.ndarray:
+    """Gravity vector Q(q), shape (..., m)."""
+    z = np.zeros_like(np.asarray(q, dtype=float))
+    return inverse_dynamics(arm, q, z, z, **kw)
+
+
+def coriolis(arm: Arm, q: np.ndarray, dq: np.ndarray, **kw) -> np.ndarray:
+    """Velocity-product vector C(q, q_dot), shape (..., m)."""
+    z = np.zeros_like(np.asarray(q, dtype=float))
+    kw = dict(kw)
+    kw["gravity"] = 0.0
+    return inverse_dynamics(arm, q, dq, z, **kw)
+
+
+def mass_matrix(arm: Arm, q: np.ndarray, **kw) -> np.ndarray:
+    """Mass matrix M(q), shape (..., m, m), symmetric positive definite."""
+    q = np.asarray(q, dtype=float)
+    m = q.shape[-1]
+    z = np.zeros_like(q)
+    kw = dict(kw)
+    kw["gravity"] = 0.0
+    cols = [inverse_dynamics(arm, q, z, np.broadcast_to(np.eye(m)[j], q.shape), **kw)
+            for j in range(m)]
+    return np.stack(cols, axis=-1)
+
+
+def energy(arm: Arm, q: np.ndarray, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Kinetic and gravitational potential energy, each shape (...).
+
+    Computed from the link kinematics directly (not from M), as an
+    independent check of the equations of motion.
+    """
+    lengths, masses, mt, it = _params(arm, None, None)
+    q = np.asarray(q, dtype=float)
+    dq = np.asarray(dq, dtype=float)
+    phi = np.cumsum(q, -1)
+    om = np.cumsum(dq, -1)
+    p = np.zeros(q.shape[:-1] + (2,))
+    v = np.zeros(q.shape[:-1] + (2,))
+    ke = np.zeros(q.shape[:-1])
+    pe = np.zeros(q.shape[:-1])
+    for i in range(q.shape[-1]):
+        e = np.stack([np.cos(phi[..., i]), np.sin(phi[..., i])], -1)
+        r = lengths[i] * e
+        vc = v + om[..., i, None] * _perp(0.5 * r)
+        ke += 0.5 * masses[i] * (vc**2).sum(-1) + 0.5 * masses[i] * lengths[i] ** 2 / 12 \
+            * om[..., i] ** 2
+        pe += masses[i] * arm.gravity * (p[..., 1] + 0.5 * r[..., 1])
+        p = p + r
+        v = v + om[..., i, None] * _perp(r)
+    ke += 0.5 * mt * (v**2).sum(-1) + 0.5 * it * om[..., -1] ** 2
+    pe += mt * arm.gravity * p[..., 1]
+    return ke, pe
+
+
+def forward_dynamics(arm: Arm, q: np.ndarray, dq: np.ndarray, tau: np.ndarray) -> np.ndarray:
+    """Joint accelerations M^-1 (tau - C - Q), shape (..., m)."""
+    q = np.asarray(q, dtype=float)
+    h = inverse_dynamics(arm, q, dq, np.zeros_like(q))
+    M = mass_matrix(arm, q)
+    return np.linalg.solve(M, (np.asarray(tau, dtype=float) - h)[..., None])[..., 0]
+
+
+def simulate_torques(arm: Arm, t: np.ndarray, tau: np.ndarray, q0: np.ndarray,
+                     dq0: np.ndarray, rtol: float = 1e-10,
+                     atol: float = 1e-12) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Open-loop forward simulation under torques tabulated at times t.
+
+    The torque is interpolated linearly between samples.
+
+    Parameters
+    ----------
+    t : array, shape (N,)
+    tau : array, shape (N, m)
+    q0, dq0 : array, shape (m,)
+
+    Returns
+    -------
+    q, dq, ddq : arrays, shape (N, m)
+    """
+    t = np.asarray(t, dtype=float)
+    tau = np.asarray(tau, dtype=float)
+    m = len(q0)
+
+    def torque(time: float) -> np.ndarray:
+        return np.array([np.interp(time, t, tau[:, j]) for j in range(m)])
+
+    def rhs(time: float, y: np.ndarray) -> np.ndarray:
+        qq, vv = y[:m], y[m:]
+        return np.concatenate([vv, forward_dynamics(arm, qq, vv, torque(time))])
+
+    sol = solve_ivp(rhs, (t[0], t[-1]), np.concatenate([q0, dq0]), t_eval=t, method="DOP853",
+                    rtol=rtol, atol=atol)
+    if not sol.success:  # pragma: no cover - smooth problem
+        from flexarm.errors import SimulationError
+
+        raise SimulationError(f"rigid forward simulation failed: {sol.message}", sol.t[-1])
+    q = sol.y[:m].T
+    dq = sol.y[m:].T
+    ddq = forward_dynamics(arm, q, dq, tau)
+    return q, dq, ddq
