@@ -1,0 +1,362 @@
+"""Reference optimizers behind the same interface: scipy DE, SLSQP multistart, random search.
+
+scipy is wrapped, not reimplemented.  Every evaluation goes through
+:meth:`RunContext.evaluate`, so the budget, repair, best-so-far record and
+parallel map are the same as for Harmony Search; when the budget is used up
+the wrapped solver is unwound with an internal exception.  The scipy solvers
+checkpoint by replay (see :mod:`flexarm.optim.base`).
+
+Differential evolution
+    ``scipy.optimize.differential_evolution`` with ``vectorized=True`` and
+    ``updating='deferred'``: a whole generation is one batch call.  The
+    Generator is passed as ``rng``.  With Deb's rules the constraints are
+    given to scipy as a single ``NonlinearConstraint`` on the *total*
+    violation ``cv(x) <= 0``: scipy's (Lampinen's) rule "feasible beats
+    infeasible, else lower-or-equal violation in every constraint" then is
+    exactly Deb's rule on the total violation.  The constraint function
+    evaluates the batch once and caches the objectives, so no point is
+    evaluated twice.  ``polish`` is off (it would spend evaluations outside
+    the generation structure).
+SLSQP multistart
+    Starts drawn uniformly from the Generator; each start runs
+    ``scipy.optimize.minimize(method='SLSQP')`` with forward-difference
+    gradients computed as one batch of ``n_var`` points (so they parallelize),
+    until the budget is used up or ``n_starts`` starts are done.
+Random search
+    Uniform samples in batches.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import warnings
+
+import numpy as np
+import scipy.optimize as so
+
+from flexarm.errors import ConfigError
+
+from .base import IterativeOptimizer, Optimizer, RunContext, Status, check_range, register
+from .constraints import ConstraintHandling, penalty_fitness
+
+__all__ = [
+    "RandomSettings",
+    "RandomSearch",
+    "DESettings",
+    "DifferentialEvolution",
+    "SLSQPSettings",
+    "SLSQPMultistart",
+]
+
+
+def _check_handling(prefix: str, s: object) -> None:
+    try:
+        object.__setattr__(s, "constraint_handling", ConstraintHandling(s.constraint_handling))
+    except ValueError:
+        raise ConfigError(
+            f"{prefix}.constraint_handling",
+            s.constraint_handling,
+            f"one of {', '.join(c.value for c in ConstraintHandling)}",
+        ) from None
+    check_range(f"{prefix}.penalty", s.penalty, 0, lo_open=True)
+
+
+# ---------------------------------------------------------------------------
+# random search
+# ---------------------------------------------------------------------------
+
+
+@dataclasses.dataclass(frozen=True)
+class RandomSettings:
+    """Random search settings.
+
+    Attributes
+    ----------
+    batch_size : int
+        Uniform samples evaluated per call, >= 1.
+    """
+
+    batch_size: int = 100
+
+    def __post_init__(self) -> None:
+        check_range("random.batch_size", self.batch_size, 1, integer=True)
+
+
+@register
+class RandomSearch(IterativeOptimizer):
+    """Uniform random sampling of the box; the best point by Deb's rules is kept."""
+
+    name = "random"
+    Settings = RandomSettings
+
+    def initialize(self, ctx: RunContext) -> dict[str, np.ndarray]:
+        return {}
+
+    def step(self, ctx: RunContext, state: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+        k = min(self.settings.batch_size, ctx.remaining)
+        ctx.evaluate(ctx.xl + ctx.rng.random((k, ctx.n_var)) * (ctx.xu - ctx.xl))
+        return {}
+
+
+# ---------------------------------------------------------------------------
+# differential evolution
+# ---------------------------------------------------------------------------
+
+_DE_STRATEGIES = (
+    "best1bin",
+    "best1exp",
+    "rand1bin",
+    "rand1exp",
+    "rand2bin",
+    "rand2exp",
+    "randtobest1bin",
+    "randtobest1exp",
+    "currenttobest1bin",
+    "currenttobest1exp",
+    "best2exp",
+    "best2bin",
+)
+_DE_INITS = ("latinhypercube", "sobol", "halton", "random")
+
+
+@dataclasses.dataclass(frozen=True)
+class DESettings:
+    """Settings of scipy's differential evolution (scipy's defaults, tol = 0).
+
+    Attributes
+    ----------
+    popsize : int
+        Population size multiplier (population = popsize * n_var), >= 1.
+    mutation : tuple of float
+        Dithering range (lo, hi), 0 <= lo <= hi < 2.
+    recombination : float
+        Crossover probability, in [0, 1].
+    strategy : str
+        scipy strategy name.
+    init : str
+        Initial population: latinhypercube, sobol, halton or random.
+    tol : float
+        scipy's relative convergence tolerance (0: run until the budget), >= 0.
+    constraint_handling : ConstraintHandling
+        "deb" (scipy constraint on the total violation) or "penalty".
+    penalty : float
+        Penalty factor for "penalty", > 0.
+    """
+
+    popsize: int = 15
+    mutation: tuple[float, float] = (0.5, 1.0)
+    recombination: float = 0.7
+    strategy: str = "best1bin"
+    init: str = "latinhypercube"
+    tol: float = 0.0
+    constraint_handling: ConstraintHandling = ConstraintHandling.DEB
+    penalty: float = 1e6
+
+    def __post_init__(self) -> None:
+        check_range("de.popsize", self.popsize, 1, integer=True)
+        m = tuple(self.mutation)
+        if len(m) != 2:
+            allowed = "a pair (lo, hi) with 0 <= lo <= hi < 2"
+            raise ConfigError("de.mutation", self.mutation, allowed)
+        check_range("de.mutation", m[0], 0, 2, hi_open=True)
+        check_range("de.mutation", m[1], m[0], 2, hi_open=True)
+        object.__setattr__(self, "mutation", (float(m[0]), float(m[1])))
+        check_range("de.recombination", self.recombination, 0, 1)
+        if self.strategy not in _DE_STRATEGIES:
+            raise ConfigError("de.strategy", self.strategy, f"one of {', '.join(_DE_STRATEGIES)}")
+        if self.init not in _DE_INITS:
+            raise ConfigError("de.init", self.init, f"one of {', '.join(_DE_INITS)}")
+        check_range("de.tol", self.tol, 0)
+        _check_handling("de", self)
+
+
+class _BatchCache:
+    """Evaluates batches through the context, remembering each row's (f, cv, G) by its bytes."""
+
+    def __init__(self, ctx: RunContext) -> None:
+        self.ctx = ctx
+        self.store: dict[bytes, tuple[float, float, np.ndarray]] = {}
+
+    def ensure(self, X: np.ndarray) -> None:
+        keys = [x.tobytes() for x in X]
+        todo = [i for i, k in enumerate(keys) if k not in self.store]
+        # de-duplicate rows within the batch, keep first-seen order
+        first: dict[bytes, int] = {}
+        for i in todo:
+            first.setdefault(keys[i], i)
+        if not first:
+            return
+        rows = np.array([X[i] for i in first.values()])
+        _, f, cv, G = self.ctx.evaluate_g(rows)
+        for j, k in enumerate(first):
+            self.store[k] = (float(f[j]), float(cv[j]), G[j])
+
+    def get(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        self.ensure(X)
+        vals = [self.store[x.tobytes()] for x in X]
+        f = np.array([v[0] for v in vals])
+        cv = np.array([v[1] for v in vals])
+        G = np.array([v[2] for v in vals]).reshape(len(vals), self.ctx.n_con)
+        return f, cv, G
+
+    def clear(self) -> None:
+        self.store.clear()
+
+
+@register
+class DifferentialEvolution(Optimizer):
+    """scipy's differential evolution (vectorized, deferred updating)."""
+
+    name = "de"
+    Settings = DESettings
+    checkpoint_mode = "replay"
+
+    def run(self, ctx: RunContext, state: dict | None = None) -> Status | None:
+        s = self.settings
+        cache = _BatchCache(ctx)
+        deb = s.constraint_handling is ConstraintHandling.DEB
+
+        def objective(xT: np.ndarray) -> np.ndarray:
+            X = np.atleast_2d(xT.T)
+            if not constraints:
+                cache.clear()
+            f, cv, _ = cache.get(X)
+            if deb:
+                # infeasible rows only reach here in the initial population
+                # when scipy has no constraints (n_con == 0): then cv is inf
+                # exactly for failed evaluations, whose f is inf too.
+                out = f
+            else:
+                out = penalty_fitness(f, cv, s.penalty)
+            return out
+
+        def violation(xT: np.ndarray) -> np.ndarray:
+            X = np.atleast_2d(xT.T)
+            if X.shape[0] > 1 or not cache.store:
+                cache.clear()  # a new generation: forget the previous one
+            _, cv, _ = cache.get(X)
+            return cv.reshape(1, -1)
+
+        constraints: tuple = ()
+        if deb and ctx.n_con > 0:
+            constraints = (so.NonlinearConstraint(violation, -np.inf, 0.0),)
+        pop = s.popsize * ctx.n_var
+        maxiter = ctx.remaining // pop + 2
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            warnings.simplefilter("ignore", UserWarning)
+            so.differential_evolution(
+                objective,
+                bounds=so.Bounds(ctx.xl, ctx.xu),
+                strategy=s.strategy,
+                maxiter=maxiter,
+                popsize=s.popsize,
+                tol=s.tol,
+                atol=0.0,
+                mutation=s.mutation,
+                recombination=s.recombination,
+                rng=ctx.rng,
+                polish=False,
+                init=s.init,
+                updating="deferred",
+                vectorized=True,
+                constraints=constraints,
+            )
+        return Status.CONVERGED
+
+
+# ---------------------------------------------------------------------------
+# SLSQP multistart
+# ---------------------------------------------------------------------------
+
+
+@dataclasses.dataclass(frozen=True)
+class SLSQPSettings:
+    """SLSQP multistart settings.
+
+    Attributes
+    ----------
+    n_starts : int
+        Maximum number of starts (0: as many as the budget allows), >= 0.
+    maxiter : int
+        SLSQP iterations per start, >= 1.
+    ftol : float
+        SLSQP's ``ftol``, > 0.
+    fd_step : float
+        Forward-difference step as a fraction of each variable's range, in (0, 0.1].
+    """
+
+    n_starts: int = 0
+    maxiter: int = 100
+    ftol: float = 1e-9
+    fd_step: float = 1e-7
+
+    def __post_init__(self) -> None:
+        check_range("slsqp.n_starts", self.n_starts, 0, integer=True)
+        check_range("slsqp.maxiter", self.maxiter, 1, integer=True)
+        check_range("slsqp.ftol", self.ftol, 0, lo_open=True)
+        check_range("slsqp.fd_step", self.fd_step, 0, 0.1, lo_open=True)
+
+
+@register
+class SLSQPMultistart(Optimizer):
+    """``scipy.optimize.minimize(method='SLSQP')`` from random starts until the budget is used."""
+
+    name = "slsqp"
+    Settings = SLSQPSettings
+    checkpoint_mode = "replay"
+
+    def run(self, ctx: RunContext, state: dict | None = None) -> Status | None:
+        s = self.settings
+        cache = _BatchCache(ctx)
+        width = ctx.xu - ctx.xl
+        n = ctx.n_var
+        nc = ctx.n_con
+
+        def point(x: np.ndarray) -> tuple[float, np.ndarray]:
+            f, _, G = cache.get(np.asarray(x, dtype=float).reshape(1, n))
+            return float(f[0]), G[0]
+
+        def gradients(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+            x = np.asarray(x, dtype=float)
+            h = s.fd_step * width
+            h = np.where(x + h > ctx.xu, -h, h)
+            P = np.repeat(x[None, :], n, axis=0) + np.diag(h)
+            cache.ensure(np.vstack([x[None, :], P]))
+            f0, _, G0 = cache.get(x[None, :])
+            fp, _, Gp = cache.get(P)
+            df = (fp - f0[0]) / h
+            dG = (Gp - G0[0]).T / h  # (n_con, n)
+            return df, dG
+
+        cons = []
+        if nc:
+            cons.append(
+                {
+                    "type": "ineq",
+                    "fun": lambda x: -point(x)[1],
+                    "jac": lambda x: -gradients(x)[1],
+                }
+            )
+        starts = 0
+        while not ctx.should_stop() and (s.n_starts == 0 or starts < s.n_starts):
+            x0 = ctx.xl + ctx.rng.random(n) * width
+            starts += 1
+            ctx.nit += 1
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", RuntimeWarning)
+                try:
+                    so.minimize(
+                        lambda x: point(x)[0],
+                        x0,
+                        jac=lambda x: gradients(x)[0],
+                        method="SLSQP",
+                        bounds=so.Bounds(ctx.xl, ctx.xu),
+                        constraints=cons,
+                        options={"maxiter": s.maxiter, "ftol": s.ftol},
+                    )
+                except (ValueError, FloatingPointError, np.linalg.LinAlgError):
+                    # non-finite values from a failed evaluation end this start only
+                    pass
+            cache.clear()
+        return Status.CONVERGED
