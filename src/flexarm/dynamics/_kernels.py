@@ -1,0 +1,297 @@
+"""Compiled (numba) kernels of the flexible chain: inertia/gravity assembly,
+elastic assembly, a small dense LU solver and quintic Hermite interpolation.
+
+Generalized coordinates ``q = [theta_1..theta_m, (w, psi) of nodes 1..n_e of
+link 1, ..., of link m]`` (node 0 of each link is clamped to its joint). Link i
+occupies ``q[off[i] : off[i] + 2 ne[i]]``.
+
+All kernels take the chain description as plain arrays (see
+``flexible._Chain``): ``lk, rhoA, rhoI`` (m,) floats, ``ne, off`` (m,) ints,
+``sc = [m_tip, I_tip, g]``, ``flags = [complete, rotary, large, full_shear]``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from flexarm.dynamics.beam import element_forces
+
+_R3 = 0.5 / math.sqrt(3.0)
+
+
+@njit(cache=True)
+def chain_inertia(q, dq, lk, ne, off, rhoA, rhoI, sc, flags, M, h, out):
+    """Mass matrix, velocity-product + gravity forces, tip position, gravity energy.
+
+    The inertia forces follow from virtual work at the Gauss points (eqs. 2.3,
+    2.4): ``M = sum rhoA J^T J (+ rhoI J_w^T J_w)``, ``h = sum rhoA J^T (Jdot qdot
+    + g e_z)`` where ``J = dp/dq`` of the material point p and ``J_w`` the
+    Jacobian of the section's absolute rotation (rotary inertia option). Two
+    Gauss points per element integrate these exactly (p is linear in x inside
+    an element).
+
+    Parameters
+    ----------
+    q, dq : (n,) coordinates and rates.
+    M : (n, n), h : (n,) outputs (overwritten).
+    out : (4,) output: tip x, tip z, gravity potential energy, (unused).
+    """
+    m = lk.shape[0]
+    n = q.shape[0]
+    complete = flags[0]
+    rotary = flags[1]
+    mt = sc[0]
+    It = sc[1]
+    g = sc[2]
+    for a in range(n):
+        h[a] = 0.0
+        for b in range(n):
+            M[a, b] = 0.0
+    Jrx = np.zeros(n)
+    Jrz = np.zeros(n)
+    isphi = np.zeros(n)
+    cols = np.empty(3 * m + 4, dtype=np.int64)
+    kc = np.empty(3 * m + 8, dtype=np.int64)
+    jx = np.empty(3 * m + 8)
+    jz = np.empty(3 * m + 8)
+    jw = np.empty(3 * m + 8)
+    nup = 0
+    phi = 0.0
+    dphi = 0.0
+    rx = 0.0
+    rz = 0.0
+    arx = 0.0
+    arz = 0.0
+    pe = 0.0
+    for i in range(m):
+        phi += q[i]
+        dphi += dq[i]
+        cols[nup] = i
+        isphi[i] = 1.0
+        nup += 1
+        c = math.cos(phi)
+        s = math.sin(phi)
+        enx = -s
+        enz = c
+        he = lk[i] / ne[i]
+        for e in range(ne[i]):
+            ia = off[i] + 2 * (e - 1) if e > 0 else -1
+            ib = off[i] + 2 * e
+            wa = q[ia] if ia >= 0 else 0.0
+            wad = dq[ia] if ia >= 0 else 0.0
+            wb = q[ib]
+            wbd = dq[ib]
+            for ip in range(2):
+                xi = 0.5 - _R3 if ip == 0 else 0.5 + _R3
+                wt = 0.5 * he
+                Na = 1.0 - xi
+                Nb = xi
+                x = (e + xi) * he
+                w = Na * wa + Nb * wb
+                wd = Na * wad + Nb * wbd
+                Rsx = c * x - s * w
+                Rsz = s * x + c * w
+                ax = arx - dphi * dphi * Rsx - 2.0 * dphi * wd * c
+                az = arz - dphi * dphi * Rsz - 2.0 * dphi * wd * s
+                pe += wt * rhoA[i] * g * (rz + Rsz)
+                k = 0
+                for j in range(nup):
+                    cc = cols[j]
+                    kc[k] = cc
+                    jx[k] = Jrx[cc] - isphi[cc] * Rsz
+                    jz[k] = Jrz[cc] + isphi[cc] * Rsx
+                    jw[k] = isphi[cc]
+                    k += 1
+                if ia >= 0:
+                    kc[k] = ia
+                    jx[k] = Na * enx
+                    jz[k] = Na * enz
+                    jw[k] = 0.0
+                    k += 1
+                    kc[k] = ia + 1
+                    jx[k] = 0.0
+                    jz[k] = 0.0
+                    jw[k] = Na
+                    k += 1
+                kc[k] = ib
+                jx[k] = Nb * enx
+                jz[k] = Nb * enz
+                jw[k] = 0.0
+                k += 1
+                kc[k] = ib + 1
+                jx[k] = 0.0
+                jz[k] = 0.0
+                jw[k] = Nb
+                k += 1
+                mA = wt * rhoA[i]
+                mI = wt * rhoI[i] if rotary else 0.0
+                for a in range(k):
+                    ca = kc[a]
+                    h[ca] += mA * (jx[a] * ax + jz[a] * (az + g))
+                    for b in range(k):
+                        M[ca, kc[b]] += mA * (jx[a] * jx[b] + jz[a] * jz[b]) + mI * jw[a] * jw[b]
+        # advance to the tip of link i
+        itw = off[i] + 2 * (ne[i] - 1)
+        wtip = q[itw]
+        wtipd = dq[itw]
+        Rsx = c * lk[i] - s * wtip
+        Rsz = s * lk[i] + c * wtip
+        for j in range(nup):
+            cc = cols[j]
+            Jrx[cc] -= isphi[cc] * Rsz
+            Jrz[cc] += isphi[cc] * Rsx
+        arx += -dphi * dphi * Rsx - 2.0 * dphi * wtipd * c
+        arz += -dphi * dphi * Rsz - 2.0 * dphi * wtipd * s
+        rx += Rsx
+        rz += Rsz
+        Jrx[itw] = enx
+        Jrz[itw] = enz
+        cols[nup] = itw
+        nup += 1
+        cols[nup] = itw + 1
+        nup += 1
+        if complete:
+            isphi[itw + 1] = 1.0
+            if i < m - 1:
+                phi += q[itw + 1]
+                dphi += dq[itw + 1]
+    # payload: point mass at the tip and its rotary inertia
+    for a in range(nup):
+        ca = cols[a]
+        h[ca] += mt * (Jrx[ca] * arx + Jrz[ca] * (arz + g))
+        for b in range(nup):
+            cb = cols[b]
+            M[ca, cb] += mt * (Jrx[ca] * Jrx[cb] + Jrz[ca] * Jrz[cb]) + It * isphi[ca] * isphi[cb]
+    pe += mt * g * rz
+    out[0] = rx
+    out[1] = rz
+    out[2] = pe
+
+
+@njit(cache=True)
+def chain_elastic(q, lk, ne, off, EA, EI, kGA, flags, f, K):
+    """Elastic forces f = dU/dq (n,) and tangent K (n, n); returns U (eq. 2.5)."""
+    m = lk.shape[0]
+    n = q.shape[0]
+    large = flags[2]
+    full = flags[3]
+    for a in range(n):
+        f[a] = 0.0
+    for a in range(m, n):
+        for b in range(m, n):
+            K[a, b] = 0.0
+    u = np.empty(4)
+    fe = np.empty(4)
+    Ke = np.empty((4, 4))
+    idx = np.empty(4, dtype=np.int64)
+    U = 0.0
+    for i in range(m):
+        he = lk[i] / ne[i]
+        for e in range(ne[i]):
+            if e > 0:
+                idx[0] = off[i] + 2 * (e - 1)
+                idx[1] = idx[0] + 1
+            else:
+                idx[0] = -1
+                idx[1] = -1
+            idx[2] = off[i] + 2 * e
+            idx[3] = idx[2] + 1
+            for a in range(4):
+                u[a] = q[idx[a]] if idx[a] >= 0 else 0.0
+            U += element_forces(u, he, EA[i], EI[i], kGA[i], large, full, fe, Ke)
+            for a in range(4):
+                if idx[a] < 0:
+                    continue
+                f[idx[a]] += fe[a]
+                for b in range(4):
+                    if idx[b] >= 0:
+                        K[idx[a], idx[b]] += Ke[a, b]
+    return U
+
+
+@njit(cache=True)
+def lu_factor(A, piv):
+    """In-place LU factorization with partial pivoting; returns 0 or 1 if singular."""
+    n = A.shape[0]
+    for k in range(n):
+        p = k
+        big = abs(A[k, k])
+        for r in range(k + 1, n):
+            if abs(A[r, k]) > big:
+                big = abs(A[r, k])
+                p = r
+        piv[k] = p
+        if big == 0.0 or not math.isfinite(big):
+            return 1
+        if p != k:
+            for cidx in range(n):
+                tmp = A[k, cidx]
+                A[k, cidx] = A[p, cidx]
+                A[p, cidx] = tmp
+        inv = 1.0 / A[k, k]
+        for r in range(k + 1, n):
+            A[r, k] *= inv
+            lrk = A[r, k]
+            if lrk != 0.0:
+                for cidx in range(k + 1, n):
+                    A[r, cidx] -= lrk * A[k, cidx]
+    return 0
+
+
+@njit(cache=True)
+def lu_solve(A, piv, b):
+    """Solve in place A x = b with the factors of :func:`lu_factor`."""
+    n = A.shape[0]
+    for k in range(n):
+        p = piv[k]
+        if p != k:
+            tmp = b[k]
+            b[k] = b[p]
+            b[p] = tmp
+    for r in range(n):
+        acc = b[r]
+        for cidx in range(r):
+            acc -= A[r, cidx] * b[cidx]
+        b[r] = acc
+    for r in range(n - 1, -1, -1):
+        acc = b[r]
+        for cidx in range(r + 1, n):
+            acc -= A[r, cidx] * b[cidx]
+        b[r] = acc / A[r, r]
+
+
+@njit(cache=True)
+def hermite5(tau, d, q0, v0, a0, q1, v1, a1, q, v, a):
+    """Quintic Hermite interpolation on one interval of length d at tau in [0, 1]."""
+    t2 = tau * tau
+    t3 = t2 * tau
+    t4 = t3 * tau
+    t5 = t4 * tau
+    H0 = 1 - 10 * t3 + 15 * t4 - 6 * t5
+    H1 = tau - 6 * t3 + 8 * t4 - 3 * t5
+    H2 = 0.5 * t2 - 1.5 * t3 + 1.5 * t4 - 0.5 * t5
+    H3 = 0.5 * t3 - t4 + 0.5 * t5
+    H4 = -4 * t3 + 7 * t4 - 3 * t5
+    H5 = 10 * t3 - 15 * t4 + 6 * t5
+    D0 = -30 * t2 + 60 * t3 - 30 * t4
+    D1 = 1 - 18 * t2 + 32 * t3 - 15 * t4
+    D2 = tau - 4.5 * t2 + 6 * t3 - 2.5 * t4
+    D3 = 1.5 * t2 - 4 * t3 + 2.5 * t4
+    D4 = -12 * t2 + 28 * t3 - 15 * t4
+    D5 = 30 * t2 - 60 * t3 + 30 * t4
+    E0 = -60 * tau + 180 * t2 - 120 * t3
+    E1 = -36 * tau + 96 * t2 - 60 * t3
+    E2 = 1 - 9 * tau + 18 * t2 - 10 * t3
+    E3 = 3 * tau - 12 * t2 + 10 * t3
+    E4 = -24 * tau + 84 * t2 - 60 * t3
+    E5 = 60 * tau - 180 * t2 + 120 * t3
+    for j in range(q0.shape[0]):
+        q[j] = (H0 * q0[j] + d * H1 * v0[j] + d * d * H2 * a0[j] + d * d * H3 * a1[j]
+                + d * H4 * v1[j] + H5 * q1[j])
+        v[j] = (D0 * q0[j] + d * D1 * v0[j] + d * d * D2 * a0[j] + d * d * D3 * a1[j]
+                + d * D4 * v1[j] + D5 * q1[j]) / d
+        a[j] = (E0 * q0[j] + d * E1 * v0[j] + d * d * E2 * a0[j] + d * d * E3 * a1[j]
+                + d * E4 * v1[j] + E5 * q1[j]) / (d * d)

@@ -1,0 +1,206 @@
+"""Timoshenko beam element with linear shape functions (paper eqs. 2.1, 2.2, 2.5, 5.1).
+
+Each element of length ``h`` has two nodes with the nodal coordinates
+``u_e = (w_a, psi_a, w_b, psi_b)``; inside it (eq. 5.1)
+
+.. math:: w(x) = N_a w_a + N_b w_b, \\quad \\psi(x) = N_a \\psi_a + N_b \\psi_b,
+          \\quad N_a = 1 - x/h, \\; N_b = x/h .
+
+Strain energy per unit length, written in the three "strain inputs"
+``(w_x, psi, psi_x)`` that are linear in ``u_e`` (``= B(x) u_e``):
+
+small deformation (linear Timoshenko beam)
+    ``1/2 EI psi_x^2 + 1/2 kGA c^2 (w_x - psi)^2``
+large deformation (Green strains of eq. 2.2)
+    ``1/2 EA E0^2 + 1/2 EI K_b^2 + 1/2 kGA c^2 (-sin psi + w_x cos psi)^2`` with
+    ``E0 = w_x^2 / 2`` and ``K_b = -psi_x (cos psi + w_x sin psi)``.
+
+``c = 1`` is the standard Timoshenko (engineering) shear strain gamma; the
+paper's literal ``1/2 kGA Lambda^2`` with ``Lambda = E12 = gamma / 2`` is
+``c = 1/2`` (ERRATA item 4). The factor ``c^2`` is folded into the ``kGA``
+argument of the kernels (see :func:`shear_stiffness`).
+
+Shear locking: the shear term is integrated with one Gauss point at the element
+midpoint (selective reduced integration); bending uses two Gauss points (exact
+for the small model), the axial term one (it is constant in the element).
+``full_shear=True`` integrates the shear term with two points: that element
+locks and is only there for the locking test.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+__all__ = [
+    "GAUSS2",
+    "element_forces",
+    "shape_functions",
+    "shear_stiffness",
+]
+
+#: Two-point Gauss rule on [0, 1]: (abscissae, weights).
+GAUSS2 = (np.array([0.5 - 0.5 / math.sqrt(3.0), 0.5 + 0.5 / math.sqrt(3.0)]), np.array([0.5, 0.5]))
+
+
+def shape_functions(xi: np.ndarray) -> np.ndarray:
+    """Linear shape functions of eq. (5.1).
+
+    Parameters
+    ----------
+    xi : array, shape (...)
+        Local coordinate x / h in [0, 1].
+
+    Returns
+    -------
+    array, shape (..., 2)
+        (N_a, N_b).
+    """
+    xi = np.asarray(xi, dtype=float)
+    return np.stack([1.0 - xi, xi], axis=-1)
+
+
+def shear_stiffness(k: float, G: float, A: float, convention: str) -> float:
+    """Effective shear stiffness kGA c^2 (c = 1 standard, 1/2 paper; ERRATA item 4)."""
+    c = 1.0 if convention == "standard" else 0.5
+    return k * G * A * c * c
+
+
+@njit(cache=True)
+def _density(wx, psi, psx, EI, kGA, large, g, H, part):
+    """Energy density of one part (0 axial, 1 bending, 2 shear) and its derivatives.
+
+    g (3,) and H (3, 3) receive the gradient and Hessian with respect to
+    (w_x, psi, psi_x); returns the energy per unit length.
+    """
+    for a in range(3):
+        g[a] = 0.0
+        for b in range(3):
+            H[a, b] = 0.0
+    if not large:
+        if part == 1:
+            g[2] = EI * psx
+            H[2, 2] = EI
+            return 0.5 * EI * psx * psx
+        if part == 2:
+            gam = wx - psi
+            g[0] = kGA * gam
+            g[1] = -kGA * gam
+            H[0, 0] = kGA
+            H[0, 1] = -kGA
+            H[1, 0] = -kGA
+            H[1, 1] = kGA
+            return 0.5 * kGA * gam * gam
+        return 0.0
+    c = math.cos(psi)
+    s = math.sin(psi)
+    if part == 0:  # EI argument carries EA here
+        EA = EI
+        g[0] = 0.5 * EA * wx ** 3
+        H[0, 0] = 1.5 * EA * wx * wx
+        return 0.125 * EA * wx ** 4
+    if part == 1:
+        F = c + wx * s            # K_b = -psi_x F
+        Gp = -s + wx * c          # dF/dpsi
+        g[0] = EI * psx * psx * F * s
+        g[1] = EI * psx * psx * F * Gp
+        g[2] = EI * psx * F * F
+        H[0, 0] = EI * psx * psx * s * s
+        H[0, 1] = EI * psx * psx * (Gp * s + F * c)
+        H[0, 2] = 2.0 * EI * psx * F * s
+        H[1, 1] = EI * psx * psx * (Gp * Gp - F * F)
+        H[1, 2] = 2.0 * EI * psx * F * Gp
+        H[2, 2] = EI * F * F
+        H[1, 0] = H[0, 1]
+        H[2, 0] = H[0, 2]
+        H[2, 1] = H[1, 2]
+        return 0.5 * EI * psx * psx * F * F
+    # shear: gamma = -sin psi + w_x cos psi
+    gam = -s + wx * c
+    d0 = c
+    d1 = -c - wx * s
+    g[0] = kGA * gam * d0
+    g[1] = kGA * gam * d1
+    H[0, 0] = kGA * d0 * d0
+    H[0, 1] = kGA * (d0 * d1 - gam * s)
+    H[1, 0] = H[0, 1]
+    H[1, 1] = kGA * (d1 * d1 - gam * gam)
+    return 0.5 * kGA * gam * gam
+
+
+@njit(cache=True)
+def element_forces(u, h, EA, EI, kGA, large, full_shear, f, K):
+    """Internal forces and tangent stiffness of one element.
+
+    Parameters
+    ----------
+    u : array (4,)
+        (w_a, psi_a, w_b, psi_b).
+    h : float
+        Element length.
+    EA, EI, kGA : float
+        Axial, bending and effective shear stiffness (kGA c^2).
+    large : int
+        1 for the Green-strain (large-deformation) energy, 0 for the linear beam.
+    full_shear : int
+        1 integrates shear with two Gauss points (locks; test only).
+    f : array (4,), K : array (4, 4)
+        Output: dU/du and d2U/du2 (overwritten).
+
+    Returns
+    -------
+    float
+        Element strain energy U_e.
+    """
+    for a in range(4):
+        f[a] = 0.0
+        for b in range(4):
+            K[a, b] = 0.0
+    g = np.empty(3)
+    H = np.empty((3, 3))
+    B = np.zeros((3, 4))
+    wx = (u[2] - u[0]) / h
+    psx = (u[3] - u[1]) / h
+    r3 = 0.5 / math.sqrt(3.0)
+    U = 0.0
+    for part in range(3):
+        if part == 0 and not large:
+            continue
+        if part == 2 and not full_shear:
+            npt = 1
+        elif part == 0:
+            npt = 1
+        else:
+            npt = 2
+        for ip in range(npt):
+            if npt == 1:
+                xi = 0.5
+                wt = h
+            else:
+                xi = 0.5 - r3 if ip == 0 else 0.5 + r3
+                wt = 0.5 * h
+            Na = 1.0 - xi
+            Nb = xi
+            psi = Na * u[1] + Nb * u[3]
+            stiff = EA if part == 0 else EI
+            U += wt * _density(wx, psi, psx, stiff, kGA, large, g, H, part)
+            B[0, 0] = -1.0 / h
+            B[0, 2] = 1.0 / h
+            B[1, 1] = Na
+            B[1, 3] = Nb
+            B[2, 1] = -1.0 / h
+            B[2, 3] = 1.0 / h
+            for a in range(4):
+                acc = 0.0
+                for r in range(3):
+                    acc += B[r, a] * g[r]
+                f[a] += wt * acc
+                for b in range(4):
+                    acc = 0.0
+                    for r in range(3):
+                        for s in range(3):
+                            acc += B[r, a] * H[r, s] * B[s, b]
+                    K[a, b] += wt * acc
+    return U
