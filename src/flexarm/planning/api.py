@@ -1,0 +1,191 @@
+"""plan() and evaluate_candidate(): the planning layer's entry points."""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from flexarm.arm import Scenario
+from flexarm.errors import ConfigError
+from flexarm.profiles import get_profile
+
+from .problems import PROBLEMS, Candidate, PlanningProblem, TipInertia, make_problem
+from .result import PlanResult
+
+__all__ = ["DEFAULT_BUDGETS", "default_budget", "evaluate_candidate", "make", "plan"]
+
+log = logging.getLogger(__name__)
+
+DEFAULT_BUDGETS: dict[tuple[str, str], int] = {
+    ("dlcc", "rigid"): 4000,
+    ("min-time", "rigid"): 4000,
+    ("min-effort", "rigid"): 4000,
+    ("dlcc", "flexible"): 240,
+    ("min-time", "flexible"): 240,
+    ("min-effort", "flexible"): 400,
+}
+"""Default optimizer budgets (design vectors evaluated) per objective and model class.
+
+The rigid values were chosen so that DE reaches the grid-verified optimum of the
+paper-table3 problems from every seed tried (see the planning report); the
+flexible ones are bounded by the simulation cost (each DLCC / min-time design
+vector costs a bracketed search of ~5-15 simulations).
+"""
+
+
+def default_budget(objective: str, kind: str) -> int:
+    """Default budget for an objective ("dlcc", ...) and a model kind ("rigid", ...)."""
+    return DEFAULT_BUDGETS[(objective, "rigid" if kind == "rigid" else "flexible")]
+
+
+def make(scenario: Scenario, objective: str, profile: str = "trapezoid", *,
+         duration: float | None = None, payload: float | None = None,
+         tip_inertia: TipInertia | None = None, effort: str = "peak",
+         **profile_options: Any) -> PlanningProblem:
+    """Build the optimizer Problem of an objective (see :mod:`.problems`).
+
+    Parameters
+    ----------
+    scenario : Scenario
+    objective : {"dlcc", "min-time", "min-effort"}
+    profile : str
+        Profile family ("trapezoid", "spline").
+    duration : float, optional
+        T for "dlcc" and "min-effort" (default ``scenario.task.duration``).
+    payload : float, optional
+        Tip mass for "min-time" and "min-effort" (default the arm's).
+    tip_inertia : TipInertia, optional
+    effort : {"peak", "integral"}
+        Effort measure of "min-effort".
+    **profile_options
+        Passed to :func:`flexarm.profiles.get_profile` (e.g. parameterization="via").
+    """
+    if objective not in PROBLEMS:
+        raise ConfigError("--objective", objective, "must be one of " + ", ".join(PROBLEMS))
+    prof = get_profile(profile, scenario.arm.n_links, **profile_options)
+    kw: dict[str, Any] = {"duration": duration, "tip_inertia": tip_inertia}
+    if objective == "dlcc":
+        if payload is not None:
+            log.warning("payload=%g is ignored by the dlcc objective (it finds the mass)",
+                        payload)
+    else:
+        kw["payload"] = payload
+    if objective == "min-time" and duration is not None:
+        log.warning("duration is ignored by the min-time objective")
+    if objective == "min-effort":
+        kw["effort"] = effort
+    return make_problem(scenario, objective, prof, **kw)
+
+
+def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", optimizer: str = "de",
+         seed: int = 0, budget: int | None = None, payload: float | None = None,
+         workers: int = 1, checkpoint_dir=None, resume: bool = False,
+         callback: Callable[[int, float], Any] | None = None, *,
+         duration: float | None = None, tip_inertia: TipInertia | None = None,
+         effort: str = "peak", optimizer_settings: dict | None = None,
+         **profile_options: Any) -> PlanResult:
+    """Plan an optimal point-to-point motion.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        Arm, task and model options (``scenario.model.kind`` selects the model).
+    objective : {"dlcc", "min-time", "min-effort"}
+        Maximum tip mass at fixed T (eq. 3.2), minimum T at fixed tip mass
+        (eq. 3.6), or minimum peak normalized torque at fixed T and mass.
+    profile : {"trapezoid", "spline"}
+    optimizer : str
+        Registry name of :func:`flexarm.optim.get_optimizer`.
+    seed : int
+        Seed of the optimizer's Generator.
+    budget : int, optional
+        Design vectors to evaluate (default :func:`default_budget`).
+    payload : float, optional
+        Fixed tip mass, kg, for min-time / min-effort.
+    workers : int
+        Processes evaluating each batch.
+    checkpoint_dir, resume, callback
+        Passed to :func:`flexarm.optim.minimize`.
+    duration : float, optional
+        T for dlcc / min-effort (default the task's).
+    tip_inertia : TipInertia, optional
+    effort : {"peak", "integral"}
+    optimizer_settings : dict, optional
+        Overrides of the optimizer's settings.
+    **profile_options
+        Options of the profile family.
+
+    Returns
+    -------
+    PlanResult
+        The optimum re-simulated on the dense constraint grid with every margin.
+    """
+    from flexarm.optim import get_optimizer, minimize
+
+    t0 = time.perf_counter()
+    problem = make(scenario, objective, profile, duration=duration, payload=payload,
+                   tip_inertia=tip_inertia, effort=effort, **profile_options)
+    if budget is None:
+        budget = default_budget(objective, scenario.model.kind)
+    opt = get_optimizer(optimizer, **(optimizer_settings or {}))
+    res = minimize(problem, opt, budget=int(budget), seed=int(seed), workers=workers,
+                   checkpoint_dir=checkpoint_dir, resume=resume, callback=callback)
+    x = np.asarray(res.x, float)
+    if not np.all(np.isfinite(x)):
+        raise ConfigError("budget", budget, "too small: no design vector was evaluated")
+    cand = problem.candidate(x)
+    hist = problem.value_of(res.history_best)
+    wall = time.perf_counter() - t0
+    n_model = problem.n_sim + (res.nfev if problem.rigid else 0)
+    settings = {
+        "optimizer": res.optimizer, "optimizer_settings": res.settings, "seed": seed,
+        "budget": int(budget), "workers": int(workers), "grid_samples": int(problem.zeta.size),
+        "model_options": _model_dict(scenario), "tip_inertia": {
+            "constant": problem.tip_inertia.constant, "radius": problem.tip_inertia.radius},
+    }
+    if objective == "min-effort":
+        settings["effort"] = effort
+    value = cand.value if cand.feasible else math.nan
+    return PlanResult(
+        objective=objective, value=float(value), unit=problem.unit, x=cand.x,
+        param_names=list(problem.profile.param_names), profile=profile,
+        profile_options=dict(profile_options), feasible=cand.feasible,
+        margins=cand.margins, duration=cand.duration, payload=cand.payload,
+        trajectory=cand.trajectory, response=cand.response, scenario=scenario,
+        nfev=int(res.nfev), n_model_evals=int(n_model), history_nfev=res.history_nfev,
+        history_best=hist, wall_s=float(wall), optimizer=res.optimizer, settings=settings,
+        info={**cand.info, "optimizer_value": float(problem.value_of(res.fun)),
+              "optimizer_status": res.status.name}, message=res.message,
+    )
+
+
+def _model_dict(scenario: Scenario) -> dict:
+    from dataclasses import asdict
+    return asdict(scenario.model)
+
+
+def evaluate_candidate(scenario: Scenario, objective: str, profile: str, x, *,
+                       duration: float | None = None, payload: float | None = None,
+                       tip_inertia: TipInertia | None = None, effort: str = "peak",
+                       **profile_options: Any) -> Candidate:
+    """Re-check one design vector with every margin.
+
+    For "dlcc" the value is the candidate's m* (closed form on the rigid model,
+    root-find on flexible ones) and the margins are those at m*; for
+    "min-time" the value is its T* and the margins are those at T*; for
+    "min-effort" the effort at (T, payload).
+
+    Returns
+    -------
+    Candidate
+    """
+    problem = make(scenario, objective, profile, duration=duration, payload=payload,
+                   tip_inertia=tip_inertia, effort=effort, **profile_options)
+    x = np.asarray(x, dtype=float)
+    problem.profile.validate(x)
+    return problem.candidate(x)

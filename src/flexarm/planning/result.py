@@ -1,0 +1,182 @@
+"""PlanResult: everything a planning run produced, as plain data."""
+
+from __future__ import annotations
+
+import enum
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from flexarm.arm import Scenario
+from flexarm.models import Response, Trajectory
+
+from .constraints import Margin
+
+__all__ = ["PlanResult"]
+
+
+def _clean(value: Any) -> Any:
+    """Plain JSON values: numpy to python, non-finite floats to None."""
+    if isinstance(value, dict):
+        return {str(k): _clean(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_clean(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return _clean(value.tolist())
+    if isinstance(value, np.generic):
+        return _clean(value.item())
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, enum.Enum):
+        return value.name
+    return value
+
+
+@dataclass(frozen=True)
+class PlanResult:
+    """Outcome of :func:`flexarm.planning.plan`.
+
+    Attributes
+    ----------
+    objective : {"dlcc", "min-time", "min-effort"}
+    value : float
+        The optimum: m* (kg), T* (s) or the effort (1); nan if none feasible.
+    unit : {"kg", "s", "1"}
+    x : array, shape (n_var,)
+        Optimal design vector, in the order of ``param_names``.
+    param_names : list of str
+    profile : str
+        Profile family name; ``profile_options`` its options.
+    feasible : bool
+        True if the optimum meets every constraint when re-checked on the dense
+        grid (re-simulated).
+    margins : tuple of Margin
+        Every margin at the optimum (CONSTRAINTS order).
+    duration : float
+        Transfer time of the optimal motion, s.
+    payload : float
+        Tip mass of the optimal motion, kg.
+    trajectory : Trajectory
+        Optimal joint motion on the constraint grid.
+    response : Response or None
+        Model response of the optimal motion on the same grid.
+    scenario : Scenario
+    nfev : int
+        Design vectors evaluated by the optimizer.
+    n_model_evals : int
+        Model evaluations (simulations; rigid batch rows count one each).
+    history_nfev, history_best : arrays, shape (k,)
+        Best feasible objective (natural sign) after each evaluation.
+    wall_s : float
+        Wall time of the whole plan() call, s.
+    optimizer : str
+    settings : dict
+        Optimizer settings, seed, budget, model options, grid, problem options.
+    info : dict
+        Facts about the optimum (binding constraint, time bands...).
+    message : str
+        Optimizer status message.
+    """
+
+    objective: str
+    value: float
+    unit: str
+    x: np.ndarray
+    param_names: list[str]
+    profile: str
+    profile_options: dict
+    feasible: bool
+    margins: tuple[Margin, ...]
+    duration: float
+    payload: float
+    trajectory: Trajectory
+    response: Response | None
+    scenario: Scenario
+    nfev: int
+    n_model_evals: int
+    history_nfev: np.ndarray
+    history_best: np.ndarray
+    wall_s: float
+    optimizer: str
+    settings: dict = field(default_factory=dict)
+    info: dict = field(default_factory=dict)
+    message: str = ""
+
+    @property
+    def active(self) -> list[str]:
+        """Names of the active (margin <= 1e-3) or violated constraints."""
+        return [m.name for m in self.margins if m.is_active()]
+
+    def margin(self, name: str) -> Margin:
+        """The margin called ``name``."""
+        for m in self.margins:
+            if m.name == name:
+                return m
+        raise KeyError(name)
+
+    def summary(self) -> str:
+        """Multi-line human-readable summary."""
+        label = {"dlcc": "DLCC (max tip mass)", "min-time": "minimum transfer time",
+                 "min-effort": "minimum effort"}.get(self.objective, self.objective)
+        xs = ", ".join(f"{n}={v:.6g}" for n, v in zip(self.param_names, self.x, strict=True))
+        lines = [
+            f"{label}: {self.value:.6g} {self.unit}   "
+            f"({'feasible' if self.feasible else 'INFEASIBLE'})",
+            f"model {self.scenario.model.kind}, profile {self.profile}, T = {self.duration:.6g} s,"
+            f" m_tip = {self.payload:.6g} kg",
+            f"x: {xs}",
+            "margins (>= 0 satisfied; * active):",
+        ]
+        for m in self.margins:
+            where = []
+            if m.time is not None and math.isfinite(m.time):
+                where.append(f"t = {m.time:.4g} s")
+            if m.joint is not None:
+                where.append(f"joint {m.joint}")
+            flag = "*" if m.is_active() else " "
+            q = "" if not math.isfinite(m.quantity) else \
+                f"  ({m.quantity:.6g} vs {m.limit:.6g} {m.unit})"
+            lines.append(f" {flag} {m.name:<13s}{m.value:+.5f}  {', '.join(where)}{q}")
+        lines.append(f"optimizer {self.optimizer}: {self.nfev} evaluations, "
+                     f"{self.n_model_evals} model evaluations, {self.wall_s:.2f} s"
+                     + (f" ({self.message})" if self.message else ""))
+        return "\n".join(lines)
+
+    def to_dict(self) -> dict:
+        """JSON-able dict for ``result.json``.
+
+        Keys: ``objective``, ``value``, ``unit``, ``x``, ``param_names``,
+        ``feasible``, ``margins`` ({name: {value, time, joint, quantity, limit,
+        unit, satisfied, active}}), ``active``, ``duration``, ``payload``,
+        ``nfev``, ``n_model_evals``, ``wall_s``, ``optimizer``, ``profile``,
+        ``profile_options``, ``model``, ``settings``, ``info``, ``message``,
+        ``history_best`` (best value after each evaluation), ``scenario``.
+        """
+        from flexarm.config import scenario_to_dict
+
+        return _clean({
+            "objective": self.objective,
+            "value": float(self.value),
+            "unit": self.unit,
+            "x": np.asarray(self.x, float),
+            "param_names": list(self.param_names),
+            "feasible": bool(self.feasible),
+            "margins": {m.name: m.to_dict() for m in self.margins},
+            "active": self.active,
+            "duration": float(self.duration),
+            "payload": float(self.payload),
+            "nfev": int(self.nfev),
+            "n_model_evals": int(self.n_model_evals),
+            "wall_s": float(self.wall_s),
+            "optimizer": self.optimizer,
+            "profile": self.profile,
+            "profile_options": dict(self.profile_options),
+            "model": self.scenario.model.kind,
+            "settings": dict(self.settings),
+            "info": dict(self.info),
+            "message": self.message,
+            "history_best": np.asarray(self.history_best, float),
+            "scenario": scenario_to_dict(self.scenario),
+        })
