@@ -105,6 +105,11 @@ def scenario_from_dict(data: dict[str, Any]) -> Scenario:
         if key in limits_raw and isinstance(limits_raw[key], (int, float)) \
                 and not isinstance(limits_raw[key], bool):
             limits_raw[key] = [limits_raw[key]] * m
+    for key in ("velocity", "acceleration", "torque", "position"):
+        value = limits_raw.get(key)
+        if isinstance(value, list) and len(value) != m:
+            raise ConfigError(f"limits.{key}", value,
+                              f"must have {m} entries, one per link ({m} [[links]] tables)")
     if "limits" not in data:
         raise ConfigError("limits", None, "is required: velocity, acceleration, torque")
     limits = _build(Limits, limits_raw, "limits")

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 from scipy.integrate import solve_ivp
+from scipy.interpolate import CubicSpline
 
 from flexarm.arm import Arm
 
@@ -161,8 +162,19 @@ def energy(arm: Arm, q: np.ndarray, dq: np.ndarray) -> tuple[np.ndarray, np.ndar
 def forward_dynamics(arm: Arm, q: np.ndarray, dq: np.ndarray, tau: np.ndarray) -> np.ndarray:
     """Joint accelerations M^-1 (tau - C - Q), shape (..., m)."""
     q = np.asarray(q, dtype=float)
-    h = inverse_dynamics(arm, q, dq, np.zeros_like(q))
-    M = mass_matrix(arm, q)
+    dq = np.broadcast_to(np.asarray(dq, dtype=float), q.shape)
+    m = q.shape[-1]
+    # one batched RNEA call: rows (q, dq, 0), (q, 0, 0), (q, 0, e_j) for j = 1..m;
+    # h = row 0, M[:, j] = row j+2 - row 1 (the gravity terms cancel).
+    lead = q.shape[:-1]
+    qq = np.broadcast_to(q[..., None, :], lead + (m + 2, m))
+    vv = np.zeros(lead + (m + 2, m))
+    vv[..., 0, :] = dq
+    aa = np.zeros(lead + (m + 2, m))
+    aa[..., 2:, :] = np.eye(m)
+    rows = inverse_dynamics(arm, qq, vv, aa)
+    h = rows[..., 0, :]
+    M = np.swapaxes(rows[..., 2:, :] - rows[..., 1:2, :], -1, -2)
     return np.linalg.solve(M, (np.asarray(tau, dtype=float) - h)[..., None])[..., 0]
 
 
@@ -171,7 +183,7 @@ def simulate_torques(arm: Arm, t: np.ndarray, tau: np.ndarray, q0: np.ndarray,
                      atol: float = 1e-12) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Open-loop forward simulation under torques tabulated at times t.
 
-    The torque is interpolated linearly between samples.
+    The torque samples are interpolated by a not-a-knot cubic spline.
 
     Parameters
     ----------
@@ -187,8 +199,10 @@ def simulate_torques(arm: Arm, t: np.ndarray, tau: np.ndarray, q0: np.ndarray,
     tau = np.asarray(tau, dtype=float)
     m = len(q0)
 
-    def torque(time: float) -> np.ndarray:
-        return np.array([np.interp(time, t, tau[:, j]) for j in range(m)])
+    # A C2 cubic interpolant of the samples: a piecewise-linear one would put a kink
+    # at every sample and force the adaptive integrator into tiny steps.
+    torque = CubicSpline(t, tau, axis=0) if len(t) > 3 else (
+        lambda time: np.array([np.interp(time, t, tau[:, j]) for j in range(m)]))
 
     def rhs(time: float, y: np.ndarray) -> np.ndarray:
         qq, vv = y[:m], y[m:]

@@ -1,0 +1,256 @@
+"""The ``flexarm`` command line: thin wrappers around the library.
+
+User errors (bad values, unknown presets, unreadable files) print one line and
+exit with code 2; no partial output directory is left behind.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from typing import Any
+
+import click
+import numpy as np
+
+from flexarm import config as cfg
+from flexarm import kinematics
+from flexarm.arm import Scenario
+from flexarm.errors import ConfigError, FlexarmError
+
+EXIT_USAGE = 2
+
+
+# ----------------------------------------------------------------------------- helpers
+def _load_scenario(preset: str | None, config_file: str | None, sets: tuple[str, ...],
+                   extra: list[tuple[str, Any]] | None = None) -> Scenario:
+    if (preset is None) == (config_file is None):
+        raise ConfigError("--preset/--config", None, "give exactly one of --preset NAME or "
+                          "--config FILE")
+    overrides = [cfg.parse_override(s) for s in sets] + list(extra or [])
+    if preset is not None:
+        return cfg.load_preset(preset, overrides)
+    return cfg.load_config(config_file, overrides)
+
+
+def _parse_floats(text: str | None, key: str) -> np.ndarray:
+    if text is None or text.strip() == "":
+        return np.zeros(0)
+    try:
+        return np.array([float(v) for v in text.split(",")])
+    except ValueError:
+        raise ConfigError(key, text, "must be comma-separated numbers, e.g. "
+                          "0.25,0.75,0.25,0.75") from None
+
+
+def _common_overrides(model: str | None, duration: float | None, payload: float | None,
+                      elements: int | None) -> list[tuple[str, Any]]:
+    out: list[tuple[str, Any]] = []
+    if model is not None:
+        out.append(("model.kind", model))
+    if duration is not None:
+        out.append(("task.duration", duration))
+    if payload is not None:
+        out.append(("payload.mass", payload))
+    if elements is not None:
+        out.append(("links.elements", elements))
+    return out
+
+
+def _joint_endpoints(sc: Scenario) -> tuple[np.ndarray, np.ndarray]:
+    lengths = sc.arm.lengths
+    q0 = kinematics.inverse(lengths, sc.task.start, sc.task.elbow)
+    q1 = kinematics.inverse(lengths, sc.task.goal, sc.task.elbow, seed=None if
+                            sc.arm.n_links == 2 else q0)
+    return q0, q1
+
+
+def timeseries_table(resp) -> tuple[list[str], np.ndarray]:
+    """Columns and data of ``timeseries.csv`` for a model Response."""
+    m = resp.q.shape[1]
+    cols = ["t"]
+    for name in ("q", "dq", "ddq", "tau"):
+        cols += [f"{name}{j + 1}" for j in range(m)]
+    cols += ["tip_x", "tip_z"] + [f"defl{j + 1}" for j in range(m)] + ["rigid_tip_x",
+                                                                       "rigid_tip_z"]
+    data = np.column_stack([resp.t, resp.q, resp.dq, resp.ddq, resp.tau, resp.tip,
+                            resp.deflection, resp.rigid_tip])
+    return cols, data
+
+
+def _echo(quiet: bool, text: str) -> None:
+    if not quiet:
+        click.echo(text)
+
+
+# ----------------------------------------------------------------------------- commands
+@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(package_name="flexarm")
+def cli() -> None:
+    """Optimal point-to-point motion planning for manipulators with flexible links."""
+
+
+@cli.command()
+def presets() -> None:
+    """List the bundled presets."""
+    for name, desc in cfg.list_presets().items():
+        click.echo(f"{name:14s} {desc}")
+
+
+_scenario_options = [
+    click.option("--preset", help="Bundled preset name (see `flexarm presets`)."),
+    click.option("--config", "config_file", type=click.Path(dir_okay=False),
+                 help="TOML file describing arm, task and model."),
+    click.option("--set", "sets", multiple=True, metavar="KEY=VALUE",
+                 help="Override a config key, e.g. task.elbow=-1 or links.shear_modulus=1.6e10"
+                      " (repeatable)."),
+]
+
+
+def scenario_options(func):
+    for opt in reversed(_scenario_options):
+        func = opt(func)
+    return func
+
+
+@cli.command()
+@scenario_options
+@click.option("--model", type=click.Choice(["rigid", "small", "large"]), default=None,
+              help="Dynamics model (default: the config's model.kind).")
+@click.option("--profile", type=click.Choice(["trapezoid", "spline", "quintic"]),
+              default="trapezoid", show_default=True, help="Joint profile family.")
+@click.option("--params", default=None,
+              help="Design vector, e.g. za1,zb1,za2,zb2 for the trapezoid (eq. 4.1).")
+@click.option("--duration", type=float, default=None, help="Transfer time T, s.")
+@click.option("--payload", type=float, default=None, help="Tip mass m_tip, kg.")
+@click.option("--elements", type=int, default=None, help="Finite elements per link.")
+@click.option("--torques", "torques_file", type=click.Path(dir_okay=False), default=None,
+              help="Open loop: CSV with columns t,tau1..taum replayed from the start pose.")
+@click.option("--samples", type=int, default=None,
+              help="Output samples over [0, T] (default: the config's model.grid).")
+@click.option("--format", "fmt", type=click.Choice(["png", "svg"]), default="png",
+              show_default=True, help="Plot file format.")
+@click.option("--no-plots", is_flag=True, help="Skip the figures.")
+@click.option("--quiet", "-q", is_flag=True, help="Print nothing on success.")
+@click.option("--out", required=True, type=click.Path(file_okay=False),
+              help="Output directory.")
+def simulate(preset, config_file, sets, model, profile, params, duration, payload, elements,
+             torques_file, samples, fmt, no_plots, quiet, out) -> None:
+    """Simulate one motion: prescribed joint profile, or open loop under torques."""
+    from flexarm import io
+    from flexarm.models import Trajectory, get_model
+    from flexarm.profiles import get_profile
+
+    sc = _load_scenario(preset, config_file, sets,
+                        _common_overrides(model, duration, payload, elements))
+    m = sc.arm.n_links
+    prof = get_profile(profile, m)
+    x = _parse_floats(params, "--params")
+    if torques_file is None:
+        if prof.n_params and x.size == 0:
+            raise ConfigError("--params", params, f"needs {prof.n_params} values: "
+                              + ",".join(prof.param_names))
+        x = prof.validate(x)[0]
+    n = samples or sc.model.grid
+    if not 2 <= n <= 1_000_000:
+        raise ConfigError("--samples", n, "must be in [2, 1000000]")
+    q0, q1 = _joint_endpoints(sc)
+    mdl = get_model(sc.model)
+    started = time.perf_counter()
+    if torques_file is not None:
+        header, data = io.read_timeseries(torques_file)
+        need = ["t"] + [f"tau{j + 1}" for j in range(m)]
+        missing = [c for c in need if c not in header]
+        if missing:
+            raise ConfigError(str(torques_file), header, "needs columns " + ",".join(need))
+        t = data[:, header.index("t")]
+        if t[0] != 0.0 or np.any(np.diff(t) <= 0):
+            raise ConfigError(str(torques_file), "t", "must start at 0 and increase strictly")
+        tau = np.column_stack([data[:, header.index(f"tau{j + 1}")] for j in range(m)])
+        resp = mdl.open_loop(sc.arm, t, tau, q0, np.zeros(m))
+        mode = "open-loop"
+    else:
+        traj = Trajectory.from_profile(prof, x, q0, q1, sc.task.duration, n)
+        resp = mdl.prescribed(sc.arm, traj)
+        mode = "prescribed"
+    wall = time.perf_counter() - started
+    margins = _simple_margins(sc, resp)
+    result = {
+        "command": "simulate",
+        "mode": mode,
+        "model": sc.model.kind,
+        "profile": profile if torques_file is None else None,
+        "params": x.tolist() if torques_file is None else None,
+        "param_names": prof.param_names if torques_file is None else None,
+        "torques_file": str(torques_file) if torques_file else None,
+        "q_start": q0.tolist(),
+        "q_goal": q1.tolist(),
+        "peak_torque": np.abs(resp.tau).max(axis=0).tolist(),
+        "peak_velocity": np.abs(resp.dq).max(axis=0).tolist(),
+        "peak_acceleration": np.abs(resp.ddq).max(axis=0).tolist(),
+        "tip_error_final": float(np.linalg.norm(resp.tip[-1] - np.asarray(sc.task.goal))),
+        "peak_deflection": np.abs(resp.deflection).max(axis=0).tolist(),
+        "margins": margins,
+        "wall_s": wall,
+        "scenario": cfg.scenario_to_dict(sc),
+        "info": resp.info,
+    }
+    cols, data = timeseries_table(resp)
+    with io.output_dir(out) as stage:
+        io.write_csv(stage / "timeseries.csv", cols, data)
+        io.write_json(stage / "result.json", result)
+        io.atomic_write_text(stage / "config.toml", cfg.dump_toml(sc))
+        if not no_plots:
+            from flexarm.report import plots
+
+            plots.simulation_figures(sc, resp, stage, fmt=fmt)
+    _echo(quiet, f"{mode} {sc.model.kind} simulation of {sc.arm.name}: "
+          f"peak |tau| = {', '.join(f'{v:.4g}' for v in result['peak_torque'])} N m, "
+          f"final tip error {result['tip_error_final'] * 1e3:.3g} mm -> {out}")
+
+
+def _simple_margins(sc: Scenario, resp) -> dict[str, float]:
+    """Normalized margins (1 - |value|/limit; >= 0 is satisfied) of a response."""
+    try:
+        from flexarm.planning.constraints import margins_of_response
+    except ImportError:
+        margins_of_response = None
+    if margins_of_response is not None:
+        return margins_of_response(sc, resp)
+    lim = sc.arm.limits
+    out = {
+        "velocity": float(np.min(1 - np.abs(resp.dq) / np.asarray(lim.velocity))),
+        "acceleration": float(np.min(1 - np.abs(resp.ddq) / np.asarray(lim.acceleration))),
+        "torque": float(np.min(1 - np.abs(resp.tau) / np.asarray(lim.torque))),
+        "end_point": float(1 - np.linalg.norm(resp.tip[-1] - np.asarray(sc.task.goal))
+                           / sc.task.tolerance),
+    }
+    return out
+
+
+# ----------------------------------------------------------------------------- entry point
+def main(argv: list[str] | None = None) -> int:
+    """Console entry point; returns the exit code."""
+    try:
+        cli.main(args=argv, prog_name="flexarm", standalone_mode=False)
+    except click.exceptions.Exit as exc:
+        return int(exc.exit_code or 0)
+    except click.exceptions.Abort:
+        click.echo("flexarm: aborted", err=True)
+        return 130
+    except click.ClickException as exc:
+        click.echo(f"flexarm: error: {exc.format_message()}", err=True)
+        return EXIT_USAGE
+    except FlexarmError as exc:
+        click.echo(f"flexarm: error: {exc}", err=True)
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        click.echo("flexarm: interrupted", err=True)
+        return 130
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
+
+__all__ = ["cli", "main", "timeseries_table"]

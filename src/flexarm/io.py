@@ -1,0 +1,118 @@
+"""Atomic output: files and whole output directories appear complete or not at all."""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import shutil
+import tempfile
+from collections.abc import Iterator, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+__all__ = ["atomic_write_text", "output_dir", "read_timeseries", "to_jsonable",
+           "write_csv", "write_json"]
+
+
+def to_jsonable(obj: Any) -> Any:
+    """Convert numpy scalars/arrays, tuples and dataclass-like objects for json."""
+    if isinstance(obj, dict):
+        return {str(k): to_jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [to_jsonable(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return to_jsonable(obj.tolist())
+    if isinstance(obj, (np.floating, float)):
+        v = float(obj)
+        return v if np.isfinite(v) else (None if np.isnan(v) else ("inf" if v > 0 else "-inf"))
+    if isinstance(obj, (np.integer,)):
+        return int(obj)
+    if isinstance(obj, (np.bool_,)):
+        return bool(obj)
+    return obj
+
+
+def atomic_write_text(path: str | Path, text: str) -> None:
+    """Write text to a temp file in the same folder, then rename over ``path``."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8", newline="") as fh:
+            fh.write(text)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
+
+
+def write_json(path: str | Path, obj: Any) -> None:
+    """Atomic JSON write (numpy-aware)."""
+    atomic_write_text(path, json.dumps(to_jsonable(obj), indent=2) + "\n")
+
+
+def write_csv(path: str | Path, columns: Sequence[str], data: np.ndarray) -> None:
+    """Atomic CSV write of a 2-D array with a header row.
+
+    Parameters
+    ----------
+    columns : sequence of str, length C
+    data : array, shape (N, C)
+    """
+    data = np.asarray(data, dtype=float)
+    lines = [",".join(columns)]
+    lines += [",".join(f"{v:.10g}" for v in row) for row in data]
+    atomic_write_text(path, "\n".join(lines) + "\n")
+
+
+def read_timeseries(path: str | Path) -> tuple[list[str], np.ndarray]:
+    """Read a CSV written by :func:`write_csv` (or any numeric CSV with a header)."""
+    from flexarm.errors import ConfigError
+
+    path = Path(path)
+    try:
+        with path.open(encoding="utf-8") as fh:
+            header = fh.readline().strip().split(",")
+            data = np.loadtxt(fh, delimiter=",", ndmin=2)
+    except (OSError, ValueError, UnicodeDecodeError) as exc:
+        raise ConfigError(str(path), "<file>", f"cannot be read as a numeric CSV: {exc}") \
+            from None
+    header = [h.strip() for h in header]
+    if data.shape[1] != len(header):
+        raise ConfigError(str(path), "<file>",
+                          f"has {len(header)} header columns but {data.shape[1]} data columns")
+    return header, data
+
+
+@contextlib.contextmanager
+def output_dir(path: str | Path) -> Iterator[Path]:
+    """Stage an output directory and publish it only if the block succeeds.
+
+    Files are written into a hidden sibling folder; on success its files are
+    moved into ``path`` (created if needed); on any error the staging folder is
+    removed and ``path`` is left as it was.
+    """
+    path = Path(path)
+    parent = path.parent if str(path.parent) else Path(".")
+    parent.mkdir(parents=True, exist_ok=True)
+    stage = Path(tempfile.mkdtemp(prefix=f".{path.name}.partial-", dir=parent))
+    try:
+        yield stage
+    except BaseException:
+        shutil.rmtree(stage, ignore_errors=True)
+        raise
+    if not path.exists():
+        os.replace(stage, path)
+        return
+    for item in stage.iterdir():
+        target = path / item.name
+        if target.is_dir() and not target.is_symlink():
+            shutil.rmtree(target)
+        os.replace(item, target)
+    shutil.rmtree(stage, ignore_errors=True)

@@ -1,0 +1,183 @@
+"""Figures of simulations and plans (matplotlib, Agg backend, imported lazily).
+
+One figure per topic, quantities and units on the axes, limits drawn as dashed
+lines. Nothing below the report layer imports matplotlib.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+__all__ = [
+    "convergence_figure",
+    "deflection_figure",
+    "joint_figure",
+    "simulation_figures",
+    "tip_path_figure",
+    "torque_figure",
+]
+
+_COLORS = {"rigid": "tab:blue", "small": "tab:orange", "large": "tab:green"}
+
+
+def _plt():
+    import matplotlib
+
+    matplotlib.use("Agg", force=True)
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _save(fig, path: Path) -> Path:
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    _plt().close(fig)
+    return path
+
+
+def _label(resp, default: str) -> str:
+    return str(resp.info.get("model", default)) if hasattr(resp, "info") else default
+
+
+def joint_figure(scenario, responses: Sequence, labels: Sequence[str], path: Path) -> Path:
+    """Joint angles, velocities and accelerations with the limits k_v, k_a."""
+    plt = _plt()
+    m = responses[0].q.shape[1]
+    fig, axes = plt.subplots(3, m, figsize=(4.2 * m, 7.5), sharex=True, squeeze=False)
+    lim = scenario.arm.limits
+    rows = [("q", "angle θ{j} [rad]", None), ("dq", "velocity θ̇{j} [rad/s]", lim.velocity),
+            ("ddq", "acceleration θ̈{j} [rad/s²]", lim.acceleration)]
+    for r, (attr, ylabel, limit) in enumerate(rows):
+        for j in range(m):
+            ax = axes[r, j]
+            for resp, lab in zip(responses, labels, strict=True):
+                ax.plot(resp.t, getattr(resp, attr)[:, j], label=lab,
+                        color=_COLORS.get(lab))
+            if limit is not None:
+                for sign in (1, -1):
+                    ax.axhline(sign * limit[j], color="k", ls="--", lw=0.8,
+                               label="limit" if sign == 1 else None)
+            ax.set_ylabel(ylabel.format(j=j + 1))
+            ax.grid(alpha=0.3)
+            if r == 2:
+                ax.set_xlabel("time t [s]")
+    axes[0, 0].legend(fontsize=8)
+    fig.suptitle(f"{scenario.arm.name}: joint motion")
+    return _save(fig, path)
+
+
+def torque_figure(scenario, responses: Sequence, labels: Sequence[str], path: Path) -> Path:
+    """Joint torques with the limit tau_max."""
+    plt = _plt()
+    m = responses[0].tau.shape[1]
+    fig, axes = plt.subplots(1, m, figsize=(4.8 * m, 3.6), squeeze=False)
+    lim = scenario.arm.limits.torque
+    for j in range(m):
+        ax = axes[0, j]
+        for resp, lab in zip(responses, labels, strict=True):
+            ax.plot(resp.t, resp.tau[:, j], label=lab, color=_COLORS.get(lab))
+        for sign in (1, -1):
+            ax.axhline(sign * lim[j], color="k", ls="--", lw=0.8,
+                       label="±τ_max" if sign == 1 else None)
+        ax.set_xlabel("time t [s]")
+        ax.set_ylabel(f"torque τ{j + 1} [N·m]")
+        ax.grid(alpha=0.3)
+        ax.set_title(f"joint {j + 1}")
+    axes[0, 0].legend(fontsize=8)
+    return _save(fig, path)
+
+
+def tip_path_figure(scenario, responses: Sequence, labels: Sequence[str], path: Path,
+                    show_arm: bool = True) -> Path:
+    """End-effector path with start, goal and the epsilon circle."""
+    from flexarm import kinematics
+
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(5.6, 5.2))
+    task = scenario.task
+    if show_arm:
+        for k, alpha in ((0, 0.5), (-1, 0.5)):
+            pts = kinematics.joint_positions(scenario.arm.lengths, responses[0].q[k])
+            ax.plot(pts[:, 0], pts[:, 1], "-o", color="0.6", alpha=alpha, lw=2, ms=4,
+                    label="arm at start / end" if k == 0 else None)
+    for resp, lab in zip(responses, labels, strict=True):
+        ax.plot(resp.tip[:, 0], resp.tip[:, 1], label=f"tip, {lab}", color=_COLORS.get(lab))
+    ax.plot(*task.start, "ks", label="start")
+    ax.plot(*task.goal, "k*", ms=10, label="goal")
+    circle = plt.Circle(task.goal, task.tolerance, fill=False, ls="--", color="k",
+                        label=f"ε = {task.tolerance * 100:g} cm")
+    ax.add_patch(circle)
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("z [m]")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, loc="best")
+    ax.set_title("end-effector path")
+    # inset: zoom on the goal
+    ins = ax.inset_axes([0.62, 0.05, 0.35, 0.35])
+    for resp, lab in zip(responses, labels, strict=True):
+        ins.plot(resp.tip[:, 0], resp.tip[:, 1], color=_COLORS.get(lab))
+        ins.plot(*resp.tip[-1], "o", ms=3, color=_COLORS.get(lab))
+    ins.add_patch(plt.Circle(task.goal, task.tolerance, fill=False, ls="--", color="k"))
+    ins.plot(*task.goal, "k*")
+    r = 2.5 * task.tolerance
+    ins.set_xlim(task.goal[0] - r, task.goal[0] + r)
+    ins.set_ylim(task.goal[1] - r, task.goal[1] + r)
+    ins.set_aspect("equal")
+    ins.tick_params(labelsize=6)
+    ins.set_title("near the goal", fontsize=7)
+    return _save(fig, path)
+
+
+def deflection_figure(scenario, responses: Sequence, labels: Sequence[str],
+                      path: Path) -> Path:
+    """Transverse tip deflection of each link in its own frame."""
+    plt = _plt()
+    m = responses[0].deflection.shape[1]
+    fig, axes = plt.subplots(1, m, figsize=(4.8 * m, 3.4), squeeze=False)
+    for j in range(m):
+        ax = axes[0, j]
+        for resp, lab in zip(responses, labels, strict=True):
+            ax.plot(resp.t, 1e3 * resp.deflection[:, j], label=lab, color=_COLORS.get(lab))
+        ax.set_xlabel("time t [s]")
+        ax.set_ylabel(f"link {j + 1} tip deflection w{j + 1}(l{j + 1}) [mm]")
+        ax.grid(alpha=0.3)
+    axes[0, 0].legend(fontsize=8)
+    return _save(fig, path)
+
+
+def convergence_figure(histories: Sequence[tuple[np.ndarray, np.ndarray]],
+                       labels: Sequence[str], path: Path, ylabel: str,
+                       title: str = "convergence") -> Path:
+    """Best feasible value against the number of evaluations."""
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(6, 4))
+    for (nfev, best), lab in zip(histories, labels, strict=True):
+        best = np.asarray(best, dtype=float)
+        ok = np.isfinite(best)
+        ax.step(np.asarray(nfev)[ok], best[ok], where="post", label=lab)
+    ax.set_xlabel("model evaluations")
+    ax.set_ylabel(ylabel)
+    ax.grid(alpha=0.3)
+    ax.set_title(title)
+    ax.legend(fontsize=8)
+    return _save(fig, path)
+
+
+def simulation_figures(scenario, resp, outdir: Path, fmt: str = "png",
+                       label: str | None = None) -> list[Path]:
+    """The standard figures of one response, written into ``outdir``."""
+    outdir = Path(outdir)
+    lab = label or scenario.model.kind
+    files = [
+        joint_figure(scenario, [resp], [lab], outdir / f"joints.{fmt}"),
+        torque_figure(scenario, [resp], [lab], outdir / f"torques.{fmt}"),
+        tip_path_figure(scenario, [resp], [lab], outdir / f"tip_path.{fmt}"),
+    ]
+    if np.any(resp.deflection):
+        files.append(deflection_figure(scenario, [resp], [lab], outdir / f"deflection.{fmt}"))
+    return files
