@@ -46,6 +46,7 @@ def default_budget(objective: str, kind: str) -> int:
 def make(scenario: Scenario, objective: str, profile: str = "trapezoid", *,
          duration: float | None = None, payload: float | None = None,
          tip_inertia: TipInertia | None = None, effort: str = "peak",
+         min_samples: int = 2001, problem_options: dict | None = None,
          **profile_options: Any) -> PlanningProblem:
     """Build the optimizer Problem of an objective (see :mod:`.problems`).
 
@@ -62,13 +63,19 @@ def make(scenario: Scenario, objective: str, profile: str = "trapezoid", *,
     tip_inertia : TipInertia, optional
     effort : {"peak", "integral"}
         Effort measure of "min-effort".
+    min_samples : int
+        Minimum size of the constraint grid.
+    problem_options : dict, optional
+        Extra options of the problem class (``mass_max``, ``mass_tol`` for
+        dlcc; ``time_tol``, ``time_max`` for min-time).
     **profile_options
         Passed to :func:`flexarm.profiles.get_profile` (e.g. parameterization="via").
     """
     if objective not in PROBLEMS:
         raise ConfigError("--objective", objective, "must be one of " + ", ".join(PROBLEMS))
     prof = get_profile(profile, scenario.arm.n_links, **profile_options)
-    kw: dict[str, Any] = {"duration": duration, "tip_inertia": tip_inertia}
+    kw: dict[str, Any] = {"duration": duration, "tip_inertia": tip_inertia,
+                          "min_samples": min_samples, **(problem_options or {})}
     if objective == "dlcc":
         if payload is not None:
             log.warning("payload=%g is ignored by the dlcc objective (it finds the mass)",
@@ -88,7 +95,7 @@ def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", optimiz
          callback: Callable[[int, float], Any] | None = None, *,
          duration: float | None = None, tip_inertia: TipInertia | None = None,
          effort: str = "peak", optimizer_settings: dict | None = None,
-         **profile_options: Any) -> PlanResult:
+         problem_options: dict | None = None, **profile_options: Any) -> PlanResult:
     """Plan an optimal point-to-point motion.
 
     Parameters
@@ -117,6 +124,8 @@ def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", optimiz
     effort : {"peak", "integral"}
     optimizer_settings : dict, optional
         Overrides of the optimizer's settings.
+    problem_options : dict, optional
+        See :func:`make`.
     **profile_options
         Options of the profile family.
 
@@ -129,7 +138,8 @@ def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", optimiz
 
     t0 = time.perf_counter()
     problem = make(scenario, objective, profile, duration=duration, payload=payload,
-                   tip_inertia=tip_inertia, effort=effort, **profile_options)
+                   tip_inertia=tip_inertia, effort=effort, problem_options=problem_options,
+                   **profile_options)
     if budget is None:
         budget = default_budget(objective, scenario.model.kind)
     opt = get_optimizer(optimizer, **(optimizer_settings or {}))
@@ -144,7 +154,8 @@ def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", optimiz
     n_model = problem.n_sim + (res.nfev if problem.rigid else 0)
     settings = {
         "optimizer": res.optimizer, "optimizer_settings": res.settings, "seed": seed,
-        "budget": int(budget), "workers": int(workers), "grid_samples": int(problem.zeta.size),
+        "budget": int(budget), "workers": int(workers),
+        "problem_options": dict(problem_options or {}), "grid_samples": int(problem.zeta.size),
         "model_options": _model_dict(scenario), "tip_inertia": {
             "constant": problem.tip_inertia.constant, "radius": problem.tip_inertia.radius},
     }

@@ -26,8 +26,8 @@ without (za, zb) pairs) is ``+inf``.
 Constraints are checked on a dense uniform grid in normalized time: the model's
 ``grid`` refined by an integer factor to at least :data:`MIN_SAMPLES` samples
 (:func:`constraint_grid`), dense enough that refining it further changes no
-margin by more than 1e-3, i.e. 0.1 % of the limit (``tests/planning`` proves it
-for the presets).
+margin by more than 0.1 % of the limit (or of the quantity, where it exceeds
+the limit); ``tests/planning`` checks it for the presets.
 """
 
 from __future__ import annotations

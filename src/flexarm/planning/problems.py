@@ -191,6 +191,9 @@ class PlanningProblem:
         self.q0, self.q1 = joint_endpoints(scenario)
         self.zeta = constraint_grid(scenario.model.grid, min_samples)
         self.kind = scenario.model.kind
+        #: Use the rigid closed forms (bands, affine payload); False forces the
+        #: simulation-based searches of the flexible models (also on "rigid").
+        self.closed_form = self.kind == "rigid"
         xl, xu = profile.bounds()
         if profile.n_params == 0:
             raise ConfigError("profile", type(profile).__name__,
@@ -217,8 +220,8 @@ class PlanningProblem:
 
     @property
     def rigid(self) -> bool:
-        """True for the rigid model (vectorized closed forms)."""
-        return self.kind == "rigid"
+        """True if the rigid closed forms are used (vectorized over the batch)."""
+        return self.closed_form
 
     con_names: ClassVar[tuple[str, ...]] = CONSTRAINTS
 
