@@ -93,43 +93,45 @@ def torque_figure(scenario, responses: Sequence, labels: Sequence[str], path: Pa
 
 def tip_path_figure(scenario, responses: Sequence, labels: Sequence[str], path: Path,
                     show_arm: bool = True) -> Path:
-    """End-effector path with start, goal and the epsilon circle."""
+    """End-effector path with start, goal and the epsilon circle; right: zoom on the goal."""
+    from matplotlib.lines import Line2D
+
     from flexarm import kinematics
 
     plt = _plt()
-    fig, ax = plt.subplots(figsize=(5.6, 5.2))
+    fig, (ax, zoom) = plt.subplots(1, 2, figsize=(10.5, 4.8),
+                                   gridspec_kw={"width_ratios": [1.35, 1]})
     task = scenario.task
     if show_arm:
-        for k, alpha in ((0, 0.5), (-1, 0.5)):
+        for k in (0, -1):
             pts = kinematics.joint_positions(scenario.arm.lengths, responses[0].q[k])
-            ax.plot(pts[:, 0], pts[:, 1], "-o", color="0.6", alpha=alpha, lw=2, ms=4,
-                    label="arm at start / end" if k == 0 else None)
+            ax.plot(pts[:, 0], pts[:, 1], "-o", color="0.65", lw=2, ms=4,
+                    label="rigid arm at start / end" if k == 0 else None)
     for resp, lab in zip(responses, labels, strict=True):
-        ax.plot(resp.tip[:, 0], resp.tip[:, 1], label=f"tip, {lab}", color=_COLORS.get(lab))
-    ax.plot(*task.start, "ks", label="start")
-    ax.plot(*task.goal, "k*", ms=10, label="goal")
-    circle = plt.Circle(task.goal, task.tolerance, fill=False, ls="--", color="k",
-                        label=f"ε = {task.tolerance * 100:g} cm")
-    ax.add_patch(circle)
-    ax.set_aspect("equal", adjustable="datalim")
-    ax.set_xlabel("x [m]")
-    ax.set_ylabel("z [m]")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8, loc="best")
+        for a in (ax, zoom):
+            a.plot(resp.tip[:, 0], resp.tip[:, 1], color=_COLORS.get(lab),
+                   label=f"tip path, {lab}" if a is ax else None)
+        zoom.plot(*resp.tip[-1], "o", ms=5, color=_COLORS.get(lab))
+        err = float(np.linalg.norm(resp.tip[-1] - np.asarray(task.goal)))
+        zoom.annotate(f"{lab}: {err * 1e3:.1f} mm", resp.tip[-1], fontsize=8,
+                      xytext=(5, 5), textcoords="offset points", color=_COLORS.get(lab))
+    for a in (ax, zoom):
+        a.plot(*task.start, "ks", label="start" if a is ax else None)
+        a.plot(*task.goal, "k*", ms=11, label="goal" if a is ax else None)
+        a.add_patch(plt.Circle(task.goal, task.tolerance, fill=False, ls="--", color="k"))
+        a.set_aspect("equal", adjustable="datalim" if a is ax else "box")
+        a.set_xlabel("x [m]")
+        a.set_ylabel("z [m]")
+        a.grid(alpha=0.3)
+    handles, names = ax.get_legend_handles_labels()
+    handles.append(Line2D([], [], ls="--", color="k"))
+    names.append(f"ε = {task.tolerance * 100:g} cm around the goal")
+    ax.legend(handles, names, fontsize=8, loc="best")
     ax.set_title("end-effector path")
-    # inset: zoom on the goal
-    ins = ax.inset_axes([0.62, 0.05, 0.35, 0.35])
-    for resp, lab in zip(responses, labels, strict=True):
-        ins.plot(resp.tip[:, 0], resp.tip[:, 1], color=_COLORS.get(lab))
-        ins.plot(*resp.tip[-1], "o", ms=3, color=_COLORS.get(lab))
-    ins.add_patch(plt.Circle(task.goal, task.tolerance, fill=False, ls="--", color="k"))
-    ins.plot(*task.goal, "k*")
-    r = 2.5 * task.tolerance
-    ins.set_xlim(task.goal[0] - r, task.goal[0] + r)
-    ins.set_ylim(task.goal[1] - r, task.goal[1] + r)
-    ins.set_aspect("equal")
-    ins.tick_params(labelsize=6)
-    ins.set_title("near the goal", fontsize=7)
+    r = 3 * task.tolerance
+    zoom.set_xlim(task.goal[0] - r, task.goal[0] + r)
+    zoom.set_ylim(task.goal[1] - r, task.goal[1] + r)
+    zoom.set_title("near the goal (final tip error)")
     return _save(fig, path)
 
 
