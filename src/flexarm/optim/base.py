@@ -42,7 +42,7 @@ import numpy as np
 
 from flexarm.errors import ConfigError
 
-from .constraints import best_index, better, sanitize
+from .constraints import best_index, better_one, sanitize
 from .parallel import make_mapper
 
 __all__ = [
@@ -510,7 +510,7 @@ class RunContext:
         if b == 0:
             return
         i = best_index(f, cv)
-        if self.best_x is None or better(f[i], cv[i], self.best_f, self.best_cv)[0]:
+        if self.best_x is None or better_one(f[i], cv[i], self.best_f, self.best_cv):
             self.best_x, self.best_f, self.best_cv = X[i].copy(), float(f[i]), float(cv[i])
         feas_f = np.where(cv <= 0, f, np.inf)
         hist = np.minimum.accumulate(np.concatenate([[self._best_feasible], feas_f]))[1:]

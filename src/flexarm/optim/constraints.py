@@ -31,6 +31,7 @@ __all__ = [
     "deb_key",
     "rank",
     "better",
+    "better_one",
     "best_index",
     "penalty_fitness",
 ]
@@ -175,6 +176,27 @@ def better(
     both_feas = feas1 & feas2
     both_inf = ~feas1 & ~feas2
     return np.atleast_1d((feas1 & ~feas2) | (both_feas & (f1 < f2)) | (both_inf & (cv1 < cv2)))
+
+
+def better_one(
+    f1: float,
+    cv1: float,
+    f2: float,
+    cv2: float,
+    handling: ConstraintHandling = ConstraintHandling.DEB,
+    penalty: float = 1e6,
+) -> bool:
+    """Scalar version of :func:`better` (fast path for one-at-a-time updates)."""
+    if handling is ConstraintHandling.PENALTY:
+        p1 = penalty_fitness(np.array([f1]), np.array([cv1]), penalty)[0]
+        p2 = penalty_fitness(np.array([f2]), np.array([cv2]), penalty)[0]
+        return bool(p1 < p2)
+    feas1, feas2 = cv1 <= 0, cv2 <= 0
+    if feas1 and feas2:
+        return bool(f1 < f2)
+    if feas1 != feas2:
+        return bool(feas1)
+    return bool(cv1 < cv2)
 
 
 def best_index(

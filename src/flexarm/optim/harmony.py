@@ -46,7 +46,7 @@ import numpy as np
 from flexarm.errors import ConfigError
 
 from .base import IterativeOptimizer, RunContext, check_range, register
-from .constraints import ConstraintHandling, better, rank
+from .constraints import ConstraintHandling, better_one, rank
 
 __all__ = [
     "HSDraws",
@@ -69,7 +69,7 @@ __all__ = [
     "DEFAULT_BW",
 ]
 
-DEFAULT_BW = 0.01
+DEFAULT_BW = 0.001
 """Default HS bandwidth as a fraction of each variable's range (the paper gives none)."""
 
 
@@ -265,7 +265,7 @@ def update_memory(
     memory, f, cv = memory.copy(), f.copy(), cv.copy()
     for i in range(new_X.shape[0]):
         worst = int(rank(f, cv, handling, penalty)[-1])
-        if better(new_f[i], new_cv[i], f[worst], cv[worst], handling, penalty)[0]:
+        if better_one(new_f[i], new_cv[i], f[worst], cv[worst], handling, penalty):
             memory[worst], f[worst], cv[worst] = new_X[i], new_f[i], new_cv[i]
     return memory, f, cv
 
@@ -304,7 +304,7 @@ class HSSettings:
         Pitch adjusting rate, in [0, 1].
     bw : float
         Bandwidth as a fraction of each variable's range, in (0, 1].  The
-        paper gives none; 0.01 (see :data:`DEFAULT_BW`) is our choice.
+        paper gives none; 0.001 (see :data:`DEFAULT_BW`) is our choice.
     batch_size : int
         Harmonies improvised and evaluated per step (1 = classic HS).
     constraint_handling : ConstraintHandling
