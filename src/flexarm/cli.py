@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import sys
 import time
+from pathlib import Path
 from typing import Any
 
 import click
@@ -63,19 +64,6 @@ def _joint_endpoints(sc: Scenario) -> tuple[np.ndarray, np.ndarray]:
     q1 = kinematics.inverse(lengths, sc.task.goal, sc.task.elbow, seed=None if
                             sc.arm.n_links == 2 else q0)
     return q0, q1
-
-
-def timeseries_table(resp) -> tuple[list[str], np.ndarray]:
-    """Columns and data of ``timeseries.csv`` for a model Response."""
-    m = resp.q.shape[1]
-    cols = ["t"]
-    for name in ("q", "dq", "ddq", "tau"):
-        cols += [f"{name}{j + 1}" for j in range(m)]
-    cols += ["tip_x", "tip_z"] + [f"defl{j + 1}" for j in range(m)] + ["rigid_tip_x",
-                                                                       "rigid_tip_z"]
-    data = np.column_stack([resp.t, resp.q, resp.dq, resp.ddq, resp.tau, resp.tip,
-                            resp.deflection, resp.rigid_tip])
-    return cols, data
 
 
 def _echo(quiet: bool, text: str) -> None:
@@ -195,18 +183,182 @@ def simulate(preset, config_file, sets, model, profile, params, duration, payloa
         "scenario": cfg.scenario_to_dict(sc),
         "info": resp.info,
     }
-    cols, data = timeseries_table(resp)
-    with io.output_dir(out) as stage:
-        io.write_csv(stage / "timeseries.csv", cols, data)
-        io.write_json(stage / "result.json", result)
-        io.atomic_write_text(stage / "config.toml", cfg.dump_toml(sc))
-        if not no_plots:
-            from flexarm.report import plots
+    from flexarm.report.outputs import write_simulation
 
-            plots.simulation_figures(sc, resp, stage, fmt=fmt)
+    with io.output_dir(out) as stage:
+        write_simulation(stage, sc, resp, result, fmt=fmt, plots=not no_plots)
     _echo(quiet, f"{mode} {sc.model.kind} simulation of {sc.arm.name}: "
           f"peak |tau| = {', '.join(f'{v:.4g}' for v in result['peak_torque'])} N m, "
           f"final tip error {result['tip_error_final'] * 1e3:.3g} mm -> {out}")
+
+
+class _Progress:
+    """A tqdm bar driven by the optimizer callback; silent when not on a terminal."""
+
+    def __init__(self, total: int, desc: str, quiet: bool) -> None:
+        self.bar = None
+        if not quiet and sys.stderr.isatty():
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=total, desc=desc, unit="eval", leave=False,
+                            dynamic_ncols=True)
+        self.seen = 0
+
+    def __call__(self, nfev: int, best: float) -> bool:
+        if self.bar is not None:
+            self.bar.update(max(0, nfev - self.seen))
+            if np.isfinite(best):
+                self.bar.set_postfix_str(f"best {best:.6g}", refresh=False)
+        self.seen = nfev
+        return False
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
+_plan_options = [
+    click.option("--objective", type=click.Choice(["dlcc", "min-time", "min-effort"]),
+                 required=True, help="Maximum tip mass, minimum time or minimum peak torque."),
+    click.option("--model", type=click.Choice(["rigid", "small", "large"]), default=None,
+                 help="Dynamics model (default: the config's model.kind)."),
+    click.option("--profile", type=click.Choice(["trapezoid", "spline"]), default="trapezoid",
+                 show_default=True, help="Joint profile family."),
+    click.option("--spline-parameterization", "spline_param",
+                 type=click.Choice(["blend", "via"]), default=None,
+                 help="Meaning of (za, zb) for the spline profile (default blend)."),
+    click.option("--duration", type=float, default=None,
+                 help="Transfer time T, s (dlcc, min-effort)."),
+    click.option("--payload", type=float, default=None,
+                 help="Fixed tip mass, kg (min-time, min-effort)."),
+    click.option("--elements", type=int, default=None, help="Finite elements per link."),
+    click.option("--budget", type=int, default=None,
+                 help="Design vectors to evaluate (default depends on objective and model)."),
+    click.option("--workers", type=int, default=1, show_default=True,
+                 help="Processes evaluating each batch (same result for any number)."),
+]
+
+
+def plan_options(func):
+    for opt in reversed(_plan_options):
+        func = opt(func)
+    return func
+
+
+def _check_plan_args(objective, payload, duration, budget, workers) -> None:
+    if objective == "dlcc" and payload is not None:
+        raise ConfigError("--payload", payload, "is not used by --objective dlcc, which finds "
+                          "the largest tip mass; use --set payload.inertia=... for I_tip")
+    if objective == "min-time" and duration is not None:
+        raise ConfigError("--duration", duration, "is not used by --objective min-time, which "
+                          "finds the shortest T")
+    if budget is not None and budget < 1:
+        raise ConfigError("--budget", budget, "must be a positive integer")
+    if workers < 1:
+        raise ConfigError("--workers", workers, "must be a positive integer")
+
+
+def _profile_options(profile: str, spline_param: str | None) -> dict[str, Any]:
+    if spline_param is None:
+        return {}
+    if profile != "spline":
+        raise ConfigError("--spline-parameterization", spline_param,
+                          "only applies to --profile spline")
+    return {"parameterization": spline_param}
+
+
+@cli.command()
+@scenario_options
+@plan_options
+@click.option("--optimizer", default="de", show_default=True,
+              help="hs, ihs, ghs, de, slsqp or random.")
+@click.option("--seed", type=int, default=0, show_default=True, help="Random seed.")
+@click.option("--resume", "resume_dir", type=click.Path(file_okay=False), default=None,
+              help="Continue the interrupted run whose output directory is DIR.")
+@click.option("--format", "fmt", type=click.Choice(["png", "svg"]), default="png",
+              show_default=True)
+@click.option("--no-plots", is_flag=True, help="Skip the figures.")
+@click.option("--quiet", "-q", is_flag=True, help="No progress bar, no summary.")
+@click.option("--out", default=None, type=click.Path(file_okay=False),
+              help="Output directory (default: the --resume directory).")
+def plan(preset, config_file, sets, objective, model, profile, spline_param, duration, payload,
+         elements, budget, workers, optimizer, seed, resume_dir, fmt, no_plots, quiet,
+         out) -> None:
+    """Plan an optimal motion (DLCC, minimum time or minimum effort)."""
+    from flexarm import io
+    from flexarm.optim import get_optimizer
+    from flexarm.planning.api import default_budget
+    from flexarm.planning.api import plan as run_plan
+    from flexarm.report.outputs import write_plan
+
+    _check_plan_args(objective, payload, duration, budget, workers)
+    if out is None:
+        if resume_dir is None:
+            raise ConfigError("--out", None, "is required (or give --resume DIR)")
+        out = resume_dir
+    if resume_dir is not None and not (Path(resume_dir) / ".checkpoint").is_dir():
+        raise ConfigError("--resume", resume_dir, "holds no checkpoint (.checkpoint/) of an "
+                          "earlier plan")
+    extra = _common_overrides(model, None, None, elements)
+    if objective != "dlcc" and payload is not None:
+        extra.append(("payload.mass", payload))
+    sc = _load_scenario(preset, config_file, sets, extra)
+    get_optimizer(optimizer)  # validates the name before anything runs
+    popts = _profile_options(profile, spline_param)
+    total = budget or default_budget(objective, sc.model.kind)
+    ckpt = Path(resume_dir if resume_dir is not None else out) / ".checkpoint"
+    bar = _Progress(total, f"{optimizer} {objective} {sc.model.kind}", quiet)
+    try:
+        result = run_plan(sc, objective, profile, optimizer=optimizer, seed=seed, budget=budget,
+                          payload=payload if objective != "dlcc" else None, workers=workers,
+                          checkpoint_dir=ckpt, resume=resume_dir is not None, callback=bar,
+                          duration=duration, **popts)
+    finally:
+        bar.close()
+    with io.output_dir(out) as stage:
+        write_plan(stage, result, fmt=fmt, plots=not no_plots)
+    if not quiet:
+        click.echo(result.summary())
+        click.echo(f"-> {out}")
+
+
+@cli.command()
+@scenario_options
+@plan_options
+@click.option("--optimizers", default="hs,ihs,ghs,de,slsqp,random", show_default=True,
+              help="Comma-separated optimizer names.")
+@click.option("--seeds", type=int, default=10, show_default=True,
+              help="Runs per optimizer (seeds 0..N-1).")
+@click.option("--format", "fmt", type=click.Choice(["png", "svg"]), default="png",
+              show_default=True)
+@click.option("--quiet", "-q", is_flag=True)
+@click.option("--out", required=True, type=click.Path(file_okay=False))
+def compare(preset, config_file, sets, objective, model, profile, spline_param, duration,
+            payload, elements, budget, workers, optimizers, seeds, fmt, quiet, out) -> None:
+    """Run several optimizers over several seeds on one planning problem."""
+    from flexarm.report.compare import run_compare
+
+    _check_plan_args(objective, payload, duration, budget, workers)
+    if seeds < 1:
+        raise ConfigError("--seeds", seeds, "must be a positive integer")
+    names = [n.strip() for n in optimizers.split(",") if n.strip()]
+    if not names:
+        raise ConfigError("--optimizers", optimizers, "needs at least one optimizer name")
+    from flexarm.optim import get_optimizer
+
+    for name in names:
+        get_optimizer(name)
+    extra = _common_overrides(model, None, None, elements)
+    if objective != "dlcc" and payload is not None:
+        extra.append(("payload.mass", payload))
+    sc = _load_scenario(preset, config_file, sets, extra)
+    table = run_compare(sc, objective, profile, names, list(range(seeds)), budget=budget,
+                        payload=payload if objective != "dlcc" else None, duration=duration,
+                        workers=workers, out=Path(out), fmt=fmt, quiet=quiet,
+                        profile_options=_profile_options(profile, spline_param))
+    if not quiet:
+        click.echo(table)
+        click.echo(f"-> {out}")
 
 
 def _simple_margins(sc: Scenario, resp) -> dict[str, float]:
@@ -253,4 +405,4 @@ def main(argv: list[str] | None = None) -> int:
 if __name__ == "__main__":  # pragma: no cover
     sys.exit(main())
 
-__all__ = ["cli", "main", "timeseries_table"]
+__all__ = ["cli", "main"]
