@@ -95,7 +95,8 @@ def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", optimiz
          callback: Callable[[int, float], Any] | None = None, *,
          duration: float | None = None, tip_inertia: TipInertia | None = None,
          effort: str = "peak", optimizer_settings: dict | None = None,
-         problem_options: dict | None = None, **profile_options: Any) -> PlanResult:
+         problem_options: dict | None = None, min_samples: int = 2001,
+         **profile_options: Any) -> PlanResult:
     """Plan an optimal point-to-point motion.
 
     Parameters
@@ -126,6 +127,8 @@ def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", optimiz
         Overrides of the optimizer's settings.
     problem_options : dict, optional
         See :func:`make`.
+    min_samples : int
+        Minimum size of the constraint grid (:func:`~.constraints.constraint_grid`).
     **profile_options
         Options of the profile family.
 
@@ -139,7 +142,7 @@ def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", optimiz
     t0 = time.perf_counter()
     problem = make(scenario, objective, profile, duration=duration, payload=payload,
                    tip_inertia=tip_inertia, effort=effort, problem_options=problem_options,
-                   **profile_options)
+                   min_samples=min_samples, **profile_options)
     if budget is None:
         budget = default_budget(objective, scenario.model.kind)
     opt = get_optimizer(optimizer, **(optimizer_settings or {}))
