@@ -258,6 +258,11 @@ class ModelOptions:
         Relative tolerance of the implicit integrator's Newton iterations.
     grid : int
         Number of time samples of the constraint grid (planning).
+    axial_strain : {"green", "none"}
+        Large model only: "green" keeps the axial Green strain E0 = w_x^2/2 of
+        eq. (2.2) (with the paper's zero axial displacement it stiffens the link
+        at large deflections); "none" drops it (axially free link, as a
+        geometrically exact beam whose axial displacement relaxes E0).
     """
 
     kind: ModelKind = "rigid"
@@ -270,9 +275,11 @@ class ModelOptions:
     time_step: float = 1e-3
     newton_tol: float = 1e-10
     grid: int = 401
+    axial_strain: Literal["green", "none"] = "green"
 
     def __post_init__(self) -> None:
         choices = {
+            "axial_strain": ("green", "none"),
             "kind": ("rigid", "small", "large"),
             "kinematics": ("paper", "complete"),
             "shear": ("standard", "paper"),

@@ -21,8 +21,10 @@ paper's literal ``1/2 kGA Lambda^2`` with ``Lambda = E12 = gamma / 2`` is
 argument of the kernels (see :func:`shear_stiffness`).
 
 Shear locking: the shear term is integrated with one Gauss point at the element
-midpoint (selective reduced integration); bending uses two Gauss points (exact
-for the small model), the axial term one (it is constant in the element).
+midpoint (selective reduced integration) and its stiffness carries MacNeal's
+residual bending flexibility (:func:`shear_stiffness`); bending uses two Gauss
+points (exact for the small model), the axial term one (it is constant in the
+element).
 ``full_shear=True`` integrates the shear term with two points: that element
 locks and is only there for the locking test.
 """
@@ -62,10 +64,22 @@ def shape_functions(xi: np.ndarray) -> np.ndarray:
     return np.stack([1.0 - xi, xi], axis=-1)
 
 
-def shear_stiffness(k: float, G: float, A: float, convention: str) -> float:
-    """Effective shear stiffness kGA c^2 (c = 1 standard, 1/2 paper; ERRATA item 4)."""
+def shear_stiffness(k: float, G: float, A: float, convention: str, EI: float = 0.0,
+                    h: float = 0.0, residual_bending: bool = False) -> float:
+    """Effective shear stiffness of the element, kGA c^2 (c = 1 standard, 1/2 paper).
+
+    With ``residual_bending`` (the default of the models) MacNeal's residual
+    bending flexibility is added, ``1/kGA* = 1/(kGA c^2) + h^2/(12 EI)``: the
+    one-point-shear linear element then has the stiffness matrix of the exact
+    Timoshenko beam element (nodally exact statics for end loads), which
+    removes the O(h^2) over-stiffness of reduced integration for slender
+    elements; for shear-dominated elements it changes nothing.
+    """
     c = 1.0 if convention == "standard" else 0.5
-    return k * G * A * c * c
+    kga = k * G * A * c * c
+    if residual_bending and EI > 0.0 and h > 0.0:
+        kga = 1.0 / (1.0 / kga + h * h / (12.0 * EI))
+    return kga
 
 
 @njit(cache=True)

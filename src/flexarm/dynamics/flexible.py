@@ -112,10 +112,20 @@ class Chain:
 
 
 def build_chain(arm: Arm, options: ModelOptions, large: bool,
-                elements: int | None = None, full_shear: bool = False) -> Chain:
-    """Arrays of the arm for the kernels (elements per link from the arm, or ``elements``)."""
+                elements: int | None = None, shear_integration: str = "reduced") -> Chain:
+    """Arrays of the arm for the kernels (elements per link from the arm, or ``elements``).
+
+    ``shear_integration``: "reduced" (default: one-point shear with MacNeal's
+    residual bending flexibility, see :func:`flexarm.dynamics.beam.shear_stiffness`),
+    "plain" (one-point shear only) or "full" (two-point shear: locks; tests only).
+    """
+    if shear_integration not in ("reduced", "plain", "full"):
+        raise ConfigError("shear_integration", shear_integration,
+                          "must be 'reduced', 'plain' or 'full'")
     links = arm.links
     ne = np.array([elements or lk.elements for lk in links], dtype=np.int64)
+    rbf = shear_integration == "reduced"
+    full_shear = shear_integration == "full"
     m = len(links)
     off = m + 2 * np.concatenate([[0], np.cumsum(ne)[:-1]]).astype(np.int64)
     f = np.array
@@ -125,10 +135,12 @@ def build_chain(arm: Arm, options: ModelOptions, large: bool,
         off=off.astype(np.int64),
         rhoA=f([lk.density * lk.area for lk in links], dtype=float),
         rhoI=f([lk.density * lk.second_moment for lk in links], dtype=float),
-        EA=f([lk.youngs_modulus * lk.area for lk in links], dtype=float),
+        EA=f([lk.youngs_modulus * lk.area * (options.axial_strain == "green")
+              for lk in links], dtype=float),
         EI=f([lk.youngs_modulus * lk.second_moment for lk in links], dtype=float),
-        kGA=f([shear_stiffness(lk.shear_factor, lk.shear_modulus, lk.area, options.shear)
-               for lk in links], dtype=float),
+        kGA=f([shear_stiffness(lk.shear_factor, lk.shear_modulus, lk.area, options.shear,
+                               lk.youngs_modulus * lk.second_moment, lk.length / n, rbf)
+               for lk, n in zip(links, ne, strict=True)], dtype=float),
         sc=f([arm.payload.mass, arm.payload.inertia, arm.gravity], dtype=float),
         flags=np.array([options.kinematics == "complete", options.rotary_inertia, large,
                         full_shear], dtype=np.int64),
@@ -193,7 +205,8 @@ class FlexibleModel:
         o = self.options
         x0 = np.concatenate([th[0], qf0])
         v0 = np.concatenate([dth[0], np.zeros(ch.nf)])
-        a0 = _initial_accelerations(ch, x0, v0, ddth[0], None, self._damping(ch), o)
+        a0 = _initial_accelerations(ch, x0, v0, ddth[0], None, self._damping(ch), o,
+                                    _first_step(t, o.time_step))
         integrate.prescribed_loop(t, th, dth, ddth, qf0, v0[ch.m:], a0[ch.m:], o.time_step,
                                   *ch.args(), o.damping_mass, o.damping_stiffness,
                                   self._damping(ch), RHO_INF, o.newton_tol, MAX_NEWTON, *out)
@@ -215,7 +228,8 @@ class FlexibleModel:
         N = len(t)
         out = _outputs(N, ch)
         o = self.options
-        a0 = _initial_accelerations(ch, x0, v0, None, tau[0], self._damping(ch), o)
+        a0 = _initial_accelerations(ch, x0, v0, None, tau[0], self._damping(ch), o,
+                                    _first_step(t, o.time_step))
         integrate.open_loop_loop(t, tau, x0, v0, a0, o.time_step, *ch.args(), o.damping_mass,
                                  o.damping_stiffness, self._damping(ch), RHO_INF,
                                  o.newton_tol, MAX_NEWTON, *out)
@@ -259,28 +273,38 @@ class FlexibleModel:
                         energy=energy, info=info)
 
 
-def _initial_accelerations(ch, q, v, ddth, tau, K0, o):
-    """Accelerations consistent with eq. (5.2) at t = 0.
+def _initial_accelerations(ch, q, v, ddth, tau, K0, o, h0):
+    """Accelerations at t = 0 from eq. (5.2), regularized by the first step.
 
-    Without rotary inertia the section rotations psi carry no mass (M_ff is
-    singular): the minimum-norm solution is taken (it is exact for a start at
-    rest from static equilibrium, where every acceleration vanishes).
+    M is singular without rotary inertia (psi carry no mass) and nearly
+    singular in the direction "rotate link i's frame, counter-deform its w
+    linearly" (a rigid rotation that the linear w field also represents).
+    Those directions are stiff, not inertial: solving with the integrator's
+    own iteration matrix ``M + beta' K`` of the first step (length h0) leaves
+    them quasi-static while the massive ones get M^-1 (rhs) to O(beta' K / M).
+    At rest in static equilibrium every acceleration is zero, exactly.
     """
     m = ch.m
+    am, af, gam, bet = integrate.alpha_parameters(RHO_INF)
+    bp = h0 * h0 * bet * (1.0 - af) / (1.0 - am)
     M, h, _ = ch.inertia(q, v)
-    f, _, _ = ch.elastic(q)
+    f, K, _ = ch.elastic(q)
     r = h + f
     r[m:] += (o.damping_mass * M[m:, m:] + o.damping_stiffness * K0) @ v[m:]
+    S = M + bp * K
     acc = np.zeros(ch.n)
     if ddth is not None:
         acc[:m] = ddth
-        rhs = -(r[m:] + M[m:, :m] @ ddth)
-        acc[m:] = np.linalg.lstsq(M[m:, m:], rhs, rcond=1e-12)[0]
+        acc[m:] = np.linalg.solve(S[m:, m:], -(r[m:] + M[m:, :m] @ ddth))
     else:
-        rhs = -r
-        rhs[:m] += tau
-        acc[:] = np.linalg.lstsq(M, rhs, rcond=1e-12)[0]
+        r[:m] -= tau
+        acc[:] = np.linalg.solve(S, -r)
     return acc
+
+
+def _first_step(t, dt):
+    d = t[1] - t[0]
+    return d / max(1, int(np.ceil(d / dt - 1e-9)))
 
 
 def _check_samples(t, x, m):

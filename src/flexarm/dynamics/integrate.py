@@ -246,6 +246,8 @@ def prescribed_loop(t, th, dth, ddth, qf0, vf0, af0, dt, lk, ne, off, rhoA, rhoI
                 for a in range(nf):
                     acc[m + a] -= r[a]
                     err = max(err, abs(r[a]))
+                    if not math.isfinite(r[a]):
+                        err = math.inf
                 err *= bp
                 nit_tot += 1
                 if not math.isfinite(err):
@@ -373,6 +375,8 @@ def open_loop_loop(t, tau, q0, v0, a0, dt, lk, ne, off, rhoA, rhoI, EA, EI, kGA,
                 for a in range(n):
                     acc[a] -= r[a]
                     err = max(err, abs(r[a]))
+                    if not math.isfinite(r[a]):
+                        err = math.inf
                 err *= bp
                 nit_tot += 1
                 if not math.isfinite(err):
