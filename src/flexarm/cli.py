@@ -361,6 +361,37 @@ def compare(preset, config_file, sets, objective, model, profile, spline_param, 
         click.echo(f"-> {out}")
 
 
+@cli.command()
+@click.option("--budget", "level", type=click.Choice(["quick", "full"]), default="quick",
+              show_default=True, help="quick: reduced budgets (minutes); full: the budgets "
+                                      "that reach the optima.")
+@click.option("--workers", type=int, default=1, show_default=True)
+@click.option("--optimizer", default="hs", show_default=True,
+              help="Optimizer of every case (the paper uses Harmony Search).")
+@click.option("--seed", type=int, default=0, show_default=True)
+@click.option("--set", "sets", multiple=True, metavar="KEY=VALUE",
+              help="Override a key of the paper-table3 preset (repeatable).")
+@click.option("--format", "fmt", type=click.Choice(["png", "svg"]), default="png",
+              show_default=True)
+@click.option("--quiet", "-q", is_flag=True, help="No progress, no per-case lines.")
+@click.option("--out", required=True, type=click.Path(file_okay=False))
+def reproduce(level, workers, optimizer, seed, sets, fmt, quiet, out) -> None:
+    """Reproduce the paper's Tables 4 and 5 and the Table-2 validation case."""
+    from flexarm.optim import get_optimizer
+    from flexarm.report.reproduce import reproduce as run
+
+    if workers < 1:
+        raise ConfigError("--workers", workers, "must be a positive integer")
+    get_optimizer(optimizer)
+    overrides = [cfg.parse_override(s) for s in sets]
+    cfg.load_preset("paper-table3", overrides)  # validate before the long run
+    res = run(Path(out), level=level, workers=workers, optimizer=optimizer, seed=seed,
+              overrides=overrides, fmt=fmt, echo=None if quiet else click.echo,
+              progress=not quiet)
+    if not quiet:
+        click.echo(f"total wall time {res['wall_s']:.1f} s -> {out}")
+
+
 def _simple_margins(sc: Scenario, resp) -> dict[str, float]:
     """Normalized margins (1 - |value|/limit; >= 0 is satisfied) of a response."""
     try:

@@ -1,0 +1,347 @@
+"""``flexarm reproduce``: the paper's Tables 4 and 5 and the Table-2 validation case.
+
+Paper values are those printed in Esfandiar & Korayem (2016), Table 4 (DLCC at
+T = 2 s) and Table 5 (minimum time with m_tip = 1.5 kg), on the Section 5.1 arm
+(preset ``paper-table3``). The validation case of Table 2 (preset
+``paper-table2``) has no printed numbers (its Figs. 3-4 are missing from the
+text, ERRATA item 9), so it is reported qualitatively.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from flexarm import config as cfg
+from flexarm import io
+
+__all__ = ["BUDGETS", "PAPER_TABLE4", "PAPER_TABLE5", "Case", "reproduce"]
+
+#: Table 4 of the paper: DLCC [kg] at T = 2 s.
+PAPER_TABLE4: dict[tuple[str, str], float] = {
+    ("trapezoid", "rigid"): 8.4, ("trapezoid", "small"): 6.9, ("trapezoid", "large"): 5.6,
+    ("spline", "rigid"): 8.4, ("spline", "small"): 3.3, ("spline", "large"): 2.4,
+}
+#: Table 5 of the paper: minimum transfer time [s] with m_tip = 1.5 kg.
+PAPER_TABLE5: dict[tuple[str, str], float] = {
+    ("trapezoid", "rigid"): 0.8794, ("trapezoid", "small"): 0.9152,
+    ("trapezoid", "large"): 1.5603, ("spline", "rigid"): 1.6583,
+    ("spline", "small"): 1.7562, ("spline", "large"): 2.2011,
+}
+TABLE5_PAYLOAD = 1.5
+
+#: Evaluation budgets (design vectors) per level and model class.
+BUDGETS: dict[str, dict[str, int]] = {
+    "quick": {"rigid": 300, "flexible": 16, "effort": 200},
+    "full": {"rigid": 4000, "flexible": 240, "effort": 2000},
+}
+
+PROFILES = ("trapezoid", "spline")
+MODELS = ("rigid", "small", "large")
+
+
+@dataclasses.dataclass(frozen=True)
+class Case:
+    """One row of a reproduced table."""
+
+    table: str
+    objective: str
+    profile: str
+    model: str
+    paper: float
+    unit: str
+
+    @property
+    def key(self) -> str:
+        return f"{self.table}-{self.profile}-{self.model}"
+
+
+def cases() -> list[Case]:
+    """The twelve cases of Tables 4 and 5, in the paper's order."""
+    out = []
+    for table, objective, paper, unit in (("table4", "dlcc", PAPER_TABLE4, "kg"),
+                                          ("table5", "min-time", PAPER_TABLE5, "s")):
+        for profile in PROFILES:
+            for model in MODELS:
+                out.append(Case(table, objective, profile, model, paper[(profile, model)],
+                                unit))
+    return out
+
+
+def _row(case: Case, res, scenario) -> dict[str, Any]:
+    link = scenario.arm.links[0]
+    value = float(res.value)
+    diff = value - case.paper if math.isfinite(value) else math.nan
+    return {
+        "table": case.table, "profile": case.profile, "model": case.model,
+        "paper": case.paper, "flexarm": value, "difference": diff,
+        "relative_difference": diff / case.paper if math.isfinite(diff) else math.nan,
+        "unit": case.unit, "feasible": bool(res.feasible),
+        "active": ";".join(res.active) or "-",
+        "x": ";".join(f"{v:.6g}" for v in res.x),
+        "optimizer": res.optimizer, "budget": res.settings.get("budget"),
+        "seed": res.settings.get("seed"), "nfev": res.nfev,
+        "model_evals": res.n_model_evals, "wall_s": res.wall_s,
+        "G": link.shear_modulus, "elements": link.elements,
+        "shear": scenario.model.shear, "kinematics": scenario.model.kinematics,
+        "time_step": scenario.model.time_step,
+    }
+
+
+def _csv(rows: list[dict], path: Path) -> None:
+    cols = list(rows[0])
+    lines = [",".join(cols)]
+    for r in rows:
+        lines.append(",".join(_cell(r[c]) for c in cols))
+    io.atomic_write_text(path, "\n".join(lines) + "\n")
+
+
+def _cell(v: Any) -> str:
+    if isinstance(v, float):
+        return f"{v:.6g}"
+    return str(v)
+
+
+def _md_table(rows: list[dict], unit: str) -> str:
+    head = (f"| profile | model | paper [{unit}] | flexarm [{unit}] | difference | feasible "
+            "| active constraint | design vector | evals | wall [s] |")
+    lines = [head, "|" + "---|" * 10]
+    for r in rows:
+        val = "n/a" if not math.isfinite(r["flexarm"]) else f"{r['flexarm']:.4f}"
+        dif = "n/a" if not math.isfinite(r["difference"]) else \
+            f"{r['difference']:+.4f} ({100 * r['relative_difference']:+.1f} %)"
+        lines.append(f"| {r['profile']} | {r['model']} | {r['paper']:g} | {val} | {dif} | "
+                     f"{'yes' if r['feasible'] else 'NO'} | {r['active']} | {r['x']} | "
+                     f"{r['nfev']} | {r['wall_s']:.1f} |")
+    return "\n".join(lines)
+
+
+def reproduce(out: Path, level: str = "quick", workers: int = 1, optimizer: str = "hs",
+              seed: int = 0, overrides: list[tuple[str, Any]] | None = None,
+              fmt: str = "png", echo: Callable[[str], None] | None = None,
+              progress: bool = False) -> dict[str, Any]:
+    """Run every case and write tables, report and figures into ``out``.
+
+    Parameters
+    ----------
+    out : Path
+        Output directory (written atomically: complete or not at all).
+    level : {"quick", "full"}
+        Budget level, see :data:`BUDGETS`.
+    workers : int
+        Processes per evaluation batch.
+    optimizer : str
+        Optimizer of every case (the paper uses Harmony Search, "hs").
+    seed : int
+    overrides : list of (key, value), optional
+        Config overrides applied to both presets (e.g. links.shear_modulus).
+    echo : callable, optional
+        Receives one line per finished case.
+    progress : bool
+        Show a progress bar over the cases.
+
+    Returns
+    -------
+    dict
+        ``{"table4": rows, "table5": rows, "validation": {...}, "wall_s": ...}``.
+    """
+    from flexarm.errors import ConfigError
+    from flexarm.planning.api import plan
+
+    if level not in BUDGETS:
+        raise ConfigError("--budget", level, "must be 'quick' or 'full'")
+    budgets = BUDGETS[level]
+    started = time.perf_counter()
+    base = cfg.load_preset("paper-table3", overrides or [])
+    results: dict[str, Any] = {}
+    rows: dict[str, list[dict]] = {"table4": [], "table5": []}
+    all_cases = cases()
+    bar = None
+    if progress and sys.stderr.isatty():
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(all_cases) + 1, desc="reproduce", unit="case", leave=False)
+    try:
+        for case in all_cases:
+            sc = dataclasses.replace(base, model=dataclasses.replace(base.model,
+                                                                     kind=case.model))
+            budget = budgets["rigid" if case.model == "rigid" else "flexible"]
+            kw: dict[str, Any] = {}
+            if case.objective == "min-time":
+                kw["payload"] = TABLE5_PAYLOAD
+            res = plan(sc, case.objective, case.profile, optimizer=optimizer, seed=seed,
+                       budget=budget, workers=workers, **kw)
+            results[case.key] = res
+            row = _row(case, res, sc)
+            rows[case.table].append(row)
+            if echo is not None:
+                echo(f"{case.table} {case.profile:9s} {case.model:5s}: flexarm "
+                     f"{row['flexarm']:.4f} {case.unit} (paper {case.paper:g}), "
+                     f"active {row['active']}, {row['wall_s']:.1f} s")
+            if bar is not None:
+                bar.update(1)
+        validation = _validation(budgets["effort"], optimizer, seed, workers, overrides)
+        if echo is not None:
+            echo(f"table2 validation: min-effort {validation['value']:.4f} "
+                 f"(peak |tau|/tau_max), {validation['wall_s']:.1f} s")
+        if bar is not None:
+            bar.update(1)
+    finally:
+        if bar is not None:
+            bar.close()
+    wall = time.perf_counter() - started
+    with io.output_dir(out) as stage:
+        _csv(rows["table4"], stage / "table4.csv")
+        _csv(rows["table5"], stage / "table5.csv")
+        io.write_json(stage / "reproduce.json", {
+            "level": level, "optimizer": optimizer, "seed": seed, "workers": workers,
+            "budgets": budgets, "overrides": [list(o) for o in overrides or []],
+            "table4": rows["table4"], "table5": rows["table5"],
+            "validation": {k: v for k, v in validation.items() if not k.startswith("_")},
+            "wall_s": wall})
+        io.atomic_write_text(stage / "config.toml", cfg.dump_toml(base))
+        io.atomic_write_text(stage / "config-table2.toml",
+                             cfg.dump_toml(validation["_scenario"]))
+        figures = _figures(stage, base, results, validation, fmt)
+        io.atomic_write_text(stage / "report.md", _report(rows, validation, level, optimizer,
+                                                          seed, budgets, base, wall,
+                                                          figures))
+    return {"table4": rows["table4"], "table5": rows["table5"],
+            "validation": {k: v for k, v in validation.items() if not k.startswith("_")},
+            "wall_s": wall}
+
+
+def _validation(budget: int, optimizer: str, seed: int, workers: int,
+                overrides) -> dict[str, Any]:
+    """Table-2 case: min-effort plan on the rigid model, replayed on small and large.
+
+    The optimal joint motion is prescribed to the flexible arms (their torques
+    oscillate about the rigid ones) and the rigid torques are replayed open loop
+    on the flexible arms (their tips miss the goal), the paper's Figs. 3-4.
+    """
+    from flexarm.models import get_model
+    from flexarm.planning.api import plan
+
+    t0 = time.perf_counter()
+    sc = cfg.load_preset("paper-table2", [o for o in overrides or []
+                                          if not o[0].startswith("links.")])
+    res = plan(sc, "min-effort", "trapezoid", optimizer=optimizer, seed=seed, budget=budget,
+               workers=workers)
+    traj = res.trajectory
+    prescribed = {"rigid": res.response}
+    open_loop = {}
+    for kind in ("small", "large"):
+        opts = dataclasses.replace(sc.model, kind=kind)
+        mdl = get_model(opts)
+        prescribed[kind] = mdl.prescribed(sc.arm, traj)
+        open_loop[kind] = mdl.open_loop(sc.arm, traj.t, res.response.tau, traj.q[0],
+                                        traj.dq[0])
+    goal = np.asarray(sc.task.goal)
+    out = {
+        "value": float(res.value), "feasible": bool(res.feasible), "x": res.x.tolist(),
+        "active": res.active, "wall_s": time.perf_counter() - t0,
+        "peak_torque": {k: np.abs(r.tau).max(axis=0).tolist() for k, r in prescribed.items()},
+        "tip_error_prescribed": {k: float(np.linalg.norm(r.tip[-1] - goal))
+                                 for k, r in prescribed.items()},
+        "tip_error_open_loop": {k: float(np.linalg.norm(r.tip[-1] - goal))
+                                for k, r in open_loop.items()},
+        "_scenario": sc, "_prescribed": prescribed, "_open_loop": open_loop, "_plan": res,
+    }
+    return out
+
+
+def _figures(stage: Path, base, results: dict, validation: dict, fmt: str) -> list[str]:
+    from flexarm.report import plots
+
+    files: list[str] = []
+    for table, label in (("table4", "dlcc"), ("table5", "min-time")):
+        for profile in PROFILES:
+            keyed = [(m, results.get(f"{table}-{profile}-{m}")) for m in MODELS]
+            keyed = [(m, r) for m, r in keyed if r is not None and r.response is not None]
+            if not keyed:
+                continue
+            labels = [m for m, _ in keyed]
+            resps = [r.response for _, r in keyed]
+            sc = _scenario_for(base, keyed[0][1])
+            stem = f"{table}_{profile}"
+            files.append(plots.joint_figure(sc, resps, labels,
+                                            stage / f"{stem}_joints.{fmt}").name)
+            files.append(plots.torque_figure(sc, resps, labels,
+                                             stage / f"{stem}_torques.{fmt}").name)
+            files.append(plots.tip_path_figure(sc, resps, labels,
+                                               stage / f"{stem}_tip_path.{fmt}").name)
+            flex = [(lab, r) for lab, r in zip(labels, resps, strict=True) if lab != "rigid"]
+            if flex:
+                files.append(plots.deflection_figure(
+                    sc, [r for _, r in flex], [lab for lab, _ in flex],
+                    stage / f"{stem}_deflection.{fmt}").name)
+            curves = [(r.history_nfev, r.history_best) for _, r in keyed]
+            files.append(plots.convergence_figure(
+                curves, [f"{m}" for m in labels], stage / f"{stem}_convergence.{fmt}",
+                ylabel=f"best feasible {label} [{keyed[0][1].unit}]",
+                title=f"{keyed[0][1].optimizer} convergence: {label}, {profile}").name)
+    vsc = validation["_scenario"]
+    pres = validation["_prescribed"]
+    labels = list(pres)
+    files.append(plots.torque_figure(vsc, [pres[k] for k in labels], labels,
+                                     stage / f"table2_torques.{fmt}").name)
+    ol = validation["_open_loop"]
+    tip_labels = ["rigid"] + [f"{k}" for k in ol]
+    files.append(plots.tip_path_figure(vsc, [pres["rigid"]] + [ol[k] for k in ol], tip_labels,
+                                       stage / f"table2_tip_open_loop.{fmt}").name)
+    files.append(plots.tip_path_figure(vsc, [pres[k] for k in labels], labels,
+                                       stage / f"table2_tip_prescribed.{fmt}").name)
+    return files
+
+
+def _scenario_for(base, res):
+    task = dataclasses.replace(base.task, duration=float(res.duration))
+    return dataclasses.replace(base, arm=base.arm.with_payload(float(res.payload)), task=task)
+
+
+def _report(rows, validation, level, optimizer, seed, budgets, base, wall, figures) -> str:
+    link = base.arm.links[0]
+    lines = [
+        "# flexarm: reproduction of Esfandiar & Korayem (2016)",
+        "",
+        f"Budget level `{level}` (evaluations: rigid {budgets['rigid']}, flexible "
+        f"{budgets['flexible']}, validation {budgets['effort']}), optimizer `{optimizer}`, "
+        f"seed {seed}. Total wall time {wall:.1f} s.",
+        "",
+        f"Arm `paper-table3`: G = {link.shear_modulus:g} Pa, k = {link.shear_factor:.4g}, "
+        f"{link.elements} elements per link, shear `{base.model.shear}`, kinematics "
+        f"`{base.model.kinematics}`, rotary inertia {base.model.rotary_inertia}, time step "
+        f"{base.model.time_step:g} s, start `{base.model.initial}`.",
+        "",
+        "## Table 4: maximum dynamic load carrying capacity at T = 2 s",
+        "",
+        _md_table(rows["table4"], "kg"),
+        "",
+        f"## Table 5: minimum transfer time with m_tip = {TABLE5_PAYLOAD} kg",
+        "",
+        _md_table(rows["table5"], "s"),
+        "",
+        "## Table 2 validation case (Figs. 3-4; no printed values)",
+        "",
+        f"Minimum peak |τ|/τ_max on the rigid model: {validation['value']:.4f} "
+        f"({'feasible' if validation['feasible'] else 'infeasible'}), x = "
+        + ", ".join(f"{v:.4g}" for v in validation["x"]) + ".",
+        "",
+        "| model | peak τ1 [N·m] | peak τ2 [N·m] | final tip error, prescribed joints [mm] "
+        "| final tip error, rigid torques open loop [mm] |",
+        "|---|---|---|---|---|",
+    ]
+    for k, pk in validation["peak_torque"].items():
+        ol = validation["tip_error_open_loop"].get(k)
+        lines.append(f"| {k} | {pk[0]:.3f} | {pk[1]:.3f} | "
+                     f"{1e3 * validation['tip_error_prescribed'][k]:.2f} | "
+                     f"{'-' if ol is None else f'{1e3 * ol:.2f}'} |")
+    lines += ["", "## Figures", ""] + [f"- `{f}`" for f in figures] + [""]
+    return "\n".join(lines)

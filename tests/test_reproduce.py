@@ -1,0 +1,64 @@
+"""`flexarm reproduce --budget quick` end to end (the reduced-budget version of the full
+paper study, which is marked slow)."""
+
+import csv
+import json
+
+import numpy as np
+import pytest
+
+from flexarm.cli import main
+from flexarm.report.reproduce import PAPER_TABLE4, PAPER_TABLE5
+
+
+def _rows(path):
+    with open(path, newline="") as fh:
+        return list(csv.DictReader(fh))
+
+
+@pytest.fixture(scope="module")
+def quick(tmp_path_factory):
+    out = tmp_path_factory.mktemp("rep") / "quick"
+    assert main(["reproduce", "--budget", "quick", "--quiet", "--out", str(out)]) == 0
+    return out
+
+
+def test_tables_hold_every_case_with_the_printed_paper_values(quick):
+    t4 = _rows(quick / "table4.csv")
+    t5 = _rows(quick / "table5.csv")
+    assert len(t4) == 6 and len(t5) == 6
+    for rows, paper in ((t4, PAPER_TABLE4), (t5, PAPER_TABLE5)):
+        for r in rows:
+            assert float(r["paper"]) == paper[(r["profile"], r["model"])]
+            assert r["feasible"] == "True"
+            assert np.isfinite(float(r["flexarm"]))
+            assert r["difference"] != ""
+    # the printed paper values, verbatim (provenance: Tables 4 and 5 of the paper)
+    assert [float(r["paper"]) for r in t4] == [8.4, 6.9, 5.6, 8.4, 3.3, 2.4]
+    assert [float(r["paper"]) for r in t5] == [0.8794, 0.9152, 1.5603, 1.6583, 1.7562, 2.2011]
+
+
+def test_rigid_rows_respect_the_static_holding_limit(quick):
+    # independent bound: the trapezoid starts at rest with zero acceleration, so joint 1
+    # must hold the start pose statically: m <= (230 - 97.855) / 15.696 = 8.419 kg
+    t4 = _rows(quick / "table4.csv")
+    for r in t4:
+        if r["model"] == "rigid":
+            assert float(r["flexarm"]) <= 8.4191
+
+
+def test_report_and_figures_written(quick):
+    report = (quick / "report.md").read_text()
+    assert "Table 4" in report and "Table 5" in report and "Table 2 validation" in report
+    for name in ("table4_trapezoid_joints.png", "table4_trapezoid_torques.png",
+                 "table4_trapezoid_tip_path.png", "table4_spline_deflection.png",
+                 "table5_spline_convergence.png", "table2_torques.png",
+                 "table2_tip_open_loop.png", "config.toml"):
+        assert (quick / name).stat().st_size > 0, name
+    info = json.loads((quick / "reproduce.json").read_text())
+    assert info["level"] == "quick" and info["wall_s"] > 0
+
+
+def test_reproduce_bad_level_exits_2(tmp_path, capsys):
+    assert main(["reproduce", "--budget", "huge", "--out", str(tmp_path / "x")]) == 2
+    assert not (tmp_path / "x").exists()
