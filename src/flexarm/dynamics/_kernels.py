@@ -17,7 +17,7 @@ import math
 import numpy as np
 from numba import njit
 
-from flexarm.dynamics.beam import element_forces
+from flexarm.dynamics.beam import element_forces_ws
 
 _R3 = 0.5 / math.sqrt(3.0)
 
@@ -174,19 +174,29 @@ def chain_inertia(q, dq, lk, ne, off, rhoA, rhoI, sc, flags, M, h, out):
 @njit(cache=True)
 def chain_elastic(q, lk, ne, off, EA, EI, kGA, flags, f, K):
     """Elastic forces f = dU/dq (n,) and tangent K (n, n); returns U (eq. 2.5)."""
+    return chain_elastic_t(q, lk, ne, off, EA, EI, kGA, flags, f, K, 1)
+
+
+@njit(cache=True)
+def chain_elastic_t(q, lk, ne, off, EA, EI, kGA, flags, f, K, tangent):
+    """:func:`chain_elastic`; ``tangent = 0`` computes f and U only (K untouched)."""
     m = lk.shape[0]
     n = q.shape[0]
     large = flags[2]
     full = flags[3]
     for a in range(n):
         f[a] = 0.0
-    for a in range(m, n):
-        for b in range(m, n):
-            K[a, b] = 0.0
+    if tangent:
+        for a in range(m, n):
+            for b in range(m, n):
+                K[a, b] = 0.0
     u = np.empty(4)
     fe = np.empty(4)
     Ke = np.empty((4, 4))
     idx = np.empty(4, dtype=np.int64)
+    g = np.empty(3)
+    H = np.empty((3, 3))
+    B = np.zeros((3, 4))
     U = 0.0
     for i in range(m):
         he = lk[i] / ne[i]
@@ -201,11 +211,14 @@ def chain_elastic(q, lk, ne, off, EA, EI, kGA, flags, f, K):
             idx[3] = idx[2] + 1
             for a in range(4):
                 u[a] = q[idx[a]] if idx[a] >= 0 else 0.0
-            U += element_forces(u, he, EA[i], EI[i], kGA[i], large, full, fe, Ke)
+            U += element_forces_ws(u, he, EA[i], EI[i], kGA[i], large, full, fe, Ke, g, H, B,
+                                   tangent)
             for a in range(4):
                 if idx[a] < 0:
                     continue
                 f[idx[a]] += fe[a]
+                if not tangent:
+                    continue
                 for b in range(4):
                     if idx[b] >= 0:
                         K[idx[a], idx[b]] += Ke[a, b]

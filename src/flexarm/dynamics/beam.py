@@ -146,6 +146,13 @@ def _density(wx, psi, psx, EI, kGA, large, g, H, part):
 
 @njit(cache=True)
 def element_forces(u, h, EA, EI, kGA, large, full_shear, f, K):
+    """Internal forces and tangent stiffness of one element (see :func:`element_forces_ws`)."""
+    return element_forces_ws(u, h, EA, EI, kGA, large, full_shear, f, K, np.empty(3),
+                             np.empty((3, 3)), np.zeros((3, 4)), 1)
+
+
+@njit(cache=True)
+def element_forces_ws(u, h, EA, EI, kGA, large, full_shear, f, K, g, H, B, tangent):
     """Internal forces and tangent stiffness of one element.
 
     Parameters
@@ -162,6 +169,10 @@ def element_forces(u, h, EA, EI, kGA, large, full_shear, f, K):
         1 integrates shear with two Gauss points (locks; test only).
     f : array (4,), K : array (4, 4)
         Output: dU/du and d2U/du2 (overwritten).
+    g (3,), H (3, 3), B (3, 4) : arrays
+        Workspace (B zero on entry).
+    tangent : int
+        0 skips the tangent K (left untouched).
 
     Returns
     -------
@@ -170,11 +181,9 @@ def element_forces(u, h, EA, EI, kGA, large, full_shear, f, K):
     """
     for a in range(4):
         f[a] = 0.0
-        for b in range(4):
-            K[a, b] = 0.0
-    g = np.empty(3)
-    H = np.empty((3, 3))
-    B = np.zeros((3, 4))
+        if tangent:
+            for b in range(4):
+                K[a, b] = 0.0
     wx = (u[2] - u[0]) / h
     psx = (u[3] - u[1]) / h
     r3 = 0.5 / math.sqrt(3.0)
@@ -211,10 +220,12 @@ def element_forces(u, h, EA, EI, kGA, large, full_shear, f, K):
                 for r in range(3):
                     acc += B[r, a] * g[r]
                 f[a] += wt * acc
+            if not tangent:
+                continue
+            for a in range(4):
+                ha0 = H[0, 0] * B[0, a] + H[0, 1] * B[1, a] + H[0, 2] * B[2, a]
+                ha1 = H[1, 0] * B[0, a] + H[1, 1] * B[1, a] + H[1, 2] * B[2, a]
+                ha2 = H[2, 0] * B[0, a] + H[2, 1] * B[1, a] + H[2, 2] * B[2, a]
                 for b in range(4):
-                    acc = 0.0
-                    for r in range(3):
-                        for s in range(3):
-                            acc += B[r, a] * H[r, s] * B[s, b]
-                    K[a, b] += wt * acc
+                    K[a, b] += wt * (B[0, b] * ha0 + B[1, b] * ha1 + B[2, b] * ha2)
     return U

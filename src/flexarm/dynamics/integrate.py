@@ -37,6 +37,7 @@ from numba import njit
 
 from flexarm.dynamics._kernels import (
     chain_elastic,
+    chain_elastic_t,
     chain_inertia,
     hermite5,
     lu_factor,
@@ -181,6 +182,7 @@ def prescribed_loop(t, th, dth, ddth, qf0, vf0, af0, dt, lk, ne, off, rhoA, rhoI
     qo = q[m:].copy()
     vo = v[m:].copy()
     ao = acc[m:].copy()        # qddot_n
+    aoo = acc[m:].copy()       # qddot_{n-1}
     alo = acc[m:].copy()       # a_n (generalized-alpha variable)
     an = np.empty(nf)
     edis = 0.0
@@ -211,8 +213,8 @@ def prescribed_loop(t, th, dth, ddth, qf0, vf0, af0, dt, lk, ne, off, rhoA, rhoI
                 q[j] = thq[j]
                 v[j] = thv[j]
                 acc[j] = tha[j]
-            for a in range(nf):
-                acc[m + a] = ao[a]
+            for a in range(nf):          # predictor: linear extrapolation of qddot
+                acc[m + a] = 2.0 * ao[a] - aoo[a] if steps > 0 else ao[a]
             conv = False
             for it in range(maxit + 1):
                 scale = 0.0
@@ -224,7 +226,7 @@ def prescribed_loop(t, th, dth, ddth, qf0, vf0, af0, dt, lk, ne, off, rhoA, rhoI
                 if conv or it == maxit:
                     break
                 chain_inertia(q, v, lk, ne, off, rhoA, rhoI, sc, flags, M, h, out)
-                chain_elastic(q, lk, ne, off, EA, EI, kGA, flags, f, K)
+                chain_elastic_t(q, lk, ne, off, EA, EI, kGA, flags, f, K, 1 if it == 0 else 0)
                 for a in range(nf):
                     rr = h[m + a] + f[m + a]
                     for b in range(n):
@@ -270,6 +272,7 @@ def prescribed_loop(t, th, dth, ddth, qf0, vf0, af0, dt, lk, ne, off, rhoA, rhoI
             for a in range(nf):
                 qo[a] = q[m + a]
                 vo[a] = v[m + a]
+                aoo[a] = ao[a]
                 ao[a] = acc[m + a]
                 alo[a] = an[a]
             pdis = _dissipation(vo, M, K0, m, ad, bd)
@@ -350,7 +353,7 @@ def open_loop_loop(t, tau, q0, v0, a0, dt, lk, ne, off, rhoA, rhoI, EA, EI, kGA,
                 if conv or it == maxit:
                     break
                 chain_inertia(q, v, lk, ne, off, rhoA, rhoI, sc, flags, M, h, out)
-                chain_elastic(q, lk, ne, off, EA, EI, kGA, flags, f, K)
+                chain_elastic_t(q, lk, ne, off, EA, EI, kGA, flags, f, K, 1 if it == 0 else 0)
                 for a in range(n):
                     rr = h[a] + f[a] - (tq[a] if a < m else 0.0)
                     for b in range(n):
