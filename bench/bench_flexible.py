@@ -51,7 +51,8 @@ def main(repeats: int = 20) -> None:
         *_, wall = ref.exudyn_prescribed(sc.arm, traj, elements=4, dt=1e-3)
         ex.append(wall)
     exb = min(ex)
-    print(f"exudyn Beam2D, 4+4 elements, dt = 1 ms (static start included): best {exb * 1e3:.0f} ms")
+    print("exudyn Beam2D, 4+4 elements, dt = 1 ms (static start included): "
+          f"best {exb * 1e3:.0f} ms")
     print(f"  ratio exudyn / flexarm (best/best): {exb / best:.1f}x, (median flexarm) "
           f"{exb / med:.1f}x")
 

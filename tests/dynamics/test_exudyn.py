@@ -161,14 +161,14 @@ def exudyn_prescribed(arm, traj, elements=4, dt=1e-3, rho_inf=0.9):
     return t, tau, tip, wall
 
 
-def compare(G, elements=4, dt=1e-3, tip_mass=0.0):
+def compare(G, elements=4, dt=1e-3, tip_mass=0.0, axial="none"):
     """Torque RMS difference (% of peak) and max tip distance (m), Exudyn vs flexarm."""
     sc = scenario(G, tip_mass)
     traj = motion(sc)
     te, tau_e, tip_e, _ = exudyn_prescribed(sc.arm, traj, elements, dt)
     arm = replace(sc.arm, links=tuple(replace(lk, elements=elements) for lk in sc.arm.links))
     opts = replace(sc.model, kind="large", kinematics="complete", rotary_inertia=True,
-                   time_step=dt, axial_strain="none")
+                   time_step=dt, axial_strain=axial)
     r = get_model(opts).prescribed(arm, traj)
     tau_f = r.tau
     tau_e = np.stack([np.interp(traj.t, te, tau_e[:, j]) for j in range(2)], 1)
