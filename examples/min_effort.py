@@ -15,4 +15,5 @@ result = plan(scenario, "min-effort", "trapezoid", optimizer="de", seed=0, budge
 print(result.summary())
 tau_max = scenario.arm.limits.torque
 peak = abs(result.response.tau).max(axis=0)
-print("peak torques:", ", ".join(f"{p:.3f} of {t:g} N m" for p, t in zip(peak, tau_max)))
+pairs = zip(peak, tau_max, strict=True)
+print("peak torques:", ", ".join(f"{p:.3f} of {t:g} N m" for p, t in pairs))
