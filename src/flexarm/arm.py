@@ -257,7 +257,8 @@ class ModelOptions:
     newton_tol : float
         Relative tolerance of the implicit integrator's Newton iterations.
     grid : int
-        Number of time samples of the constraint grid (planning).
+        Number of time samples of the constraint grid and of the output time series;
+        2001 keeps every margin within 0.1 % of a 4x finer grid on the presets.
     axial_strain : {"green", "none"}
         Large model only: "green" keeps the axial Green strain E0 = w_x^2/2 of
         eq. (2.2) (with the paper's zero axial displacement it stiffens the link
@@ -274,7 +275,7 @@ class ModelOptions:
     damping_stiffness: float = 0.0
     time_step: float = 1e-3
     newton_tol: float = 1e-10
-    grid: int = 401
+    grid: int = 2001
     axial_strain: Literal["green", "none"] = "green"
 
     def __post_init__(self) -> None:

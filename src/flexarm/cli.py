@@ -162,7 +162,7 @@ def simulate(preset, config_file, sets, model, profile, params, duration, payloa
         resp = mdl.prescribed(sc.arm, traj)
         mode = "prescribed"
     wall = time.perf_counter() - started
-    margins = _simple_margins(sc, resp)
+    margins = _simple_margins(sc, resp, x if torques_file is None and x.size else None)
     result = {
         "command": "simulate",
         "mode": mode,
@@ -392,23 +392,11 @@ def reproduce(level, workers, optimizer, seed, sets, fmt, quiet, out) -> None:
         click.echo(f"total wall time {res['wall_s']:.1f} s -> {out}")
 
 
-def _simple_margins(sc: Scenario, resp) -> dict[str, float]:
-    """Normalized margins (1 - |value|/limit; >= 0 is satisfied) of a response."""
-    try:
-        from flexarm.planning.constraints import margins_of_response
-    except ImportError:
-        margins_of_response = None
-    if margins_of_response is not None:
-        return margins_of_response(sc, resp)
-    lim = sc.arm.limits
-    out = {
-        "velocity": float(np.min(1 - np.abs(resp.dq) / np.asarray(lim.velocity))),
-        "acceleration": float(np.min(1 - np.abs(resp.ddq) / np.asarray(lim.acceleration))),
-        "torque": float(np.min(1 - np.abs(resp.tau) / np.asarray(lim.torque))),
-        "end_point": float(1 - np.linalg.norm(resp.tip[-1] - np.asarray(sc.task.goal))
-                           / sc.task.tolerance),
-    }
-    return out
+def _simple_margins(sc: Scenario, resp, x: np.ndarray | None) -> dict[str, Any]:
+    """Every constraint margin of a simulated motion, as in ``flexarm plan``."""
+    from flexarm.planning.constraints import response_margins
+
+    return {m.name: m.to_dict() for m in response_margins(sc, resp, x)}
 
 
 # ----------------------------------------------------------------------------- entry point

@@ -42,6 +42,7 @@ from flexarm.arm import Limits, Task
 
 __all__ = [
     "CONSTRAINTS",
+    "response_margins",
     "MIN_SAMPLES",
     "BatchMargins",
     "Margin",
@@ -342,3 +343,31 @@ def order_margin(x: np.ndarray, n_params: int) -> dict:
     j = np.argmin(gap, axis=1)
     g = gap[np.arange(B), j]
     return {"order": (g, nan, j, g, np.zeros(B))}
+
+
+def response_margins(scenario, resp, x: np.ndarray | None = None) -> tuple[Margin, ...]:
+    """Every margin of one simulated motion (used by ``flexarm simulate``).
+
+    Parameters
+    ----------
+    scenario : Scenario
+    resp : Response
+        A model response with arrays of shape (N, m).
+    x : array, shape (n_params,), optional
+        The design vector, for the (za, zb) ordering margin.
+
+    Returns
+    -------
+    tuple of Margin
+        In :data:`CONSTRAINTS` order.
+    """
+    arm, task = scenario.arm, scenario.task
+    q, dq, ddq, tau = (np.asarray(a, float)[None] for a in (resp.q, resp.dq, resp.ddq,
+                                                            resp.tau))
+    xx = np.zeros((1, 0)) if x is None else np.atleast_2d(np.asarray(x, float))
+    parts = (kinematic_margins(resp.t, q, dq, ddq, arm.limits, task),
+             torque_margin(resp.t, tau, arm.limits),
+             endpoint_margin(np.asarray(resp.tip, float)[-1:], np.asarray(task.goal),
+                             task.tolerance, float(resp.t[-1])),
+             order_margin(xx, xx.shape[1]))
+    return BatchMargins.merge(*parts).record(0)
