@@ -23,6 +23,11 @@ __all__ = [
 _COLORS = {"rigid": "tab:blue", "small": "tab:orange", "large": "tab:green"}
 
 
+def _color(label: str) -> str | None:
+    """Colour of a curve: by the model name that starts its label."""
+    return _COLORS.get(label.split()[0]) if label else None
+
+
 def _plt():
     import matplotlib
 
@@ -56,7 +61,7 @@ def joint_figure(scenario, responses: Sequence, labels: Sequence[str], path: Pat
             ax = axes[r, j]
             for resp, lab in zip(responses, labels, strict=True):
                 ax.plot(resp.t, getattr(resp, attr)[:, j], label=lab,
-                        color=_COLORS.get(lab))
+                        color=_color(lab))
             if limit is not None:
                 for sign in (1, -1):
                     ax.axhline(sign * limit[j], color="k", ls="--", lw=0.8,
@@ -79,7 +84,7 @@ def torque_figure(scenario, responses: Sequence, labels: Sequence[str], path: Pa
     for j in range(m):
         ax = axes[0, j]
         for resp, lab in zip(responses, labels, strict=True):
-            ax.plot(resp.t, resp.tau[:, j], label=lab, color=_COLORS.get(lab))
+            ax.plot(resp.t, resp.tau[:, j], label=lab, color=_color(lab))
         for sign in (1, -1):
             ax.axhline(sign * lim[j], color="k", ls="--", lw=0.8,
                        label="±τ_max" if sign == 1 else None)
@@ -109,12 +114,12 @@ def tip_path_figure(scenario, responses: Sequence, labels: Sequence[str], path: 
                     label="rigid arm at start / end" if k == 0 else None)
     for resp, lab in zip(responses, labels, strict=True):
         for a in (ax, zoom):
-            a.plot(resp.tip[:, 0], resp.tip[:, 1], color=_COLORS.get(lab),
+            a.plot(resp.tip[:, 0], resp.tip[:, 1], color=_color(lab),
                    label=f"tip path, {lab}" if a is ax else None)
-        zoom.plot(*resp.tip[-1], "o", ms=5, color=_COLORS.get(lab))
+        zoom.plot(*resp.tip[-1], "o", ms=5, color=_color(lab))
         err = float(np.linalg.norm(resp.tip[-1] - np.asarray(task.goal)))
         zoom.annotate(f"{lab}: {err * 1e3:.1f} mm", resp.tip[-1], fontsize=8,
-                      xytext=(5, 5), textcoords="offset points", color=_COLORS.get(lab))
+                      xytext=(5, 5), textcoords="offset points", color=_color(lab))
     for a in (ax, zoom):
         a.plot(*task.start, "ks", label="start" if a is ax else None)
         a.plot(*task.goal, "k*", ms=11, label="goal" if a is ax else None)
@@ -144,7 +149,7 @@ def deflection_figure(scenario, responses: Sequence, labels: Sequence[str],
     for j in range(m):
         ax = axes[0, j]
         for resp, lab in zip(responses, labels, strict=True):
-            ax.plot(resp.t, 1e3 * resp.deflection[:, j], label=lab, color=_COLORS.get(lab))
+            ax.plot(resp.t, 1e3 * resp.deflection[:, j], label=lab, color=_color(lab))
         ax.set_xlabel("time t [s]")
         ax.set_ylabel(f"link {j + 1} tip deflection w{j + 1}(l{j + 1}) [mm]")
         ax.grid(alpha=0.3)
@@ -162,7 +167,7 @@ def convergence_figure(histories: Sequence[tuple[np.ndarray, np.ndarray]],
         best = np.asarray(best, dtype=float)
         ok = np.isfinite(best)
         ax.step(np.asarray(nfev)[ok], best[ok], where="post", label=lab)
-    ax.set_xlabel("model evaluations")
+    ax.set_xlabel("design vectors evaluated")
     ax.set_ylabel(ylabel)
     ax.grid(alpha=0.3)
     ax.set_title(title)

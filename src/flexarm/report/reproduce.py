@@ -267,7 +267,8 @@ def _figures(stage: Path, base, results: dict, validation: dict, fmt: str) -> li
             keyed = [(m, r) for m, r in keyed if r is not None and r.response is not None]
             if not keyed:
                 continue
-            labels = [m for m, _ in keyed]
+            unit = keyed[0][1].unit
+            labels = [f"{m} ({r.value:.4g} {unit})" for m, r in keyed]
             resps = [r.response for _, r in keyed]
             sc = _scenario_for(base, keyed[0][1])
             stem = f"{table}_{profile}"
@@ -277,14 +278,15 @@ def _figures(stage: Path, base, results: dict, validation: dict, fmt: str) -> li
                                              stage / f"{stem}_torques.{fmt}").name)
             files.append(plots.tip_path_figure(sc, resps, labels,
                                                stage / f"{stem}_tip_path.{fmt}").name)
-            flex = [(lab, r) for lab, r in zip(labels, resps, strict=True) if lab != "rigid"]
+            flex = [(lab, r) for lab, r in zip(labels, resps, strict=True)
+                    if not lab.startswith("rigid")]
             if flex:
                 files.append(plots.deflection_figure(
                     sc, [r for _, r in flex], [lab for lab, _ in flex],
                     stage / f"{stem}_deflection.{fmt}").name)
             curves = [(r.history_nfev, r.history_best) for _, r in keyed]
             files.append(plots.convergence_figure(
-                curves, [f"{m}" for m in labels], stage / f"{stem}_convergence.{fmt}",
+                curves, labels, stage / f"{stem}_convergence.{fmt}",
                 ylabel=f"best feasible {label} [{keyed[0][1].unit}]",
                 title=f"{keyed[0][1].optimizer} convergence: {label}, {profile}").name)
     vsc = validation["_scenario"]
