@@ -84,7 +84,7 @@ def test_compare_writes_table(tmp_path, capsys):
     info = json.loads((out / "compare.json").read_text())
     for row in info["rows"]:
         assert row["best"] >= row["median"] >= row["worst"]     # dlcc: larger is better
-    assert (out / "convergence.png").exists()
+    assert (out / "convergence.png").exists() and (out / "config.toml").exists()
 
 
 @pytest.mark.parametrize("args,needle", [

@@ -90,6 +90,9 @@ def run_compare(scenario, objective: str, profile: str, optimizers: list[str],
         io.atomic_write_text(stage / "compare.csv", "\n".join(lines) + "\n")
         io.atomic_write_text(stage / "compare.md", table + "\n")
         io.write_json(stage / "compare.json", info)
+        from flexarm import config as cfg
+
+        io.atomic_write_text(stage / "config.toml", cfg.dump_toml(scenario))
         from flexarm.report import plots
 
         curves, labels = [], []
