@@ -317,9 +317,14 @@ def plan(preset, config_file, sets, objective, model, profile, spline_param, dur
         bar.close()
     with io.output_dir(out) as stage:
         write_plan(stage, result, fmt=fmt, plots=not no_plots)
+    interrupted = result.info.get("optimizer_status") == "INTERRUPTED"
     if not quiet:
         click.echo(result.summary())
         click.echo(f"-> {out}")
+    if interrupted:
+        click.echo(f"flexarm: interrupted; best so far written to {out}; continue with "
+                   f"--resume {out}", err=True)
+        raise click.exceptions.Exit(130)
 
 
 @cli.command()
