@@ -117,9 +117,11 @@ def tip_path_figure(scenario, responses: Sequence, labels: Sequence[str], path: 
             a.plot(resp.tip[:, 0], resp.tip[:, 1], color=_color(lab),
                    label=f"tip path, {lab}" if a is ax else None)
         zoom.plot(*resp.tip[-1], "o", ms=5, color=_color(lab))
-        err = float(np.linalg.norm(resp.tip[-1] - np.asarray(task.goal)))
-        zoom.annotate(f"{lab}: {err * 1e3:.1f} mm", resp.tip[-1], fontsize=8,
-                      xytext=(5, 5), textcoords="offset points", color=_color(lab))
+    lines = [f"{lab}: {1e3 * float(np.linalg.norm(r.tip[-1] - np.asarray(task.goal))):.2f} mm"
+             for r, lab in zip(responses, labels, strict=True)]
+    zoom.text(0.03, 0.97, "tip error at T\n" + "\n".join(lines), transform=zoom.transAxes,
+              va="top", ha="left", fontsize=8,
+              bbox={"facecolor": "white", "alpha": 0.85, "edgecolor": "0.7"})
     for a in (ax, zoom):
         a.plot(*task.start, "ks", label="start" if a is ax else None)
         a.plot(*task.goal, "k*", ms=11, label="goal" if a is ax else None)
@@ -136,7 +138,7 @@ def tip_path_figure(scenario, responses: Sequence, labels: Sequence[str], path: 
     r = 3 * task.tolerance
     zoom.set_xlim(task.goal[0] - r, task.goal[0] + r)
     zoom.set_ylim(task.goal[1] - r, task.goal[1] + r)
-    zoom.set_title("near the goal (final tip error)")
+    zoom.set_title("near the goal (dots: tip at t = T)")
     return _save(fig, path)
 
 
