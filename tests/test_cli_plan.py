@@ -109,3 +109,61 @@ def test_plan_user_errors(tmp_path, capsys, monkeypatch, args, needle):
     assert code == 2 and needle in err and "Traceback" not in err
     assert err.strip().count("\n") == 0
     assert list(tmp_path.iterdir()) == []
+
+
+THREE_LINKS = """
+name = "three-link"
+[[links]]
+length = 0.5
+area = 2.5e-3
+density = 2700.0
+second_moment = 5.2e-7
+youngs_modulus = 7.0e10
+shear_modulus = 2.6e10
+[[links]]
+length = 0.4
+area = 2.0e-3
+density = 2700.0
+second_moment = 3e-7
+youngs_modulus = 7.0e10
+shear_modulus = 2.6e10
+[[links]]
+length = 0.3
+area = 1.5e-3
+density = 2700.0
+second_moment = 1e-7
+youngs_modulus = 7.0e10
+shear_modulus = 2.6e10
+[payload]
+mass = 0.5
+[limits]
+velocity = 3.0
+acceleration = 10.0
+torque = [120.0, 60.0, 30.0]
+[task]
+start = [0.9, 0.2]
+goal = [0.3, 0.8]
+duration = 1.5
+"""
+
+
+def test_three_link_arm_plans_and_simulates(tmp_path, capsys):
+    cfg_file = tmp_path / "three.toml"
+    cfg_file.write_text(THREE_LINKS)
+    out = tmp_path / "p3"
+    code, _, err = run(["plan", "--config", str(cfg_file), "--objective", "dlcc",
+                        "--budget", "200", "--no-plots", "-q", "--out", str(out)], capsys)
+    assert code == 0, err
+    res = json.loads((out / "result.json").read_text())
+    assert len(res["x"]) == 6 and res["feasible"]
+    data = np.loadtxt(out / "timeseries.csv", delimiter=",", skiprows=1)
+    # tip columns follow 4 blocks of 3 joints: start and goal reached by the rigid chain
+    np.testing.assert_allclose(data[0, 13:15], [0.9, 0.2], atol=1e-9)
+    np.testing.assert_allclose(data[-1, 13:15], [0.3, 0.8], atol=1e-9)
+    sim = tmp_path / "s3"
+    code, _, err = run(["simulate", "--config", str(cfg_file), "--model", "small", "--params",
+                        ",".join(f"{v}" for v in res["x"]), "--no-plots", "-q",
+                        "--out", str(sim)], capsys)
+    assert code == 0, err
+    head = (sim / "timeseries.csv").read_text().splitlines()[0].split(",")
+    assert head[-5:] == ["defl1", "defl2", "defl3", "rigid_tip_x", "rigid_tip_z"]

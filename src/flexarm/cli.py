@@ -15,7 +15,6 @@ import click
 import numpy as np
 
 from flexarm import config as cfg
-from flexarm import kinematics
 from flexarm.arm import Scenario
 from flexarm.errors import ConfigError, FlexarmError
 
@@ -56,14 +55,6 @@ def _common_overrides(model: str | None, duration: float | None, payload: float 
     if elements is not None:
         out.append(("links.elements", elements))
     return out
-
-
-def _joint_endpoints(sc: Scenario) -> tuple[np.ndarray, np.ndarray]:
-    lengths = sc.arm.lengths
-    q0 = kinematics.inverse(lengths, sc.task.start, sc.task.elbow)
-    q1 = kinematics.inverse(lengths, sc.task.goal, sc.task.elbow, seed=None if
-                            sc.arm.n_links == 2 else q0)
-    return q0, q1
 
 
 def _echo(quiet: bool, text: str) -> None:
@@ -142,7 +133,9 @@ def simulate(preset, config_file, sets, model, profile, params, duration, payloa
     n = samples or sc.model.grid
     if not 2 <= n <= 1_000_000:
         raise ConfigError("--samples", n, "must be in [2, 1000000]")
-    q0, q1 = _joint_endpoints(sc)
+    from flexarm.planning.problems import joint_endpoints
+
+    q0, q1 = joint_endpoints(sc)
     mdl = get_model(sc.model)
     started = time.perf_counter()
     if torques_file is not None:
