@@ -2,6 +2,7 @@
 import numpy as np
 import pytest
 from planning_helpers import preset, random_designs, small_scenario
+from scipy.integrate import simpson
 
 from flexarm.dynamics import rigid
 from flexarm.planning import TipInertia, make
@@ -112,12 +113,20 @@ def test_min_effort_peak_and_integral(table3):
     x = np.array([[0.25, 0.75, 0.25, 0.75]])
     pk = make(table3, "min-effort", "trapezoid", payload=1.5)
     F, G = pk.evaluate(x)
-    assert F[0] == pytest.approx(147.36856922 / 230, rel=1e-5)   # peak |tau_1| / tau_max
+    # reference: the rigid inverse dynamics of the same motion on a 4x finer grid
+    from flexarm.models import Trajectory
+    from flexarm.planning.problems import joint_endpoints
+    from flexarm.profiles import Trapezoid
+
+    q0, q1 = joint_endpoints(table3)
+    fine = Trajectory.from_profile(Trapezoid(2), x[0], q0, q1, 2.0, 8001)
+    tau = rigid.inverse_dynamics(table3.arm.with_payload(1.5), fine.q, fine.dq, fine.ddq)
+    assert F[0] == pytest.approx(np.abs(tau / 230).max(), rel=1e-5)  # peak |tau_i|/tau_max
     it = make(table3, "min-effort", "trapezoid", payload=1.5, effort="integral")
-    traj = it.trajectory(x[0], 2.0)
-    tau = rigid.inverse_dynamics(table3.arm.with_payload(1.5), traj.q, traj.dq, traj.ddq)
-    ref = np.trapezoid(((tau / 230) ** 2).sum(1), traj.t) / 2.0
-    assert it.evaluate(x)[0][0] == pytest.approx(ref, rel=1e-12)
+    # independent quadrature: Simpson's rule on the finer grid (the problem uses the
+    # trapezoidal rule on 2001 samples; the two differ by O(h^2) ~ 1e-7 relative here)
+    ref = simpson(((tau / 230) ** 2).sum(1), x=fine.t) / 2.0
+    assert it.evaluate(x)[0][0] == pytest.approx(ref, rel=1e-6)
 
 
 def test_problems_pickle(table3):

@@ -51,6 +51,7 @@ from dataclasses import dataclass, field
 from typing import Any, ClassVar, Literal
 
 import numpy as np
+from scipy.integrate import trapezoid
 from scipy.optimize import brentq
 
 from flexarm import kinematics
@@ -643,7 +644,7 @@ class MinEffortProblem(PlanningProblem):
         r = tau / np.asarray(self.scenario.arm.limits.torque, float)
         if self.effort == "peak":
             return np.max(np.abs(r), axis=(1, 2))
-        return np.trapezoid((r**2).sum(-1), t, axis=-1) / (t[-1] - t[0])
+        return trapezoid((r**2).sum(-1), t, axis=-1) / (t[-1] - t[0])
 
     def _evaluate_rigid(self, X):
         T = self.duration
