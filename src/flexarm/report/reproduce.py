@@ -40,7 +40,7 @@ TABLE5_PAYLOAD = 1.5
 #: Evaluation budgets (design vectors) per level and model class.
 BUDGETS: dict[str, dict[str, int]] = {
     "quick": {"rigid": 300, "flexible": 16, "effort": 200},
-    "full": {"rigid": 4000, "flexible": 240, "effort": 2000},
+    "full": {"rigid": 20000, "flexible": 400, "effort": 5000},
 }
 
 PROFILES = ("trapezoid", "spline")
