@@ -104,19 +104,24 @@ def main(argv=None):
     ap.add_argument("--popsize", type=int, default=4)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--polish", type=int, default=120)
-    ap.add_argument("--start", default="rigid")
+    ap.add_argument("--start", default="rigid", help="rigid, or JSONL files (comma-separated)")
     ap.add_argument("--tag", default="default")
     ap.add_argument("--spline-parameterization", default="blend")
     ap.add_argument("--set", action="append", default=[], dest="overrides")
     a = ap.parse_args(argv)
     overrides = [parse_override(s) for s in a.overrides]
-    starts = {}
-    if a.start != "rigid":
-        with open(a.start) as fh:
-            for line in fh:
-                d = json.loads(line)
-                if d.get("tag") == "default" and d.get("feasible"):
-                    starts[d["case"]] = d["x"]
+    starts, best = {}, {}
+    if a.start != "rigid":  # best feasible default-settings design per case
+        for path in a.start.split(","):
+            with open(path) as fh:
+                for line in fh:
+                    d = json.loads(line)
+                    if d.get("overrides") or not d.get("feasible") \
+                            or d.get("popt", {}).get("parameterization", "blend") != "blend":
+                        continue
+                    v = -d["value"] if d["case"].startswith("dlcc") else d["value"]
+                    if v < best.get(d["case"], np.inf):
+                        best[d["case"]], starts[d["case"]] = v, d["x"]
     for case in a.cases.split(","):
         objective, profile, kind = case.split(":")
         row = run_case(objective, profile, kind, overrides, a, starts)

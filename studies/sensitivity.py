@@ -6,7 +6,7 @@ Usage::
            [--cases dlcc:trapezoid:small,...] [--variants G6,shear,...]
 
 Each variant re-optimizes locally: Nelder-Mead (``--polish`` evaluations)
-from the default-settings optimum of the same case in DEFAULTS.jsonl (written
+from the default-settings optimum of the same case in DEFAULTS.jsonl (comma-separated files written
 by ``studies/flexible_optima.py``), so the value is a lower bound on the
 variant's optimum (DLCC) / an upper bound (minimum time) that is exact when the
 optimum does not move to another basin. The "via" spline variant has its own
@@ -42,7 +42,7 @@ def main(argv=None):
     ap.add_argument("--via-budget", type=int, default=100)
     ap.add_argument("--cases", default="dlcc:trapezoid:small,dlcc:trapezoid:large,"
                     "min-time:trapezoid:small,min-time:trapezoid:large")
-    ap.add_argument("--variants", default=",".join(VARIANTS))
+    ap.add_argument("--variants", default=",".join([*VARIANTS, "via"]))
     a = ap.parse_args(argv)
     for v in a.variants.split(","):
         if v == "via":
