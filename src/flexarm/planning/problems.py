@@ -225,6 +225,7 @@ class PlanningProblem:
         return self.closed_form
 
     con_names: ClassVar[tuple[str, ...]] = CONSTRAINTS
+    rigid_chunk: ClassVar[int] = 4
 
     def repair(self, X: np.ndarray) -> np.ndarray:
         """Sort each (za, zb) pair (the ordering constraint za <= zb)."""
@@ -307,7 +308,12 @@ class PlanningProblem:
         """Objective F (B,) to minimize and constraints G (B, n_con)."""
         X = self.repair(X)
         if self.rigid:
-            return self._evaluate_rigid(X)
+            # chunks of a few rows keep the (rows, N, m) temporaries in cache: a whole
+            # population at once is slower than one row at a time on a 2001-sample grid
+            parts = [self._evaluate_rigid(X[i:i + self.rigid_chunk])
+                     for i in range(0, X.shape[0], self.rigid_chunk)]
+            return (np.concatenate([p[0] for p in parts]),
+                    np.concatenate([p[1] for p in parts]))
         F = np.empty(X.shape[0])
         G = np.empty((X.shape[0], self.n_con))
         for b in range(X.shape[0]):
@@ -548,8 +554,10 @@ class MinTimeProblem(PlanningProblem):
         G = bm.G(self.con_names)
         with np.errstate(invalid="ignore", divide="ignore"):
             g_t = np.where(finite, (Tmin - tb.T_upper) / Tmin, 1.0 - bm.value["torque"])
-        G[:, self.con_names.index("torque")] = np.where(finite & (g_t <= 0), np.minimum(g_t, 0),
-                                                        np.maximum(g_t, 1e-12))
+        # clamp the feasible side at -1: an unbounded torque band gives g_t = -inf, which
+        # breaks finite-difference gradients (SLSQP) although Deb's rules do not mind
+        G[:, self.con_names.index("torque")] = np.where(
+            finite & (g_t <= 0), np.maximum(np.minimum(g_t, 0), -1.0), np.maximum(g_t, 1e-12))
         return T_eval, G
 
     def flexible_time(self, x: np.ndarray) -> tuple[float, dict]:
