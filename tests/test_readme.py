@@ -37,8 +37,13 @@ def test_main_job_command_runs(tmp_path):
     out = argv.index("--out")
     argv[out + 1] = str(tmp_path / "main-job")
     if argv[0] == "reproduce":
-        argv[argv.index("--budget") + 1] = "quick" if "--budget" in argv else None
-    elif argv[0] == "plan":
+        # exactly what tests/test_reproduce.py runs end to end (no need to run it twice)
+        assert argv[:3] == ["reproduce", "--budget", "quick"] and len(argv) == 5
+        from test_reproduce import quick_args
+
+        assert quick_args("X")[:3] == argv[:3]
+        return
+    if argv[0] == "plan":
         argv += ["--budget", "40"]
     assert main(argv + ["--quiet"]) == 0
     assert (tmp_path / "main-job").is_dir()

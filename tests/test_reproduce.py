@@ -16,10 +16,15 @@ def _rows(path):
         return list(csv.DictReader(fh))
 
 
+def quick_args(out):
+    """The README's main job (tests/test_readme.py checks that they agree)."""
+    return ["reproduce", "--budget", "quick", "--out", str(out), "--quiet"]
+
+
 @pytest.fixture(scope="module")
 def quick(tmp_path_factory):
     out = tmp_path_factory.mktemp("rep") / "quick"
-    assert main(["reproduce", "--budget", "quick", "--quiet", "--out", str(out)]) == 0
+    assert main(quick_args(out)) == 0
     return out
 
 
