@@ -18,20 +18,23 @@ __all__ = ["atomic_write_text", "output_dir", "read_timeseries", "to_jsonable",
 
 
 def to_jsonable(obj: Any) -> Any:
-    """Convert numpy scalars/arrays, tuples and dataclass-like objects for json."""
+    """Plain JSON values: numpy scalars/arrays to Python, tuples to lists, enums to their
+    names, and non-finite floats to None (JSON has no inf or nan)."""
+    import enum
+    import math
+
     if isinstance(obj, dict):
         return {str(k): to_jsonable(v) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):
         return [to_jsonable(v) for v in obj]
     if isinstance(obj, np.ndarray):
         return to_jsonable(obj.tolist())
-    if isinstance(obj, (np.floating, float)):
-        v = float(obj)
-        return v if np.isfinite(v) else (None if np.isnan(v) else ("inf" if v > 0 else "-inf"))
-    if isinstance(obj, (np.integer,)):
-        return int(obj)
-    if isinstance(obj, (np.bool_,)):
-        return bool(obj)
+    if isinstance(obj, np.generic):
+        return to_jsonable(obj.item())
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    if isinstance(obj, enum.Enum):
+        return obj.name
     return obj
 
 

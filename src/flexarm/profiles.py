@@ -121,8 +121,8 @@ class Profile:
 
 
 @dataclass(frozen=True)
-class Trapezoid(Profile):
-    """Smooth trapezoidal profile, eq. (4.1)."""
+class _PairProfile(Profile):
+    """A family whose design vector is one (za, zb) pair per joint."""
 
     @property
     def n_params(self) -> int:
@@ -131,6 +131,11 @@ class Trapezoid(Profile):
     @property
     def param_names(self) -> list[str]:
         return [f"{s}{j + 1}" for j in range(self.n_joints) for s in ("za", "zb")]
+
+
+@dataclass(frozen=True)
+class Trapezoid(_PairProfile):
+    """Smooth trapezoidal profile, eq. (4.1)."""
 
     def evaluate(self, x, zeta, q0, q1):
         x = self.validate(x)
@@ -223,7 +228,7 @@ def _hermite(t: np.ndarray, y: np.ndarray, s: np.ndarray, z: np.ndarray):
 
 
 @dataclass(frozen=True)
-class Spline(Profile):
+class Spline(_PairProfile):
     """Clamped cubic spline through two interior knots (see module docstring)."""
 
     parameterization: Literal["blend", "via"] = "blend"
@@ -233,14 +238,6 @@ class Spline(Profile):
         if self.parameterization not in ("blend", "via"):
             raise ConfigError("profile.parameterization", self.parameterization,
                               "must be 'blend' or 'via'")
-
-    @property
-    def n_params(self) -> int:
-        return 2 * self.n_joints
-
-    @property
-    def param_names(self) -> list[str]:
-        return [f"{s}{j + 1}" for j in range(self.n_joints) for s in ("za", "zb")]
 
     def knots(self, x: np.ndarray, q0: np.ndarray, q1: np.ndarray):
         """Knot times and values, each shape (B, m, 4)."""

@@ -2,36 +2,18 @@
 
 from __future__ import annotations
 
-import enum
 import math
 from dataclasses import dataclass, field
-from typing import Any
 
 import numpy as np
 
 from flexarm.arm import Scenario
+from flexarm.io import to_jsonable as _clean
 from flexarm.models import Response, Trajectory
 
 from .constraints import Margin
 
 __all__ = ["PlanResult"]
-
-
-def _clean(value: Any) -> Any:
-    """Plain JSON values: numpy to python, non-finite floats to None."""
-    if isinstance(value, dict):
-        return {str(k): _clean(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_clean(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return _clean(value.tolist())
-    if isinstance(value, np.generic):
-        return _clean(value.item())
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    if isinstance(value, enum.Enum):
-        return value.name
-    return value
 
 
 @dataclass(frozen=True)
