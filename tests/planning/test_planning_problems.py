@@ -136,3 +136,19 @@ def test_problems_pickle(table3):
     pb2 = pickle.loads(pickle.dumps(pb))
     X = random_designs(np.random.default_rng(1), 3)
     assert np.array_equal(pb.evaluate(X)[0], pb2.evaluate(X)[0])
+
+
+def test_min_time_rejects_at_once_an_arm_that_cannot_hold_the_goal():
+    """With the printed G = 1.6e6 the small arm sags more than epsilon at the goal at rest
+    (tests/test_preset_shear_modulus.py): every design is infeasible, decided without a
+    search over T."""
+    from flexarm.arm import ModelOptions
+    from flexarm.config import load_preset
+
+    sc = load_preset("paper-table3", [("links.shear_modulus", 1.6e6)])
+    sc = type(sc)(arm=sc.arm, task=sc.task, model=ModelOptions(kind="small"))
+    pb = make(sc, "min-time", "trapezoid", payload=1.5)
+    T, info = pb.flexible_time(np.array([0.3, 0.7, 0.3, 0.7]))
+    assert np.isnan(T)
+    assert info["static_goal_error"] > sc.task.tolerance
+    assert info["n_sim"] <= 1

@@ -25,8 +25,8 @@ DEFAULT_BUDGETS: dict[tuple[str, str], int] = {
     ("dlcc", "rigid"): 4000,
     ("min-time", "rigid"): 4000,
     ("min-effort", "rigid"): 4000,
-    ("dlcc", "flexible"): 240,
-    ("min-time", "flexible"): 240,
+    ("dlcc", "flexible"): 600,
+    ("min-time", "flexible"): 600,
     ("min-effort", "flexible"): 400,
 }
 """Default optimizer budgets (design vectors evaluated) per objective and model class.

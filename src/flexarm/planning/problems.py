@@ -533,6 +533,7 @@ class MinTimeProblem(PlanningProblem):
                  time_max: float = 60.0, **kw: Any) -> None:
         self.time_tol = float(time_tol)
         self.time_max = float(time_max)
+        self._static_goal_error: float | None = None
         super().__init__(scenario, profile, **kw)
 
     def bands(self, X: np.ndarray) -> TimeBands:
@@ -560,9 +561,32 @@ class MinTimeProblem(PlanningProblem):
             finite & (g_t <= 0), np.maximum(np.minimum(g_t, 0), -1.0), np.maximum(g_t, 1e-12))
         return T_eval, G
 
+    def static_goal_error(self) -> float:
+        """Tip error of the arm held at rest at the goal pose with the payload, m.
+
+        The flexible models start from static equilibrium, so a short hold gives the
+        static sag at the goal (0 for the rigid model). Computed once per problem.
+        """
+        if self._static_goal_error is None:
+            q = np.broadcast_to(self.q1, (3, self.q1.size)).copy()
+            z = np.zeros_like(q)
+            dt = self.scenario.model.time_step
+            traj = Trajectory(t=np.arange(3) * dt, q=q, dq=z, ddq=z)
+            resp = self.model.prescribed(self.arm_with(self.payload), traj)
+            self.n_sim += 1
+            self._static_goal_error = float(np.linalg.norm(
+                np.asarray(resp.tip[0]) - np.asarray(self.scenario.task.goal)))
+        return self._static_goal_error
+
     def flexible_time(self, x: np.ndarray) -> tuple[float, dict]:
         """T* of one candidate on a flexible model by a bracketed search on T."""
         n0 = self.n_sim
+        sag = self.static_goal_error()
+        if sag > self.scenario.task.tolerance:
+            # the arm cannot even hold the goal within epsilon at rest: as T grows the
+            # motion becomes quasi-static and ends at this sag, so no T is accepted
+            # (without this check every such design costs a search up to time_max)
+            return math.nan, {"n_sim": self.n_sim - n0, "static_goal_error": sag}
         tb = self.bands(x)
         Tk = float(max(tb.T_v[0], tb.T_A[0]))
         Tr = float(tb.T_min[0]) if bool(tb.feasible[0]) else Tk
