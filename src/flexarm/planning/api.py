@@ -32,9 +32,12 @@ DEFAULT_BUDGETS: dict[tuple[str, str], int] = {
 """Default optimizer budgets (design vectors evaluated) per objective and model class.
 
 The rigid values were chosen so that DE reaches the grid-verified optimum of the
-paper-table3 problems from every seed tried (see the planning report); the
-flexible ones are bounded by the simulation cost (each DLCC / min-time design
-vector costs a bracketed search of ~5-15 simulations).
+paper-table3 problems from every seed tried (docs/paper_reproduction.md, docs/optimizers.md).
+The flexible ones are bounded by the simulation cost: each DLCC / min-time design vector
+costs a bracketed search of ~5-15 simulations (~0.3 s), so 600 is 10 generations of DE's
+population of 60, about 3 minutes per plan on one core. Convergence at 600 has not been
+measured; at 140-400 evaluations DE and HS ended 1-7 % from the best known flexible optima
+of paper-table3.
 """
 
 
