@@ -47,3 +47,12 @@ def test_main_job_command_runs(tmp_path):
         argv += ["--budget", "40"]
     assert main(argv + ["--quiet"]) == 0
     assert (tmp_path / "main-job").is_dir()
+
+
+def test_python_snippets_run():
+    """Every ```python block of the README runs as written."""
+    text = (ROOT / "README.md").read_text()
+    blocks = re.findall(r"```python\n(.*?)```", text, flags=re.S)
+    assert len(blocks) >= 3
+    for block in blocks:
+        exec(compile(block, "README.md", "exec"), {})
