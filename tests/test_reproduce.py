@@ -67,3 +67,32 @@ def test_report_and_figures_written(quick):
 def test_reproduce_bad_level_exits_2(tmp_path, capsys):
     assert main(["reproduce", "--budget", "huge", "--out", str(tmp_path / "x")]) == 2
     assert not (tmp_path / "x").exists()
+
+
+# Best verified optima of the rigid rows (docs/paper_reproduction.md: DE from two seeds, a
+# grid over the design variables, 9 Nelder-Mead polishes, re-check on 8001 samples).
+VERIFIED_RIGID = {("table4", "trapezoid"): 6.8258, ("table4", "spline"): 7.1632,
+                  ("table5", "trapezoid"): 0.81535, ("table5", "spline"): 0.68672}
+
+
+@pytest.mark.slow
+def test_full_reproduction_reaches_the_verified_rigid_optima(tmp_path):
+    """The full-budget study (~20 min on 2 cores); its reduced version is `quick` above."""
+    out = tmp_path / "full"
+    assert main(["reproduce", "--budget", "full", "--optimizer", "de", "--quiet",
+                 "--out", str(out)]) == 0
+    for table in ("table4", "table5"):
+        rows = _rows(out / f"{table}.csv")
+        assert all(r["feasible"] == "True" for r in rows)
+        for r in rows:
+            if r["model"] != "rigid":
+                continue
+            ref = VERIFIED_RIGID[(table, r["profile"])]
+            assert float(r["flexarm"]) == pytest.approx(ref, rel=1e-3)
+        by = {(r["profile"], r["model"]): float(r["flexarm"]) for r in rows}
+        for profile in ("trapezoid", "spline"):
+            rigid, small, large = (by[(profile, m)] for m in ("rigid", "small", "large"))
+            if table == "table4":       # flexibility costs payload
+                assert rigid >= small and rigid >= large
+            else:                       # and time
+                assert rigid <= small and rigid <= large
