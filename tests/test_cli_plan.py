@@ -167,3 +167,17 @@ def test_three_link_arm_plans_and_simulates(tmp_path, capsys):
     assert code == 0, err
     head = (sim / "timeseries.csv").read_text().splitlines()[0].split(",")
     assert head[-5:] == ["defl1", "defl2", "defl3", "rigid_tip_x", "rigid_tip_z"]
+
+
+def test_plan_optimizer_settings(tmp_path, capsys):
+    out = tmp_path / "o"
+    code, _, err = run(["plan", "--preset", "paper-table3", "--objective", "dlcc",
+                        "--optimizer", "hs", "--opt", "bw=0.01", "--opt", "batch_size=5",
+                        "--budget", "60", "--no-plots", "-q", "--out", str(out)], capsys)
+    assert code == 0, err
+    settings = json.loads((out / "result.json").read_text())["settings"]["optimizer_settings"]
+    assert settings["bw"] == 0.01 and settings["batch_size"] == 5
+    code, _, err = run(["plan", "--preset", "paper-table3", "--objective", "dlcc",
+                        "--optimizer", "hs", "--opt", "bw=7", "--out", str(tmp_path / "x")],
+                       capsys)
+    assert code == 2 and "bw" in err and not (tmp_path / "x").exists()

@@ -266,6 +266,8 @@ def _profile_options(profile: str, spline_param: str | None) -> dict[str, Any]:
 @click.option("--optimizer", default="de", show_default=True,
               help="hs, ihs, ghs, de, slsqp or random.")
 @click.option("--seed", type=int, default=0, show_default=True, help="Random seed.")
+@click.option("--opt", "opt_sets", multiple=True, metavar="KEY=VALUE",
+              help="Optimizer setting, e.g. bw=0.01 or batch_size=10 (repeatable).")
 @click.option("--resume", "resume_dir", type=click.Path(file_okay=False), default=None,
               help="Continue the interrupted run whose output directory is DIR.")
 @click.option("--format", "fmt", type=click.Choice(["png", "svg"]), default="png",
@@ -275,7 +277,7 @@ def _profile_options(profile: str, spline_param: str | None) -> dict[str, Any]:
 @click.option("--out", default=None, type=click.Path(file_okay=False),
               help="Output directory (default: the --resume directory).")
 def plan(preset, config_file, sets, objective, model, profile, spline_param, duration, payload,
-         elements, budget, workers, optimizer, seed, resume_dir, fmt, no_plots, quiet,
+         elements, budget, workers, optimizer, seed, opt_sets, resume_dir, fmt, no_plots, quiet,
          out) -> None:
     """Plan an optimal motion (DLCC, minimum time or minimum effort)."""
     from flexarm import io
@@ -296,7 +298,8 @@ def plan(preset, config_file, sets, objective, model, profile, spline_param, dur
     if objective != "dlcc" and payload is not None:
         extra.append(("payload.mass", payload))
     sc = _load_scenario(preset, config_file, sets, extra)
-    get_optimizer(optimizer)  # validates the name before anything runs
+    opt_settings = dict(cfg.parse_override(o) for o in opt_sets)
+    get_optimizer(optimizer, **opt_settings)  # validates name and settings before running
     popts = _profile_options(profile, spline_param)
     total = budget or default_budget(objective, sc.model.kind)
     ckpt = Path(resume_dir if resume_dir is not None else out) / ".checkpoint"
@@ -305,7 +308,7 @@ def plan(preset, config_file, sets, objective, model, profile, spline_param, dur
         result = run_plan(sc, objective, profile, optimizer=optimizer, seed=seed, budget=budget,
                           payload=payload if objective != "dlcc" else None, workers=workers,
                           checkpoint_dir=ckpt, resume=resume_dir is not None, callback=bar,
-                          duration=duration, **popts)
+                          duration=duration, optimizer_settings=opt_settings, **popts)
     finally:
         bar.close()
     with io.output_dir(out) as stage:
