@@ -42,6 +42,7 @@ from flexarm.arm import Limits, Task
 
 __all__ = [
     "CONSTRAINTS",
+    "response_batch_margins",
     "response_margins",
     "MIN_SAMPLES",
     "BatchMargins",
@@ -345,8 +346,9 @@ def order_margin(x: np.ndarray, n_params: int) -> dict:
     return {"order": (g, nan, j, g, np.zeros(B))}
 
 
-def response_margins(scenario, resp, x: np.ndarray | None = None) -> tuple[Margin, ...]:
-    """Every margin of one simulated motion (used by ``flexarm simulate``).
+def response_batch_margins(scenario, resp, x: np.ndarray | None = None,
+                           duration: float | None = None) -> BatchMargins:
+    """Every margin of one simulated motion, as a batch of one.
 
     Parameters
     ----------
@@ -355,19 +357,28 @@ def response_margins(scenario, resp, x: np.ndarray | None = None) -> tuple[Margi
         A model response with arrays of shape (N, m).
     x : array, shape (n_params,), optional
         The design vector, for the (za, zb) ordering margin.
+    duration : float, optional
+        T reported with the end-point margin (default the last sample time).
 
     Returns
     -------
-    tuple of Margin
-        In :data:`CONSTRAINTS` order.
+    BatchMargins
+        With B = 1.
     """
     arm, task = scenario.arm, scenario.task
     q, dq, ddq, tau = (np.asarray(a, float)[None] for a in (resp.q, resp.dq, resp.ddq,
                                                             resp.tau))
+    t = np.asarray(resp.t, float)[None]
+    T = float(resp.t[-1]) if duration is None else float(duration)
     xx = np.zeros((1, 0)) if x is None else np.atleast_2d(np.asarray(x, float))
-    parts = (kinematic_margins(resp.t, q, dq, ddq, arm.limits, task),
-             torque_margin(resp.t, tau, arm.limits),
-             endpoint_margin(np.asarray(resp.tip, float)[-1:], np.asarray(task.goal),
-                             task.tolerance, float(resp.t[-1])),
-             order_margin(xx, xx.shape[1]))
-    return BatchMargins.merge(*parts).record(0)
+    parts = (kinematic_margins(t, q, dq, ddq, arm.limits, task),
+             order_margin(xx, xx.shape[1]),
+             torque_margin(t, tau, arm.limits),
+             endpoint_margin(np.asarray(resp.tip, float)[None, -1], np.asarray(task.goal),
+                             task.tolerance, T))
+    return BatchMargins.merge(*parts)
+
+
+def response_margins(scenario, resp, x: np.ndarray | None = None) -> tuple[Margin, ...]:
+    """Every margin of one simulated motion as :class:`Margin` records (``simulate``)."""
+    return response_batch_margins(scenario, resp, x).record(0)

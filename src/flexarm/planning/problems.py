@@ -69,6 +69,7 @@ from .constraints import (
     endpoint_margin,
     kinematic_margins,
     order_margin,
+    response_batch_margins,
     torque_margin,
 )
 from .timescale import TimeBands, rigid_time_terms, time_bands
@@ -280,15 +281,7 @@ class PlanningProblem:
 
     def response_margins(self, x: np.ndarray, resp: Response, T: float) -> BatchMargins:
         """All margins of one candidate from a model response (any model)."""
-        X = np.atleast_2d(x)
-        q, dq, ddq = (a[None] for a in (resp.q, resp.dq, resp.ddq))
-        t = np.asarray(resp.t, float)[None]
-        parts = kinematic_margins(t, q, dq, ddq, self.scenario.arm.limits, self.scenario.task)
-        parts.update(order_margin(X, self.n_var))
-        parts.update(torque_margin(t, np.asarray(resp.tau)[None], self.scenario.arm.limits))
-        parts.update(endpoint_margin(np.asarray(resp.tip)[None, -1], self.scenario.task.goal,
-                                     self.scenario.task.tolerance, T))
-        return BatchMargins.merge(parts)
+        return response_batch_margins(self.scenario, resp, x, T)
 
     def phi(self, x: np.ndarray, T: float, mass: float) -> float:
         """min(torque margin, end-point margin) of one candidate (one simulation).
