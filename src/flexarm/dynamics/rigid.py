@@ -118,16 +118,38 @@ def coriolis(arm: Arm, q: np.ndarray, dq: np.ndarray, **kw) -> np.ndarray:
     return inverse_dynamics(arm, q, dq, z, **kw)
 
 
+def _bias_and_mass(arm: Arm, q: np.ndarray, dq: np.ndarray, **kw):
+    """h = C(q, q_dot) + Q(q) and M(q) from one batched RNEA call.
+
+    The rows (q, dq, 0), (q, 0, 0) and (q, 0, e_j), j = 1..m, are stacked on a new
+    axis: h is row 0 and M[:, j] = row j+2 - row 1 (the gravity terms cancel).
+
+    Returns
+    -------
+    h : array, shape (..., m)
+    M : array, shape (..., m, m)
+    """
+    q = np.asarray(q, dtype=float)
+    dq = np.broadcast_to(np.asarray(dq, dtype=float), q.shape)
+    m = q.shape[-1]
+    lead = q.shape[:-1]
+    qq = np.broadcast_to(q[..., None, :], lead + (m + 2, m))
+    vv = np.zeros(lead + (m + 2, m))
+    vv[..., 0, :] = dq
+    aa = np.zeros(lead + (m + 2, m))
+    aa[..., 2:, :] = np.eye(m)
+    kw = {k: (np.asarray(v)[..., None] if k.startswith("payload") and v is not None else v)
+          for k, v in kw.items()}
+    rows = inverse_dynamics(arm, qq, vv, aa, **kw)
+    return rows[..., 0, :], np.swapaxes(rows[..., 2:, :] - rows[..., 1:2, :], -1, -2)
+
+
 def mass_matrix(arm: Arm, q: np.ndarray, **kw) -> np.ndarray:
     """Mass matrix M(q), shape (..., m, m), symmetric positive definite."""
-    q = np.asarray(q, dtype=float)
-    m = q.shape[-1]
-    z = np.zeros_like(q)
     kw = dict(kw)
     kw["gravity"] = 0.0
-    cols = [inverse_dynamics(arm, q, z, np.broadcast_to(np.eye(m)[j], q.shape), **kw)
-            for j in range(m)]
-    return np.stack(cols, axis=-1)
+    q = np.asarray(q, dtype=float)
+    return _bias_and_mass(arm, q, np.zeros_like(q), **kw)[1]
 
 
 def energy(arm: Arm, q: np.ndarray, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -161,20 +183,7 @@ def energy(arm: Arm, q: np.ndarray, dq: np.ndarray) -> tuple[np.ndarray, np.ndar
 
 def forward_dynamics(arm: Arm, q: np.ndarray, dq: np.ndarray, tau: np.ndarray) -> np.ndarray:
     """Joint accelerations M^-1 (tau - C - Q), shape (..., m)."""
-    q = np.asarray(q, dtype=float)
-    dq = np.broadcast_to(np.asarray(dq, dtype=float), q.shape)
-    m = q.shape[-1]
-    # one batched RNEA call: rows (q, dq, 0), (q, 0, 0), (q, 0, e_j) for j = 1..m;
-    # h = row 0, M[:, j] = row j+2 - row 1 (the gravity terms cancel).
-    lead = q.shape[:-1]
-    qq = np.broadcast_to(q[..., None, :], lead + (m + 2, m))
-    vv = np.zeros(lead + (m + 2, m))
-    vv[..., 0, :] = dq
-    aa = np.zeros(lead + (m + 2, m))
-    aa[..., 2:, :] = np.eye(m)
-    rows = inverse_dynamics(arm, qq, vv, aa)
-    h = rows[..., 0, :]
-    M = np.swapaxes(rows[..., 2:, :] - rows[..., 1:2, :], -1, -2)
+    h, M = _bias_and_mass(arm, q, dq)
     return np.linalg.solve(M, (np.asarray(tau, dtype=float) - h)[..., None])[..., 0]
 
 
