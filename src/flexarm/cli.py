@@ -189,12 +189,9 @@ class _Progress:
     """A tqdm bar driven by the optimizer callback; silent when not on a terminal."""
 
     def __init__(self, total: int, desc: str, quiet: bool) -> None:
-        self.bar = None
-        if not quiet and sys.stderr.isatty():
-            from tqdm import tqdm
+        from flexarm.report.progress import progress_bar
 
-            self.bar = tqdm(total=total, desc=desc, unit="eval", leave=False,
-                            dynamic_ncols=True)
+        self.bar = progress_bar(total, desc, "eval", enabled=not quiet)
         self.seen = 0
 
     def __call__(self, nfev: int, best: float) -> bool:
@@ -236,6 +233,14 @@ def plan_options(func):
     for opt in reversed(_plan_options):
         func = opt(func)
     return func
+
+
+def _plan_scenario(preset, config_file, sets, objective, model, payload, duration, elements,
+                   budget, workers) -> Scenario:
+    """Check the planning options and load the scenario (payload fixed for min-time)."""
+    _check_plan_args(objective, payload, duration, budget, workers)
+    return _load_scenario(preset, config_file, sets,
+                          _common_overrides(model, None, payload, elements))
 
 
 def _check_plan_args(objective, payload, duration, budget, workers) -> None:
@@ -286,7 +291,6 @@ def plan(preset, config_file, sets, objective, model, profile, spline_param, dur
     from flexarm.planning.api import plan as run_plan
     from flexarm.report.outputs import write_plan
 
-    _check_plan_args(objective, payload, duration, budget, workers)
     if out is None:
         if resume_dir is None:
             raise ConfigError("--out", None, "is required (or give --resume DIR)")
@@ -294,10 +298,8 @@ def plan(preset, config_file, sets, objective, model, profile, spline_param, dur
     if resume_dir is not None and not (Path(resume_dir) / ".checkpoint").is_dir():
         raise ConfigError("--resume", resume_dir, "holds no checkpoint (.checkpoint/) of an "
                           "earlier plan")
-    extra = _common_overrides(model, None, None, elements)
-    if objective != "dlcc" and payload is not None:
-        extra.append(("payload.mass", payload))
-    sc = _load_scenario(preset, config_file, sets, extra)
+    sc = _plan_scenario(preset, config_file, sets, objective, model, payload, duration, elements,
+                        budget, workers)
     opt_settings = dict(cfg.parse_override(o) for o in opt_sets)
     get_optimizer(optimizer, **opt_settings)  # validates name and settings before running
     popts = _profile_options(profile, spline_param)
@@ -306,7 +308,7 @@ def plan(preset, config_file, sets, objective, model, profile, spline_param, dur
     bar = _Progress(total, f"{optimizer} {objective} {sc.model.kind}", quiet)
     try:
         result = run_plan(sc, objective, profile, optimizer=optimizer, seed=seed, budget=budget,
-                          payload=payload if objective != "dlcc" else None, workers=workers,
+                          payload=payload, workers=workers,
                           checkpoint_dir=ckpt, resume=resume_dir is not None, callback=bar,
                           duration=duration, optimizer_settings=opt_settings, **popts)
     finally:
@@ -339,7 +341,6 @@ def compare(preset, config_file, sets, objective, model, profile, spline_param, 
     """Run several optimizers over several seeds on one planning problem."""
     from flexarm.report.compare import run_compare
 
-    _check_plan_args(objective, payload, duration, budget, workers)
     if seeds < 1:
         raise ConfigError("--seeds", seeds, "must be a positive integer")
     names = [n.strip() for n in optimizers.split(",") if n.strip()]
@@ -349,12 +350,10 @@ def compare(preset, config_file, sets, objective, model, profile, spline_param, 
 
     for name in names:
         get_optimizer(name)
-    extra = _common_overrides(model, None, None, elements)
-    if objective != "dlcc" and payload is not None:
-        extra.append(("payload.mass", payload))
-    sc = _load_scenario(preset, config_file, sets, extra)
+    sc = _plan_scenario(preset, config_file, sets, objective, model, payload, duration, elements,
+                        budget, workers)
     table = run_compare(sc, objective, profile, names, list(range(seeds)), budget=budget,
-                        payload=payload if objective != "dlcc" else None, duration=duration,
+                        payload=payload, duration=duration,
                         workers=workers, out=Path(out), fmt=fmt, quiet=quiet,
                         profile_options=_profile_options(profile, spline_param))
     if not quiet:

@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 
 __all__ = ["atomic_write_text", "output_dir", "read_timeseries", "to_jsonable",
-           "write_csv", "write_json"]
+           "write_csv", "write_json", "write_rows"]
 
 
 def to_jsonable(obj: Any) -> Any:
@@ -71,6 +71,23 @@ def write_csv(path: str | Path, columns: Sequence[str], data: np.ndarray) -> Non
     data = np.asarray(data, dtype=float)
     lines = [",".join(columns)]
     lines += [",".join(f"{v:.10g}" for v in row) for row in data]
+    atomic_write_text(path, "\n".join(lines) + "\n")
+
+
+def write_rows(path: str | Path, rows: Sequence[dict], columns: Sequence[str] | None = None,
+               cell: Any = str) -> None:
+    """Atomic CSV write of a list of dicts (one row each) with a header row.
+
+    Parameters
+    ----------
+    rows : sequence of dict
+    columns : sequence of str, optional
+        Columns, in order (default: the keys of the first row).
+    cell : callable
+        Formats one value as text.
+    """
+    columns = list(rows[0]) if columns is None else list(columns)
+    lines = [",".join(columns)] + [",".join(cell(r[c]) for c in columns) for r in rows]
     atomic_write_text(path, "\n".join(lines) + "\n")
 
 

@@ -2,13 +2,17 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
-import sys
+import warnings
 from pathlib import Path
 
 import numpy as np
 
+from flexarm import config as cfg
 from flexarm import io
+from flexarm.report import plots
+from flexarm.report.progress import progress_bar
 
 __all__ = ["compare_table", "run_compare"]
 
@@ -48,11 +52,7 @@ def run_compare(scenario, objective: str, profile: str, optimizers: list[str],
     probe = make(scenario, objective, profile, **kw)
     budget = budget or default_budget(objective, scenario.model.kind)
     histories: dict[str, list] = {name: [] for name in optimizers}
-    bar = None
-    if not quiet and sys.stderr.isatty():
-        from tqdm import tqdm
-
-        bar = tqdm(total=len(optimizers) * len(seeds), desc="compare", unit="run", leave=False)
+    bar = progress_bar(len(optimizers) * len(seeds), "compare", "run", enabled=not quiet)
 
     def on_run(name, seed, res) -> None:
         histories[name].append((np.asarray(res.history_nfev),
@@ -79,21 +79,16 @@ def run_compare(scenario, objective: str, profile: str, optimizers: list[str],
     info = {"objective": objective, "unit": unit, "model": scenario.model.kind,
             "profile": profile, "budget": int(budget), "seeds": list(seeds),
             "best_known": best_known, "rows": rows,
-            "runs": [dict(vars(rr)) if not hasattr(rr, "__dataclass_fields__") else
-                     {f: getattr(rr, f) for f in rr.__dataclass_fields__} for rr in result.runs]}
+            "runs": [dataclasses.asdict(rr) for rr in result.runs]}
     for run in info["runs"]:
         run["value"] = float(probe.value_of(np.asarray(run["fun"], dtype=float)))
     with io.output_dir(out) as stage:
         cols = ["optimizer", "runs", "feasible_runs", "reached", "median", "best", "worst",
                 "median_nfev_to_target", "median_time_to_target", "median_wall_s"]
-        lines = [",".join(cols)] + [",".join(str(r[c]) for c in cols) for r in rows]
-        io.atomic_write_text(stage / "compare.csv", "\n".join(lines) + "\n")
+        io.write_rows(stage / "compare.csv", rows, cols)
         io.atomic_write_text(stage / "compare.md", table + "\n")
         io.write_json(stage / "compare.json", info)
-        from flexarm import config as cfg
-
         io.atomic_write_text(stage / "config.toml", cfg.dump_toml(scenario))
-        from flexarm.report import plots
 
         curves, labels = [], []
         for name, hs in histories.items():
@@ -108,12 +103,9 @@ def run_compare(scenario, objective: str, profile: str, optimizers: list[str],
                     ok = idx >= 0
                     v[ok] = hb[idx[ok]]
                 vals.append(v)
-            with np.errstate(all="ignore"):
-                import warnings
-
-                with warnings.catch_warnings():
-                    warnings.simplefilter("ignore", RuntimeWarning)
-                    med = np.nanmedian(np.array(vals), axis=0)
+            with warnings.catch_warnings():     # all-nan columns before the first feasible
+                warnings.simplefilter("ignore", RuntimeWarning)
+                med = np.nanmedian(np.array(vals), axis=0)
             curves.append((grid, med))
             labels.append(f"{name} (median of {len(hs)})")
         plots.convergence_figure(curves, labels, stage / f"convergence.{fmt}",

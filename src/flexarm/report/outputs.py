@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import numpy as np
@@ -9,7 +10,7 @@ import numpy as np
 from flexarm import config as cfg
 from flexarm import io
 
-__all__ = ["timeseries_table", "write_plan", "write_simulation"]
+__all__ = ["scenario_at", "timeseries_table", "write_plan", "write_simulation"]
 
 
 def timeseries_table(resp) -> tuple[list[str], np.ndarray]:
@@ -60,7 +61,7 @@ def write_plan(stage: Path, result, fmt: str = "png", plots: bool = True) -> Non
         from flexarm.report import plots as p
 
         if result.response is not None:
-            sc = _scenario_at(result)
+            sc = scenario_at(result)
             p.simulation_figures(sc, result.response, stage, fmt=fmt)
         unit = result.unit or "-"
         p.convergence_figure([(result.history_nfev, result.history_best)], [result.optimizer],
@@ -70,10 +71,8 @@ def write_plan(stage: Path, result, fmt: str = "png", plots: bool = True) -> Non
                                    f"{result.scenario.model.kind} model")
 
 
-def _scenario_at(result):
-    """The scenario with the plan's payload and duration (for figure labels/limits)."""
-    import dataclasses
-
+def scenario_at(result):
+    """The plan's scenario with its optimal payload and duration (for figures)."""
     sc = result.scenario
     task = dataclasses.replace(sc.task, duration=float(result.duration))
     return dataclasses.replace(sc, arm=sc.arm.with_payload(float(result.payload)), task=task)

@@ -44,10 +44,6 @@ def _save(fig, path: Path) -> Path:
     return path
 
 
-def _label(resp, default: str) -> str:
-    return str(resp.info.get("model", default)) if hasattr(resp, "info") else default
-
-
 def joint_figure(scenario, responses: Sequence, labels: Sequence[str], path: Path) -> Path:
     """Joint angles, velocities and accelerations with the limits k_v, k_a."""
     plt = _plt()

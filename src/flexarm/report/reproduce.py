@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import sys
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -21,6 +20,8 @@ import numpy as np
 
 from flexarm import config as cfg
 from flexarm import io
+from flexarm.report.outputs import scenario_at
+from flexarm.report.progress import progress_bar
 
 __all__ = ["BUDGETS", "PAPER_TABLE4", "PAPER_TABLE5", "Case", "reproduce"]
 
@@ -95,14 +96,6 @@ def _row(case: Case, res, scenario) -> dict[str, Any]:
     }
 
 
-def _csv(rows: list[dict], path: Path) -> None:
-    cols = list(rows[0])
-    lines = [",".join(cols)]
-    for r in rows:
-        lines.append(",".join(_cell(r[c]) for c in cols))
-    io.atomic_write_text(path, "\n".join(lines) + "\n")
-
-
 def _cell(v: Any) -> str:
     if isinstance(v, float):
         return f"{v:.6g}"
@@ -163,11 +156,7 @@ def reproduce(out: Path, level: str = "quick", workers: int = 1, optimizer: str 
     results: dict[str, Any] = {}
     rows: dict[str, list[dict]] = {"table4": [], "table5": []}
     all_cases = cases()
-    bar = None
-    if progress and sys.stderr.isatty():
-        from tqdm import tqdm
-
-        bar = tqdm(total=len(all_cases) + 1, desc="reproduce", unit="case", leave=False)
+    bar = progress_bar(len(all_cases) + 1, "reproduce", "case", enabled=progress)
     try:
         for case in all_cases:
             sc = dataclasses.replace(base, model=dataclasses.replace(base.model,
@@ -198,8 +187,8 @@ def reproduce(out: Path, level: str = "quick", workers: int = 1, optimizer: str 
             bar.close()
     wall = time.perf_counter() - started
     with io.output_dir(out) as stage:
-        _csv(rows["table4"], stage / "table4.csv")
-        _csv(rows["table5"], stage / "table5.csv")
+        io.write_rows(stage / "table4.csv", rows["table4"], cell=_cell)
+        io.write_rows(stage / "table5.csv", rows["table5"], cell=_cell)
         io.write_json(stage / "reproduce.json", {
             "level": level, "optimizer": optimizer, "seed": seed, "workers": workers,
             "budgets": budgets, "overrides": [list(o) for o in overrides or []],
@@ -270,7 +259,7 @@ def _figures(stage: Path, base, results: dict, validation: dict, fmt: str) -> li
             unit = keyed[0][1].unit
             labels = [f"{m} ({r.value:.4g} {unit})" for m, r in keyed]
             resps = [r.response for _, r in keyed]
-            sc = _scenario_for(base, keyed[0][1])
+            sc = scenario_at(keyed[0][1])
             stem = f"{table}_{profile}"
             files.append(plots.joint_figure(sc, resps, labels,
                                             stage / f"{stem}_joints.{fmt}").name)
@@ -301,11 +290,6 @@ def _figures(stage: Path, base, results: dict, validation: dict, fmt: str) -> li
     files.append(plots.tip_path_figure(vsc, [pres[k] for k in labels], labels,
                                        stage / f"table2_tip_prescribed.{fmt}").name)
     return files
-
-
-def _scenario_for(base, res):
-    task = dataclasses.replace(base.task, duration=float(res.duration))
-    return dataclasses.replace(base, arm=base.arm.with_payload(float(res.payload)), task=task)
 
 
 def _report(rows, validation, level, optimizer, seed, budgets, base, wall, figures) -> str:
