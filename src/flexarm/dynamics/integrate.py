@@ -126,6 +126,18 @@ def _record(k, q, v, acc, m, lk, ne, off, rhoA, rhoI, EA, EI, kGA, sc, flags, M,
 
 
 @njit(cache=True)
+def _newton_update(acc, r, off, count):
+    """acc[off:off+count] -= r[:count]; returns max |r| (inf if any entry is not finite)."""
+    err = 0.0
+    for a in range(count):
+        acc[off + a] -= r[a]
+        err = max(err, abs(r[a]))
+        if not math.isfinite(r[a]):
+            err = math.inf
+    return err
+
+
+@njit(cache=True)
 def _dissipation(vf, M, K0, m, ad, bd):
     """Rayleigh dissipation power vf^T (alpha M_ff + beta K0) vf."""
     nf = vf.shape[0]
@@ -244,13 +256,7 @@ def prescribed_loop(t, th, dth, ddth, qf0, vf0, af0, dt, lk, ne, off, rhoA, rhoI
                         stats[1] = tt - hs
                         return
                 lu_solve(S, piv, r)
-                err = 0.0
-                for a in range(nf):
-                    acc[m + a] -= r[a]
-                    err = max(err, abs(r[a]))
-                    if not math.isfinite(r[a]):
-                        err = math.inf
-                err *= bp
+                err = _newton_update(acc, r, m, nf) * bp
                 nit_tot += 1
                 if not math.isfinite(err):
                     stats[0] = 2
@@ -374,13 +380,7 @@ def open_loop_loop(t, tau, q0, v0, a0, dt, lk, ne, off, rhoA, rhoI, EA, EI, kGA,
                         stats[1] = tt - hs
                         return
                 lu_solve(S, piv, r)
-                err = 0.0
-                for a in range(n):
-                    acc[a] -= r[a]
-                    err = max(err, abs(r[a]))
-                    if not math.isfinite(r[a]):
-                        err = math.inf
-                err *= bp
+                err = _newton_update(acc, r, 0, n) * bp
                 nit_tot += 1
                 if not math.isfinite(err):
                     stats[0] = 2
