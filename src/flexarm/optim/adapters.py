@@ -37,7 +37,7 @@ import scipy.optimize as so
 from flexarm.errors import ConfigError
 
 from .base import IterativeOptimizer, Optimizer, RunContext, Status, check_range, register
-from .constraints import ConstraintHandling, penalty_fitness
+from .constraints import ConstraintHandling, check_handling, penalty_fitness
 
 __all__ = [
     "RandomSettings",
@@ -47,18 +47,6 @@ __all__ = [
     "SLSQPSettings",
     "SLSQPMultistart",
 ]
-
-
-def _check_handling(prefix: str, s: object) -> None:
-    try:
-        object.__setattr__(s, "constraint_handling", ConstraintHandling(s.constraint_handling))
-    except ValueError:
-        raise ConfigError(
-            f"{prefix}.constraint_handling",
-            s.constraint_handling,
-            f"one of {', '.join(c.value for c in ConstraintHandling)}",
-        ) from None
-    check_range(f"{prefix}.penalty", s.penalty, 0, lo_open=True)
 
 
 # ---------------------------------------------------------------------------
@@ -167,7 +155,7 @@ class DESettings:
         if self.init not in _DE_INITS:
             raise ConfigError("de.init", self.init, f"one of {', '.join(_DE_INITS)}")
         check_range("de.tol", self.tol, 0)
-        _check_handling("de", self)
+        check_handling("de", self)
 
 
 class _BatchCache:

@@ -207,3 +207,25 @@ def best_index(
 ) -> int:
     """Index of the best candidate (first one on ties)."""
     return int(rank(f, cv, handling, penalty)[0])
+
+
+def check_handling(prefix: str, s: object) -> None:
+    """Validate the ``constraint_handling`` and ``penalty`` fields of a settings object.
+
+    ``constraint_handling`` is converted to :class:`ConstraintHandling` in place
+    (the settings are frozen dataclasses); a bad value raises ConfigError naming
+    ``{prefix}.constraint_handling``.
+    """
+    from flexarm.errors import ConfigError
+
+    from .base import check_range
+
+    try:
+        object.__setattr__(s, "constraint_handling", ConstraintHandling(s.constraint_handling))
+    except ValueError:
+        raise ConfigError(
+            f"{prefix}.constraint_handling",
+            s.constraint_handling,
+            f"one of {', '.join(c.value for c in ConstraintHandling)}",
+        ) from None
+    check_range(f"{prefix}.penalty", s.penalty, 0, lo_open=True)

@@ -46,7 +46,7 @@ import numpy as np
 from flexarm.errors import ConfigError
 
 from .base import IterativeOptimizer, RunContext, check_range, register
-from .constraints import ConstraintHandling, better_one, rank
+from .constraints import ConstraintHandling, better_one, check_handling, rank
 
 __all__ = [
     "HSDraws",
@@ -279,15 +279,7 @@ def _check_common(prefix: str, s: object) -> None:
     check_range(f"{prefix}.hms", s.hms, 1, integer=True)
     check_range(f"{prefix}.hmcr", s.hmcr, 0, 1)
     check_range(f"{prefix}.batch_size", s.batch_size, 1, integer=True)
-    check_range(f"{prefix}.penalty", s.penalty, 0, lo_open=True)
-    try:
-        object.__setattr__(s, "constraint_handling", ConstraintHandling(s.constraint_handling))
-    except ValueError:
-        raise ConfigError(
-            f"{prefix}.constraint_handling",
-            s.constraint_handling,
-            f"one of {', '.join(c.value for c in ConstraintHandling)}",
-        ) from None
+    check_handling(prefix, s)
 
 
 @dataclasses.dataclass(frozen=True)
