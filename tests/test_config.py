@@ -46,10 +46,10 @@ def test_parse_override_types():
 
 
 @pytest.mark.parametrize("key,value,match", [
-    ("links.length", -1.0, "links.length"),
-    ("links.density", 0.0, "links.density"),
-    ("links.youngs_modulus", "a", "links.youngs_modulus"),
-    ("links.elements", 0, "links.elements"),
+    ("links.length", -1.0, r"links\.1\.length"),
+    ("links.density", 0.0, r"links\.1\.density"),
+    ("links.youngs_modulus", "a", r"links\.1\.youngs_modulus"),
+    ("links.elements", 0, r"links\.1\.elements"),
     ("links.foo", 1, "unknown key"),
     ("payload.mass", -2.0, "payload.mass"),
     ("limits.torque", [230.0], "limits.torque"),

@@ -41,16 +41,31 @@ def _nonneg(key: str, value: float) -> float:
     return value
 
 
+#: Largest magnitude accepted for any number of a config (SI units). Every physical
+#: input of the presets is below 1e12 (Young's modulus 2e11 Pa); the bound keeps the
+#: products of the dynamics (rho A l^3 g, ...) far from floating-point overflow.
+MAX_MAGNITUDE = 1e15
+
+
 def _real(key: str, value: Any) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
         raise ConfigError(key, value, "must be a number")
-    value = float(value)
+    try:
+        value = float(value)
+    except OverflowError:  # an int too large for a float
+        raise ConfigError(key, value, f"must be a finite number of magnitude at most "
+                          f"{MAX_MAGNITUDE:g}") from None
     if not math.isfinite(value):
         raise ConfigError(key, value, "must be a finite number")
+    if abs(value) > MAX_MAGNITUDE:
+        raise ConfigError(key, value, f"must have a magnitude of at most {MAX_MAGNITUDE:g}")
     return value
 
 
 def _vector(key: str, value: Any, n: int | None = None, positive: bool = False) -> tuple:
+    if isinstance(value, str):
+        raise ConfigError(key, value, "must be a list of numbers, not a string (write the "
+                          "numbers without quotes, e.g. [230, 230])")
     if isinstance(value, (int, float)) and not isinstance(value, bool):
         raise ConfigError(key, value, "must be a list of numbers")
     try:
@@ -345,6 +360,8 @@ class Arm:
             raise ConfigError("limits.velocity", list(self.limits.velocity),
                               f"must have {len(links)} entries, one per link")
         object.__setattr__(self, "gravity", _nonneg("gravity", self.gravity))
+        if not isinstance(self.name, str):
+            raise ConfigError("name", self.name, "must be a string")
 
     @property
     def n_links(self) -> int:

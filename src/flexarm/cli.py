@@ -7,7 +7,6 @@ exit with code 2; no partial output directory is left behind.
 from __future__ import annotations
 
 import sys
-import time
 from pathlib import Path
 from typing import Any
 
@@ -28,9 +27,25 @@ def _load_scenario(preset: str | None, config_file: str | None, sets: tuple[str,
         raise ConfigError("--preset/--config", None, "give exactly one of --preset NAME or "
                           "--config FILE")
     overrides = [cfg.parse_override(s) for s in sets] + list(extra or [])
-    if preset is not None:
-        return cfg.load_preset(preset, overrides)
-    return cfg.load_config(config_file, overrides)
+    try:
+        if preset is not None:
+            return cfg.load_preset(preset, overrides)
+        return cfg.load_config(config_file, overrides)
+    except ConfigError as exc:
+        # name the option the user typed, not the config key it sets
+        given = {key for key, _ in extra or []}
+        base = exc.key.split("[")[0]
+        parts = base.split(".")
+        if len(parts) == 3 and parts[0] == "links":  # links.N.KEY -> links.KEY
+            base = f"links.{parts[2]}"
+        if base in given and base in _OPTION_OF_KEY:
+            raise ConfigError(_OPTION_OF_KEY[base], exc.value, exc.allowed) from None
+        raise
+
+
+#: The config key each scenario option of the CLI sets.
+_OPTION_OF_KEY = {"model.kind": "--model", "task.duration": "--duration",
+                  "payload.mass": "--payload", "links.elements": "--elements"}
 
 
 def _parse_floats(text: str | None, key: str) -> np.ndarray:
@@ -60,6 +75,72 @@ def _common_overrides(model: str | None, duration: float | None, payload: float 
 def _echo(quiet: bool, text: str) -> None:
     if not quiet:
         click.echo(text)
+
+
+def _registry_names(kind: str) -> list[str]:
+    """The names the CLI offers, read from the library's registries.
+
+    ``kind`` is "model" (:data:`flexarm.models.MODELS`), "profile"
+    (:data:`flexarm.profiles.PROFILES`), "plan-profile" (the profiles with a
+    design vector to optimize), "objective" (:data:`flexarm.planning.problems.PROBLEMS`)
+    or "optimizer" (:data:`flexarm.optim.OPTIMIZERS`). The one place to repoint when
+    a registry moves.
+    """
+    if kind == "model":
+        from flexarm.models import model_names
+
+        return model_names()
+    if kind in ("profile", "plan-profile"):
+        from flexarm.profiles import PROFILES, get_profile
+
+        if kind == "profile":
+            return list(PROFILES)
+        return [name for name in PROFILES if get_profile(name, 2).n_params > 0]
+    if kind == "objective":
+        from flexarm.planning.problems import PROBLEMS
+
+        return list(PROBLEMS)
+    if kind == "optimizer":
+        from flexarm.optim import OPTIMIZERS
+
+        return sorted(OPTIMIZERS)
+    raise ValueError(f"unknown registry {kind!r}")  # pragma: no cover - programming error
+
+
+class _RegistryChoice(click.Choice):
+    """A ``click.Choice`` whose choices are read from a registry when first needed,
+    so that ``flexarm presets`` and ``--help`` do not import the whole library."""
+
+    def __init__(self, kind: str) -> None:  # no super().__init__: choices is a property
+        self.kind = kind
+        self.case_sensitive = True
+
+    @property
+    def choices(self) -> tuple[str, ...]:  # type: ignore[override]
+        return tuple(_registry_names(self.kind))
+
+
+def _check_out(out: str | None) -> None:
+    """Refuse an output directory that cannot be created, before any computation."""
+    if out is not None:
+        from flexarm import io
+
+        io.check_output_dir(out)
+
+
+def _cap_workers(workers: int, useful: int | None = None, quiet: bool = False) -> int:
+    """Workers capped at the CPU count (and the batch size when known), with a note."""
+    import os
+
+    if isinstance(workers, bool) or workers < 1:
+        raise ConfigError("--workers", workers, "must be a positive integer")
+    cpus = os.cpu_count() or 1
+    cap = min(cpus, useful) if useful else cpus
+    if workers > cap:
+        why = f"{cpus} CPUs" if cap == cpus else f"a batch of {cap} designs"
+        click.echo(f"flexarm: note: --workers {workers} capped at {cap} ({why})", err=True)
+        return cap
+    return workers
 
 
 # ----------------------------------------------------------------------------- commands
@@ -94,9 +175,9 @@ def scenario_options(func):
 
 @cli.command()
 @scenario_options
-@click.option("--model", type=click.Choice(["rigid", "small", "large"]), default=None,
+@click.option("--model", type=_RegistryChoice("model"), default=None,
               help="Dynamics model (default: the config's model.kind).")
-@click.option("--profile", type=click.Choice(["trapezoid", "spline", "quintic"]),
+@click.option("--profile", type=_RegistryChoice("profile"),
               default="trapezoid", show_default=True, help="Joint profile family.")
 @click.option("--params", default=None,
               help="Design vector, e.g. za1,zb1,za2,zb2 for the trapezoid (eq. 4.1).")
@@ -117,72 +198,35 @@ def simulate(preset, config_file, sets, model, profile, params, duration, payloa
              torques_file, samples, fmt, no_plots, quiet, out) -> None:
     """Simulate one motion: prescribed joint profile, or open loop under torques."""
     from flexarm import io
-    from flexarm.models import Trajectory, get_model
-    from flexarm.profiles import get_profile
+    from flexarm.report.outputs import write_simulation
+    from flexarm.simulation import MAX_SAMPLES, read_torques
+    from flexarm.simulation import simulate as run_simulation
 
+    _check_out(out)
+    if torques_file is not None and params is not None:
+        raise ConfigError("--params", params, "cannot be combined with --torques: an open-loop "
+                          "run replays the torques and uses no profile")
+    if torques_file is not None and samples is not None:
+        raise ConfigError("--samples", samples, "cannot be combined with --torques: the "
+                          "output samples are the times of the torque file")
+    if samples is not None and not 2 <= samples <= MAX_SAMPLES:
+        raise ConfigError("--samples", samples, f"must be an integer in [2, {MAX_SAMPLES}]")
     sc = _load_scenario(preset, config_file, sets,
                         _common_overrides(model, duration, payload, elements))
-    m = sc.arm.n_links
-    prof = get_profile(profile, m)
-    x = _parse_floats(params, "--params")
-    if torques_file is None:
-        if prof.n_params and x.size == 0:
-            raise ConfigError("--params", params, f"needs {prof.n_params} values: "
-                              + ",".join(prof.param_names))
-        x = prof.validate(x)[0]
-    n = samples or sc.model.grid
-    if not 2 <= n <= 1_000_000:
-        raise ConfigError("--samples", n, "must be in [2, 1000000]")
-    from flexarm.planning.problems import joint_endpoints
-
-    q0, q1 = joint_endpoints(sc)
-    mdl = get_model(sc.model)
-    started = time.perf_counter()
     if torques_file is not None:
-        header, data = io.read_timeseries(torques_file)
-        need = ["t"] + [f"tau{j + 1}" for j in range(m)]
-        missing = [c for c in need if c not in header]
-        if missing:
-            raise ConfigError(str(torques_file), header, "needs columns " + ",".join(need))
-        t = data[:, header.index("t")]
-        if t[0] != 0.0 or np.any(np.diff(t) <= 0):
-            raise ConfigError(str(torques_file), "t", "must start at 0 and increase strictly")
-        tau = np.column_stack([data[:, header.index(f"tau{j + 1}")] for j in range(m)])
-        resp = mdl.open_loop(sc.arm, t, tau, q0, np.zeros(m))
-        mode = "open-loop"
+        table = read_torques(torques_file, sc.arm.n_links)
+        res = run_simulation(sc, torques=table)
     else:
-        traj = Trajectory.from_profile(prof, x, q0, q1, sc.task.duration, n)
-        resp = mdl.prescribed(sc.arm, traj)
-        mode = "prescribed"
-    wall = time.perf_counter() - started
-    margins = _simple_margins(sc, resp, x if torques_file is None and x.size else None)
-    result = {
-        "command": "simulate",
-        "mode": mode,
-        "model": sc.model.kind,
-        "profile": profile if torques_file is None else None,
-        "params": x.tolist() if torques_file is None else None,
-        "param_names": prof.param_names if torques_file is None else None,
-        "torques_file": str(torques_file) if torques_file else None,
-        "q_start": q0.tolist(),
-        "q_goal": q1.tolist(),
-        "peak_torque": np.abs(resp.tau).max(axis=0).tolist(),
-        "peak_velocity": np.abs(resp.dq).max(axis=0).tolist(),
-        "peak_acceleration": np.abs(resp.ddq).max(axis=0).tolist(),
-        "tip_error_final": float(np.linalg.norm(resp.tip[-1] - np.asarray(sc.task.goal))),
-        "peak_deflection": np.abs(resp.deflection).max(axis=0).tolist(),
-        "margins": margins,
-        "wall_s": wall,
-        "scenario": cfg.scenario_to_dict(sc),
-        "info": resp.info,
-    }
-    from flexarm.report.outputs import write_simulation
-
+        x = _parse_floats(params, "--params")
+        try:
+            res = run_simulation(sc, profile, x if x.size else None, samples=samples)
+        except ConfigError as exc:
+            if exc.key == "params":
+                raise ConfigError("--params", params, exc.allowed) from None
+            raise
     with io.output_dir(out) as stage:
-        write_simulation(stage, sc, resp, result, fmt=fmt, plots=not no_plots)
-    _echo(quiet, f"{mode} {sc.model.kind} simulation of {sc.arm.name}: "
-          f"peak |tau| = {', '.join(f'{v:.4g}' for v in result['peak_torque'])} N m, "
-          f"final tip error {result['tip_error_final'] * 1e3:.3g} mm -> {out}")
+        write_simulation(stage, sc, res.response, res.to_dict(), fmt=fmt, plots=not no_plots)
+    _echo(quiet, f"{res.summary()} -> {out}")
 
 
 class _Progress:
@@ -390,13 +434,6 @@ def reproduce(level, workers, optimizer, seed, sets, fmt, quiet, out) -> None:
               progress=not quiet)
     if not quiet:
         click.echo(f"total wall time {res['wall_s']:.1f} s -> {out}")
-
-
-def _simple_margins(sc: Scenario, resp, x: np.ndarray | None) -> dict[str, Any]:
-    """Every constraint margin of a simulated motion, as in ``flexarm plan``."""
-    from flexarm.planning.constraints import response_margins
-
-    return {m.name: m.to_dict() for m in response_margins(sc, resp, x)}
 
 
 # ----------------------------------------------------------------------------- entry point

@@ -78,6 +78,17 @@ def _build(cls: type, table: Any, prefix: str) -> Any:
         raise ConfigError(prefix, table, str(exc)) from None
 
 
+def _build_link(table: Any, number: int) -> Link:
+    """Link ``number`` (from 1); errors name its key as ``links.N.KEY``, as ``--set`` does."""
+    try:
+        return _build(Link, table, f"links.{number}")
+    except ConfigError as exc:
+        if exc.key.startswith("links.") and not exc.key.startswith(f"links.{number}"):
+            raise ConfigError(f"links.{number}." + exc.key[len("links."):], exc.value,
+                              exc.allowed) from None
+        raise
+
+
 def scenario_from_dict(data: dict[str, Any]) -> Scenario:
     """Build a validated scenario from a parsed TOML document.
 
@@ -98,7 +109,7 @@ def scenario_from_dict(data: dict[str, Any]) -> Scenario:
     links_raw = data.get("links")
     if not isinstance(links_raw, list) or not links_raw:
         raise ConfigError("links", links_raw, "needs at least one [[links]] table")
-    links = tuple(_build(Link, lk, f"links[{i}]") for i, lk in enumerate(links_raw))
+    links = tuple(_build_link(lk, i + 1) for i, lk in enumerate(links_raw))
     m = len(links)
     limits_raw = dict(data.get("limits") or {})
     for key in ("velocity", "acceleration", "torque"):
@@ -158,10 +169,29 @@ def _toml_value(value: Any) -> str:
     if isinstance(value, (int, float)):
         return repr(value) if isinstance(value, int) else repr(float(value))
     if isinstance(value, str):
-        return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
+        return _toml_string(value)
     if isinstance(value, (list, tuple)):
         return "[" + ", ".join(_toml_value(v) for v in value) + "]"
     raise TypeError(f"cannot write {value!r} as TOML")
+
+
+_TOML_ESCAPES = {"\\": "\\\\", '"': '\\"', "\b": "\\b", "\t": "\\t", "\n": "\\n",
+                 "\f": "\\f", "\r": "\\r"}
+
+
+def _toml_string(text: str) -> str:
+    """A TOML basic string: backslash, quote and every control character escaped."""
+    out = []
+    for ch in text:
+        if ch in _TOML_ESCAPES:
+            out.append(_TOML_ESCAPES[ch])
+        elif ord(ch) < 0x20 or ord(ch) == 0x7F:
+            out.append(f"\\u{ord(ch):04X}")
+        elif 0xD800 <= ord(ch) <= 0xDFFF:  # a lone surrogate cannot be written as UTF-8
+            out.append("\\uFFFD")
+        else:
+            out.append(ch)
+    return '"' + "".join(out) + '"'
 
 
 def dump_toml(scenario: Scenario) -> str:

@@ -13,8 +13,8 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["atomic_write_text", "output_dir", "read_timeseries", "to_jsonable",
-           "write_csv", "write_json", "write_rows"]
+__all__ = ["MANIFEST", "atomic_write_text", "check_output_dir", "output_dir",
+           "read_timeseries", "to_jsonable", "write_csv", "write_json", "write_rows"]
 
 
 def to_jsonable(obj: Any) -> Any:
@@ -93,21 +93,78 @@ def write_rows(path: str | Path, rows: Sequence[dict], columns: Sequence[str] | 
 
 def read_timeseries(path: str | Path) -> tuple[list[str], np.ndarray]:
     """Read a CSV written by :func:`write_csv` (or any numeric CSV with a header)."""
+    import warnings
+
     from flexarm.errors import ConfigError
 
     path = Path(path)
     try:
-        with path.open(encoding="utf-8") as fh:
+        with path.open(encoding="utf-8") as fh, warnings.catch_warnings():
+            warnings.simplefilter("ignore")
             header = fh.readline().strip().split(",")
             data = np.loadtxt(fh, delimiter=",", ndmin=2)
     except (OSError, ValueError, UnicodeDecodeError) as exc:
-        raise ConfigError(str(path), "<file>", f"cannot be read as a numeric CSV: {exc}") \
+        reason = getattr(exc, "strerror", None) or exc
+        raise ConfigError(str(path), "<file>", f"cannot be read as a numeric CSV: {reason}") \
             from None
     header = [h.strip() for h in header]
+    if data.size == 0:
+        raise ConfigError(str(path), "<file>", "has no data rows below the header")
     if data.shape[1] != len(header):
         raise ConfigError(str(path), "<file>",
                           f"has {len(header)} header columns but {data.shape[1]} data columns")
     return header, data
+
+
+#: Hidden file in an output directory listing the entries flexarm published there.
+MANIFEST = ".flexarm-files"
+
+
+def check_output_dir(path: str | Path, option: str = "--out") -> Path:
+    """Check, before any computation, that ``path`` can be created or reused.
+
+    Nothing is created: the nearest existing ancestor must be a directory in which
+    a folder can be made (probed with a temporary folder that is removed again).
+
+    Raises
+    ------
+    ConfigError
+        ``path`` is an existing file, lies under an existing file, or its
+        parent does not accept new folders (read-only, ``/proc``, no permission).
+    """
+    from flexarm.errors import ConfigError
+
+    path = Path(path)
+    if path.exists() and not path.is_dir():
+        raise ConfigError(option, str(path), "is an existing file; give a directory")
+    probe = path if path.exists() else path.parent
+    while not probe.exists() and probe != probe.parent:
+        probe = probe.parent
+    probe = probe if str(probe) else Path(".")
+    if not probe.is_dir():
+        raise ConfigError(option, str(path), f"cannot be created: {probe} is a file")
+    try:
+        tmp = tempfile.mkdtemp(prefix=".flexarm-probe-", dir=probe)
+        os.rmdir(tmp)
+    except OSError as exc:
+        raise ConfigError(option, str(path), f"cannot be created in {probe}: "
+                          f"{exc.strerror or exc}") from None
+    return path
+
+
+def _umask() -> int:
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
+def _follow_umask(root: Path) -> None:
+    """Give the staged files 0666 & ~umask and folders 0777 & ~umask (tempfile uses 0600)."""
+    mask = _umask()
+    for dirpath, _dirs, files in os.walk(root):
+        os.chmod(dirpath, 0o777 & ~mask)
+        for name in files:
+            os.chmod(os.path.join(dirpath, name), 0o666 & ~mask)
 
 
 @contextlib.contextmanager
@@ -116,23 +173,48 @@ def output_dir(path: str | Path) -> Iterator[Path]:
 
     Files are written into a hidden sibling folder; on success its files are
     moved into ``path`` (created if needed); on any error the staging folder is
-    removed and ``path`` is left as it was.
+    removed and ``path`` is left as it was. Entries that an earlier flexarm run
+    published into ``path`` (listed in its hidden :data:`MANIFEST`) and that this
+    run did not write are removed, so no stale figure survives beside the new
+    result; other files (and hidden ones such as ``.checkpoint/``) are kept.
+    Published files follow the umask.
     """
-    path = Path(path)
+    from flexarm.errors import ConfigError
+
+    path = check_output_dir(path)
     parent = path.parent if str(path.parent) else Path(".")
-    parent.mkdir(parents=True, exist_ok=True)
-    stage = Path(tempfile.mkdtemp(prefix=f".{path.name}.partial-", dir=parent))
+    try:
+        parent.mkdir(parents=True, exist_ok=True)
+        stage = Path(tempfile.mkdtemp(prefix=f".{path.name}.partial-", dir=parent))
+    except OSError as exc:
+        raise ConfigError("--out", str(path), f"cannot be created: {exc.strerror or exc}") \
+            from None
     try:
         yield stage
+        names = sorted(item.name for item in stage.iterdir())
+        (stage / MANIFEST).write_text("\n".join(names) + "\n", encoding="utf-8")
+        _follow_umask(stage)
     except BaseException:
         shutil.rmtree(stage, ignore_errors=True)
         raise
     if not path.exists():
         os.replace(stage, path)
         return
+    old = path / MANIFEST
+    stale = set()
+    if old.is_file():
+        stale = {n for n in old.read_text("utf-8").splitlines()
+                 if n and "/" not in n and not n.startswith(".")} - set(names)
     for item in stage.iterdir():
         target = path / item.name
         if target.is_dir() and not target.is_symlink():
             shutil.rmtree(target)
         os.replace(item, target)
+    for name in stale:
+        target = path / name
+        if target.is_dir() and not target.is_symlink():
+            shutil.rmtree(target, ignore_errors=True)
+        else:
+            with contextlib.suppress(OSError):
+                target.unlink()
     shutil.rmtree(stage, ignore_errors=True)

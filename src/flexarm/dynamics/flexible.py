@@ -25,7 +25,7 @@ velocity-product + gravity vector h by virtual work at Gauss points, f and its
 tangent from the element energies. D = alpha M_ff + beta K_0 is optional
 Rayleigh damping of the flexible coordinates (K_0: linear stiffness at q_f = 0).
 
-Two models register themselves with :func:`flexarm.models.register_model`:
+Two models register themselves with :func:`flexarm.dynamics.protocol.register_model`:
 ``"small"`` (linear Timoshenko strain) and ``"large"`` (Green strains, eq. 2.2).
 """
 
@@ -39,8 +39,8 @@ from flexarm import kinematics
 from flexarm.arm import Arm, ModelOptions
 from flexarm.dynamics import _kernels, integrate
 from flexarm.dynamics.beam import shear_stiffness
+from flexarm.dynamics.protocol import Response, Trajectory, register_model
 from flexarm.errors import ConfigError, SimulationError
-from flexarm.models import Response, Trajectory, register_model
 
 __all__ = ["RHO_INF", "Chain", "FlexibleModel", "LargeModel", "SmallModel", "build_chain"]
 
@@ -149,7 +149,7 @@ def build_chain(arm: Arm, options: ModelOptions, large: bool,
 
 @dataclass(frozen=True)
 class FlexibleModel:
-    """Flexible-link model behind the :class:`flexarm.models.Model` protocol."""
+    """Flexible-link model behind the :class:`flexarm.dynamics.protocol.Model` protocol."""
 
     options: ModelOptions = field(default_factory=ModelOptions)
     name: str = "large"

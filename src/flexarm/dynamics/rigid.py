@@ -187,6 +187,10 @@ def forward_dynamics(arm: Arm, q: np.ndarray, dq: np.ndarray, tau: np.ndarray) -
     return np.linalg.solve(M, (np.asarray(tau, dtype=float) - h)[..., None])[..., 0]
 
 
+#: Joint rate, rad/s, above which an open-loop rigid simulation counts as diverged.
+MAX_RATE = 1e3
+
+
 def simulate_torques(arm: Arm, t: np.ndarray, tau: np.ndarray, q0: np.ndarray,
                      dq0: np.ndarray, rtol: float = 1e-10,
                      atol: float = 1e-12) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -217,12 +221,20 @@ def simulate_torques(arm: Arm, t: np.ndarray, tau: np.ndarray, q0: np.ndarray,
         qq, vv = y[:m], y[m:]
         return np.concatenate([vv, forward_dynamics(arm, qq, vv, torque(time))])
 
-    sol = solve_ivp(rhs, (t[0], t[-1]), np.concatenate([q0, dq0]), t_eval=t, method="DOP853",
-                    rtol=rtol, atol=atol)
-    if not sol.success:  # pragma: no cover - smooth problem
-        from flexarm.errors import SimulationError
+    def runaway(time: float, y: np.ndarray) -> float:
+        return MAX_RATE - float(np.max(np.abs(y[m:])))
 
-        raise SimulationError(f"rigid forward simulation failed: {sol.message}", sol.t[-1])
+    runaway.terminal = True  # type: ignore[attr-defined]
+    sol = solve_ivp(rhs, (t[0], t[-1]), np.concatenate([q0, dq0]), t_eval=t, method="DOP853",
+                    rtol=rtol, atol=atol, events=runaway)
+    from flexarm.errors import SimulationError
+
+    if sol.status == 1:
+        raise SimulationError(f"rigid forward simulation diverged (a joint rate exceeded "
+                              f"{MAX_RATE:g} rad/s)", float(sol.t_events[0][0]))
+    if not sol.success or not np.all(np.isfinite(sol.y)):
+        raise SimulationError(f"rigid forward simulation failed: {sol.message}",
+                              float(sol.t[-1]) if sol.t.size else float(t[0]))
     q = sol.y[:m].T
     dq = sol.y[m:].T
     ddq = forward_dynamics(arm, q, dq, tau)

@@ -1,0 +1,118 @@
+"""The dynamics-model protocol: :class:`Trajectory`, :class:`Response`, :class:`Model`.
+
+This module sits *below* every model implementation (:mod:`flexarm.models` for the
+rigid model, :mod:`flexarm.dynamics.flexible` for the small and large models), so
+the implementations import it and it imports none of them: there is no import
+cycle between the protocol and the models. The registry :data:`MODELS` and
+:func:`register_model` live here too, so an implementation registers itself
+without importing :mod:`flexarm.models`; :func:`flexarm.models.get_model` reads it.
+
+* :meth:`Model.prescribed` -- the joint angles follow a given trajectory (the
+  planning case); the model returns the joint torques (joint rows of eq. 5.2),
+  the flexible response and the deformed tip path.
+* :meth:`Model.open_loop` -- the joints are driven by given torques.
+
+Both return a :class:`Response`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any, Protocol, runtime_checkable
+
+import numpy as np
+
+from flexarm.arm import Arm, ModelOptions
+
+__all__ = ["MODELS", "Model", "Response", "Trajectory", "register_model"]
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """Joint motion sampled in time.
+
+    Attributes
+    ----------
+    t : array, shape (N,)
+        Times, s, increasing, t[0] = 0.
+    q, dq, ddq : arrays, shape (N, m)
+        Joint angles (rad), rates (rad/s), accelerations (rad/s^2).
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    dq: np.ndarray
+    ddq: np.ndarray
+
+    @classmethod
+    def from_profile(cls, profile, x: np.ndarray, q0: np.ndarray, q1: np.ndarray,
+                     duration: float, n: int) -> Trajectory:
+        """Sample one design vector of a profile family at n points over [0, T]."""
+        zeta = np.linspace(0.0, 1.0, n)
+        q, dq, ddq = profile.evaluate(np.atleast_2d(x), zeta, q0, q1)
+        return cls(t=zeta * duration, q=q[0], dq=dq[0] / duration, ddq=ddq[0] / duration**2)
+
+
+@dataclass(frozen=True)
+class Response:
+    """What a model returns for one motion.
+
+    Attributes
+    ----------
+    t : array, shape (N,)
+    q, dq, ddq : arrays, shape (N, m)
+        Joint motion (prescribed, or simulated under torques).
+    tau : array, shape (N, m)
+        Joint torques, N m.
+    tip : array, shape (N, 2)
+        End-effector (x, z) with the links deformed, m.
+    rigid_tip : array, shape (N, 2)
+        End-effector of the rigid chain at the same joint angles (eq. 5.3), m.
+    deflection : array, shape (N, m)
+        Transverse tip deflection of each link in its own frame, m (0 if rigid).
+    qf : array, shape (N, n_f)
+        Flexible coordinates (empty for the rigid model).
+    energy : dict of str to array (N,)
+        Energy terms where the model provides them ("kinetic", "strain", "gravity", ...).
+    info : dict
+        Model-specific facts (element counts, steps, Newton iterations...).
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    dq: np.ndarray
+    ddq: np.ndarray
+    tau: np.ndarray
+    tip: np.ndarray
+    rigid_tip: np.ndarray
+    deflection: np.ndarray
+    qf: np.ndarray
+    energy: dict[str, np.ndarray] = field(default_factory=dict)
+    info: dict[str, Any] = field(default_factory=dict)
+
+
+@runtime_checkable
+class Model(Protocol):
+    """A dynamics model: rigid, small- or large-deformation."""
+
+    name: str
+    options: ModelOptions
+
+    def prescribed(self, arm: Arm, traj: Trajectory) -> Response:
+        """Response to a prescribed joint motion (inverse dynamics)."""
+        ...
+
+    def open_loop(self, arm: Arm, t: np.ndarray, tau: np.ndarray, q0: np.ndarray,
+                  dq0: np.ndarray | None = None) -> Response:
+        """Response to joint torques tau (N, m) tabulated at times t (N,)."""
+        ...
+
+
+#: Model factories by ``model.kind``: ``factory(options=ModelOptions) -> Model``.
+MODELS: dict[str, Callable[..., Model]] = {}
+
+
+def register_model(kind: str, factory: Callable[..., Model]) -> None:
+    """Register a model factory ``factory(options=...) -> Model`` under ``kind``."""
+    MODELS[kind] = factory

@@ -1,0 +1,341 @@
+"""Simulate one motion: the library behind ``flexarm simulate``.
+
+Two modes share one entry point, :func:`simulate`:
+
+* **prescribed** -- the joints follow a profile family's trajectory q(zeta)
+  (eq. 4.1 for the smooth trapezoid) over [0, T]; the model returns the joint
+  torques (joint rows of eq. 5.2), the flexible response and the deformed tip.
+* **open loop** -- the joints are driven by a table of torques
+  (:class:`TorqueTable`, e.g. read by :func:`read_torques` from a CSV with
+  columns ``t, tau1..taum``), starting at rest in the start pose.
+
+Both give a frozen :class:`SimulationResult` with :meth:`~SimulationResult.summary`
+and :meth:`~SimulationResult.to_dict` (the ``result.json`` of the CLI).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from flexarm.arm import Scenario
+from flexarm.errors import ConfigError, SimulationError
+
+__all__ = ["MAX_SAMPLES", "SimulationResult", "TorqueTable", "read_torques", "simulate"]
+
+#: Largest number of output samples of a prescribed simulation.
+MAX_SAMPLES = 1_000_000
+
+
+@dataclass(frozen=True)
+class TorqueTable:
+    """Joint torques tabulated in time, for an open-loop simulation.
+
+    Parameters
+    ----------
+    t : array, shape (N,)
+        Times, s: t[0] = 0, strictly increasing, N >= 2.
+    tau : array, shape (N, m)
+        Joint torques, N m, finite.
+    source : str
+        What the user gave (e.g. ``"--torques run/timeseries.csv"``); every error
+        message names it, and row numbers count data rows from 1.
+    path : str, optional
+        The file the table was read from.
+    """
+
+    t: np.ndarray
+    tau: np.ndarray
+    source: str = "torques"
+    path: str | None = None
+
+    def __post_init__(self) -> None:
+        t = np.array(self.t, dtype=float)
+        tau = np.array(self.tau, dtype=float)
+        if tau.ndim == 1:
+            tau = tau[:, None]
+        if t.ndim != 1 or tau.ndim != 2 or tau.shape[0] != t.shape[0]:
+            raise ConfigError(self.source, f"t {t.shape}, tau {tau.shape}",
+                              "needs t of shape (N,) and tau of shape (N, m)")
+        if t.size < 2:
+            raise ConfigError(self.source, f"{t.size} data row(s)",
+                              "needs at least 2 rows (t = 0 and a later time)")
+        table = np.column_stack([t, tau])
+        bad = ~np.isfinite(table)
+        if bad.any():
+            row, col = np.argwhere(bad)[0]
+            name = "t" if col == 0 else f"tau{col}"
+            raise ConfigError(self.source, f"row {row + 1}",
+                              f"{name} = {table[row, col]!r} is not a finite number")
+        if t[0] != 0.0:
+            raise ConfigError(self.source, "row 1", f"t = {t[0]!r}: the first time must be 0")
+        step = np.diff(t)
+        if np.any(step <= 0):
+            row = int(np.argmax(step <= 0)) + 2
+            raise ConfigError(self.source, f"row {row}",
+                              f"t = {t[row - 1]!r} must be larger than the previous "
+                              f"t = {t[row - 2]!r} (times must increase strictly)")
+        t.setflags(write=False)
+        tau.setflags(write=False)
+        object.__setattr__(self, "t", t)
+        object.__setattr__(self, "tau", tau)
+
+    @property
+    def n_joints(self) -> int:
+        """Number of torque columns m."""
+        return self.tau.shape[1]
+
+    def row_at(self, time_s: float) -> int:
+        """Data row (from 1) of the first sample at or after ``time_s``."""
+        return int(min(np.searchsorted(self.t, time_s, side="left"), self.t.size - 1)) + 1
+
+
+def read_torques(path: str | Path, n_joints: int, source: str | None = None) -> TorqueTable:
+    """Read a torque table from a CSV with columns ``t, tau1..taum``.
+
+    Parameters
+    ----------
+    path : str or Path
+        The CSV (a ``timeseries.csv`` written by flexarm qualifies).
+    n_joints : int
+        m, the arm's joint count; columns ``tau1..taum`` must be present.
+    source : str, optional
+        Name used in messages (default ``"--torques PATH"``).
+
+    Raises
+    ------
+    ConfigError
+        Unreadable file, missing columns, fewer than 2 rows, a non-finite value
+        or a non-increasing time (naming the file and the row).
+    """
+    from flexarm import io
+
+    source = source or f"--torques {path}"
+    if Path(path).is_dir():
+        raise ConfigError(source, str(path), "is a directory; give the CSV file")
+    header, data = io.read_timeseries(path)
+    need = ["t"] + [f"tau{j + 1}" for j in range(n_joints)]
+    missing = [c for c in need if c not in header]
+    if missing:
+        raise ConfigError(source, ",".join(header), "needs columns " + ",".join(need)
+                          + " (missing " + ",".join(missing) + ")")
+    cols = [header.index(c) for c in need]
+    return TorqueTable(t=data[:, cols[0]], tau=data[:, cols[1:]], source=source, path=str(path))
+
+
+@dataclass(frozen=True)
+class SimulationResult:
+    """One simulated motion and its constraint margins.
+
+    Attributes
+    ----------
+    scenario : Scenario
+    response : flexarm.dynamics.protocol.Response
+        Time series, shapes (N, m) / (N, 2).
+    mode : {"prescribed", "open-loop"}
+    profile : str or None
+        Profile family (prescribed mode).
+    params : array, shape (n_params,), or None
+        Design vector (prescribed mode).
+    param_names : list of str or None
+    torques_source : str or None
+        Where the torques came from (open-loop mode): the file, else the table's source.
+    q_start, q_goal : array, shape (m,)
+        Joint angles of the start and goal poses, rad.
+    margins : tuple of flexarm.planning.constraints.Margin
+        Every constraint margin of the motion, as in ``flexarm plan``.
+    wall_s : float
+        Wall time of the model call, s.
+    """
+
+    scenario: Scenario
+    response: Any
+    mode: str
+    profile: str | None
+    params: np.ndarray | None
+    param_names: list[str] | None
+    torques_source: str | None
+    q_start: np.ndarray
+    q_goal: np.ndarray
+    margins: tuple = field(default_factory=tuple)
+    wall_s: float = 0.0
+
+    @property
+    def peak_torque(self) -> np.ndarray:
+        """max_t |tau_j|, shape (m,), N m."""
+        return np.abs(self.response.tau).max(axis=0)
+
+    @property
+    def peak_velocity(self) -> np.ndarray:
+        """max_t |q_dot_j|, shape (m,), rad/s."""
+        return np.abs(self.response.dq).max(axis=0)
+
+    @property
+    def peak_acceleration(self) -> np.ndarray:
+        """max_t |q_ddot_j|, shape (m,), rad/s^2."""
+        return np.abs(self.response.ddq).max(axis=0)
+
+    @property
+    def peak_deflection(self) -> np.ndarray:
+        """max_t |w_j(l_j)|, shape (m,), m."""
+        return np.abs(self.response.deflection).max(axis=0)
+
+    @property
+    def tip_error_final(self) -> float:
+        """Distance of the deformed tip from the goal at t = T, m."""
+        return float(np.linalg.norm(self.response.tip[-1] - np.asarray(self.scenario.task.goal)))
+
+    @property
+    def feasible(self) -> bool:
+        """Every margin satisfied."""
+        return all(m.satisfied for m in self.margins)
+
+    def summary(self) -> str:
+        """One line: mode, model, peak torques and final tip error."""
+        sc = self.scenario
+        peaks = ", ".join(f"{v:.4g}" for v in self.peak_torque)
+        text = (f"{self.mode} {sc.model.kind} simulation of {sc.arm.name}: "
+                f"peak |tau| = {peaks} N m, final tip error "
+                f"{self.tip_error_final * 1e3:.3g} mm")
+        violated = [m.name for m in self.margins if not m.satisfied]
+        if violated:
+            text += "; violated: " + ", ".join(violated)
+        return text
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain JSON-able content of ``result.json``."""
+        from flexarm.config import scenario_to_dict
+
+        prescribed = self.mode == "prescribed"
+        return {
+            "command": "simulate",
+            "mode": self.mode,
+            "model": self.scenario.model.kind,
+            "profile": self.profile,
+            "params": self.params.tolist() if prescribed and self.params is not None else None,
+            "param_names": self.param_names,
+            "torques_file": self.torques_source,
+            "q_start": self.q_start.tolist(),
+            "q_goal": self.q_goal.tolist(),
+            "peak_torque": self.peak_torque.tolist(),
+            "peak_velocity": self.peak_velocity.tolist(),
+            "peak_acceleration": self.peak_acceleration.tolist(),
+            "tip_error_final": self.tip_error_final,
+            "peak_deflection": self.peak_deflection.tolist(),
+            "margins": {m.name: m.to_dict() for m in self.margins},
+            "wall_s": self.wall_s,
+            "scenario": scenario_to_dict(self.scenario),
+            "info": dict(self.response.info),
+        }
+
+
+def _check_samples(samples: int | None, default: int) -> int:
+    if samples is None:
+        return default
+    if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) \
+            or not 2 <= int(samples) <= MAX_SAMPLES:
+        raise ConfigError("samples", samples, f"must be an integer in [2, {MAX_SAMPLES}]")
+    return int(samples)
+
+
+def _finite_response(resp, what: str, at_row=None) -> None:
+    """Refuse a response with non-finite or overflowing values (no inf in JSON)."""
+    for name in ("q", "dq", "ddq", "tau", "tip", "deflection"):
+        arr = np.asarray(getattr(resp, name))
+        bad = ~np.isfinite(arr)
+        if bad.any():
+            k = int(np.argwhere(bad)[0][0])
+            t = float(resp.t[k])
+            where = f" (row {at_row(t)})" if at_row is not None else ""
+            raise SimulationError(f"{what}: the simulation overflowed ({name} is not finite)"
+                                  f"{where}; check the magnitudes of the inputs", t)
+
+
+def simulate(scenario: Scenario, profile: str = "trapezoid", params: Any = None, *,
+             torques: TorqueTable | None = None, samples: int | None = None,
+             **profile_options: Any) -> SimulationResult:
+    """Simulate one motion of ``scenario`` with the model ``scenario.model.kind``.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    profile : str
+        Profile family of the prescribed motion (registry :data:`flexarm.profiles.PROFILES`).
+    params : array_like, shape (n_params,), optional
+        Its design vector, e.g. (za1, zb1, za2, zb2) for the trapezoid (eq. 4.1).
+        Required when the family has parameters; not allowed with ``torques``.
+    torques : TorqueTable, optional
+        Open loop: replay these torques from rest at the start pose instead.
+    samples : int, optional
+        Output samples over [0, T] of a prescribed motion, in [2, MAX_SAMPLES]
+        (default ``scenario.model.grid``); an open-loop run uses the table's times.
+    **profile_options
+        Options of the profile family (e.g. ``parameterization="via"``).
+
+    Returns
+    -------
+    SimulationResult
+
+    Raises
+    ------
+    ConfigError
+        A bad design vector, sample count or torque table.
+    SimulationError
+        The simulation diverged or overflowed (open loop: naming the table's row).
+    """
+    from flexarm.models import Trajectory, get_model
+    from flexarm.planning.constraints import response_margins
+    from flexarm.planning.problems import joint_endpoints
+    from flexarm.profiles import get_profile
+
+    m = scenario.arm.n_links
+    q0, q1 = joint_endpoints(scenario)
+    mdl = get_model(scenario.model)
+    x = None if params is None else np.atleast_1d(np.asarray(params, dtype=float))
+    if torques is not None:
+        if x is not None and x.size:
+            raise ConfigError("params", x.tolist(), "cannot be combined with torques: an "
+                              "open-loop run replays the torques and uses no profile")
+        if not isinstance(torques, TorqueTable):
+            raise ConfigError("torques", type(torques).__name__, "must be a TorqueTable")
+        if torques.n_joints != m:
+            raise ConfigError(torques.source, f"{torques.n_joints} torque columns",
+                              f"must have {m}, one per joint")
+        started = time.perf_counter()
+        with np.errstate(all="ignore"):
+            try:
+                resp = mdl.open_loop(scenario.arm, torques.t, torques.tau, q0, np.zeros(m))
+            except SimulationError as exc:
+                raise SimulationError(
+                    f"{torques.source}: the {scenario.model.kind} simulation diverged near row "
+                    f"{torques.row_at(exc.time)}; {exc.args[0]}", exc.time) from None
+            _finite_response(resp, torques.source, torques.row_at)
+            wall = time.perf_counter() - started
+            margins = response_margins(scenario, resp, None)
+        return SimulationResult(scenario=scenario, response=resp, mode="open-loop",
+                                profile=None, params=None, param_names=None,
+                                torques_source=torques.path or torques.source, q_start=q0,
+                                q_goal=q1, margins=tuple(margins), wall_s=wall)
+    prof = get_profile(profile, m, **profile_options)
+    if x is None or x.size == 0:
+        if prof.n_params:
+            raise ConfigError("params", None, f"needs {prof.n_params} values: "
+                              + ",".join(prof.param_names))
+        x = np.zeros(0)
+    x = prof.validate(x)[0]
+    n = _check_samples(samples, scenario.model.grid)
+    started = time.perf_counter()
+    with np.errstate(all="ignore"):
+        traj = Trajectory.from_profile(prof, x, q0, q1, scenario.task.duration, n)
+        resp = mdl.prescribed(scenario.arm, traj)
+        _finite_response(resp, f"{scenario.model.kind} simulation")
+        wall = time.perf_counter() - started
+        margins = response_margins(scenario, resp, x if x.size else None)
+    return SimulationResult(scenario=scenario, response=resp, mode="prescribed",
+                            profile=profile, params=x, param_names=list(prof.param_names),
+                            torques_source=None, q_start=q0, q_goal=q1,
+                            margins=tuple(margins), wall_s=wall)
