@@ -134,7 +134,10 @@ def _cap_workers(workers: int, useful: int | None = None, quiet: bool = False) -
 
     if isinstance(workers, bool) or workers < 1:
         raise ConfigError("--workers", workers, "must be a positive integer")
-    cpus = os.cpu_count() or 1
+    try:
+        cpus = len(os.sched_getaffinity(0))
+    except AttributeError:  # pragma: no cover - not on Linux
+        cpus = os.cpu_count() or 1
     cap = min(cpus, useful) if useful else cpus
     if workers > cap:
         why = f"{cpus} CPUs" if cap == cpus else f"a batch of {cap} designs"
@@ -252,11 +255,11 @@ class _Progress:
 
 
 _plan_options = [
-    click.option("--objective", type=click.Choice(["dlcc", "min-time", "min-effort"]),
+    click.option("--objective", type=_RegistryChoice("objective"),
                  required=True, help="Maximum tip mass, minimum time or minimum peak torque."),
-    click.option("--model", type=click.Choice(["rigid", "small", "large"]), default=None,
+    click.option("--model", type=_RegistryChoice("model"), default=None,
                  help="Dynamics model (default: the config's model.kind)."),
-    click.option("--profile", type=click.Choice(["trapezoid", "spline"]), default="trapezoid",
+    click.option("--profile", type=_RegistryChoice("plan-profile"), default="trapezoid",
                  show_default=True, help="Joint profile family."),
     click.option("--spline-parameterization", "spline_param",
                  type=click.Choice(["blend", "via"]), default=None,
@@ -300,6 +303,56 @@ def _check_plan_args(objective, payload, duration, budget, workers) -> None:
         raise ConfigError("--workers", workers, "must be a positive integer")
 
 
+def _mass_max_option(objective: str, mass_max: float | None) -> dict[str, Any]:
+    """``plan(..., mass_max=KG)`` for ``--mass-max`` (dlcc only, finite and > 0)."""
+    if mass_max is None:
+        return {}
+    if objective != "dlcc":
+        raise ConfigError("--mass-max", mass_max, "only applies to --objective dlcc")
+    if not (np.isfinite(mass_max) and mass_max > 0):
+        raise ConfigError("--mass-max", mass_max, "must be a positive number of kg")
+    return {"mass_max": float(mass_max)}
+
+
+def _parse_opt(text: str) -> tuple[str, Any]:
+    """One ``--opt KEY=VALUE``; errors name ``--opt``."""
+    try:
+        return cfg.parse_override(text)
+    except ConfigError:
+        raise ConfigError("--opt", text, "must look like KEY=VALUE, e.g. bw=0.01") from None
+
+
+def _make_optimizer(name: str, settings: dict[str, Any]):
+    """The optimizer with the ``--opt`` settings; a bad setting names ``--opt``."""
+    from flexarm.optim import get_optimizer
+
+    try:
+        return get_optimizer(name, **settings)
+    except ConfigError as exc:
+        if not settings:
+            raise
+        key = exc.key.split(".")[-1]
+        if key in settings:
+            raise ConfigError(f"--opt {key}", settings[key], exc.allowed) from None
+        given = ",".join(f"{k}={v!r}" for k, v in settings.items())
+        raise ConfigError("--opt", given, f"{exc.key}: {exc.allowed}") from None
+    except TypeError as exc:  # an unknown keyword of the settings dataclass
+        raise ConfigError("--opt", ",".join(settings), f"not a setting of {name}: {exc}") \
+            from None
+
+
+def _useful_workers(opt, profile: str, scenario: Scenario) -> int | None:
+    """Largest number of designs the optimizer evaluates at once, when it is known."""
+    settings = getattr(opt, "settings", None)
+    if hasattr(settings, "batch_size"):
+        return int(settings.batch_size)
+    if hasattr(settings, "popsize"):
+        from flexarm.profiles import get_profile
+
+        return int(settings.popsize) * max(1, get_profile(profile, scenario.arm.n_links).n_params)
+    return None
+
+
 def _profile_options(profile: str, spline_param: str | None) -> dict[str, Any]:
     if spline_param is None:
         return {}
@@ -312,9 +365,11 @@ def _profile_options(profile: str, spline_param: str | None) -> dict[str, Any]:
 @cli.command()
 @scenario_options
 @plan_options
-@click.option("--optimizer", default="de", show_default=True,
-              help="hs, ihs, ghs, de, slsqp or random.")
+@click.option("--optimizer", type=_RegistryChoice("optimizer"), default="de", show_default=True,
+              help="Optimizer (registry of flexarm.optim).")
 @click.option("--seed", type=int, default=0, show_default=True, help="Random seed.")
+@click.option("--mass-max", "mass_max", type=float, default=None, metavar="KG",
+              help="dlcc: largest tip mass searched, kg (default: the planner's cap).")
 @click.option("--opt", "opt_sets", multiple=True, metavar="KEY=VALUE",
               help="Optimizer setting, e.g. bw=0.01 or batch_size=10 (repeatable).")
 @click.option("--resume", "resume_dir", type=click.Path(file_okay=False), default=None,
@@ -326,11 +381,10 @@ def _profile_options(profile: str, spline_param: str | None) -> dict[str, Any]:
 @click.option("--out", default=None, type=click.Path(file_okay=False),
               help="Output directory (default: the --resume directory).")
 def plan(preset, config_file, sets, objective, model, profile, spline_param, duration, payload,
-         elements, budget, workers, optimizer, seed, opt_sets, resume_dir, fmt, no_plots, quiet,
-         out) -> None:
+         elements, budget, workers, optimizer, seed, mass_max, opt_sets, resume_dir, fmt,
+         no_plots, quiet, out) -> None:
     """Plan an optimal motion (DLCC, minimum time or minimum effort)."""
     from flexarm import io
-    from flexarm.optim import get_optimizer
     from flexarm.planning.api import default_budget
     from flexarm.planning.api import plan as run_plan
     from flexarm.report.outputs import write_plan
@@ -342,11 +396,14 @@ def plan(preset, config_file, sets, objective, model, profile, spline_param, dur
     if resume_dir is not None and not (Path(resume_dir) / ".checkpoint").is_dir():
         raise ConfigError("--resume", resume_dir, "holds no checkpoint (.checkpoint/) of an "
                           "earlier plan")
+    _check_out(out)
+    extra = _mass_max_option(objective, mass_max)
     sc = _plan_scenario(preset, config_file, sets, objective, model, payload, duration, elements,
                         budget, workers)
-    opt_settings = dict(cfg.parse_override(o) for o in opt_sets)
-    get_optimizer(optimizer, **opt_settings)  # validates name and settings before running
+    opt_settings = dict(_parse_opt(o) for o in opt_sets)
+    opt = _make_optimizer(optimizer, opt_settings)  # validates settings before running
     popts = _profile_options(profile, spline_param)
+    workers = _cap_workers(workers, _useful_workers(opt, profile, sc), quiet)
     total = budget or default_budget(objective, sc.model.kind)
     ckpt = Path(resume_dir if resume_dir is not None else out) / ".checkpoint"
     bar = _Progress(total, f"{optimizer} {objective} {sc.model.kind}", quiet)
@@ -354,7 +411,8 @@ def plan(preset, config_file, sets, objective, model, profile, spline_param, dur
         result = run_plan(sc, objective, profile, optimizer=optimizer, seed=seed, budget=budget,
                           payload=payload, workers=workers,
                           checkpoint_dir=ckpt, resume=resume_dir is not None, callback=bar,
-                          duration=duration, optimizer_settings=opt_settings, **popts)
+                          duration=duration, optimizer_settings=opt_settings, **extra,
+                          **popts)
     finally:
         bar.close()
     with io.output_dir(out) as stage:
@@ -390,12 +448,15 @@ def compare(preset, config_file, sets, objective, model, profile, spline_param, 
     names = [n.strip() for n in optimizers.split(",") if n.strip()]
     if not names:
         raise ConfigError("--optimizers", optimizers, "needs at least one optimizer name")
-    from flexarm.optim import get_optimizer
-
+    known = _registry_names("optimizer")
     for name in names:
-        get_optimizer(name)
+        if name not in known:
+            raise ConfigError("--optimizers", name, "unknown optimizer; available: "
+                              + ", ".join(known))
+    _check_out(out)
     sc = _plan_scenario(preset, config_file, sets, objective, model, payload, duration, elements,
                         budget, workers)
+    workers = _cap_workers(workers, None, quiet)
     table = run_compare(sc, objective, profile, names, list(range(seeds)), budget=budget,
                         payload=payload, duration=duration,
                         workers=workers, out=Path(out), fmt=fmt, quiet=quiet,
@@ -410,7 +471,7 @@ def compare(preset, config_file, sets, objective, model, profile, spline_param, 
               show_default=True, help="quick: reduced budgets (minutes); full: the budgets "
                                       "that reach the optima.")
 @click.option("--workers", type=int, default=1, show_default=True)
-@click.option("--optimizer", default="hs", show_default=True,
+@click.option("--optimizer", type=_RegistryChoice("optimizer"), default="hs", show_default=True,
               help="Optimizer of every case (the paper uses Harmony Search).")
 @click.option("--seed", type=int, default=0, show_default=True)
 @click.option("--set", "sets", multiple=True, metavar="KEY=VALUE",
@@ -421,12 +482,10 @@ def compare(preset, config_file, sets, objective, model, profile, spline_param, 
 @click.option("--out", required=True, type=click.Path(file_okay=False))
 def reproduce(level, workers, optimizer, seed, sets, fmt, quiet, out) -> None:
     """Reproduce the paper's Tables 4 and 5 and the Table-2 validation case."""
-    from flexarm.optim import get_optimizer
     from flexarm.report.reproduce import reproduce as run
 
-    if workers < 1:
-        raise ConfigError("--workers", workers, "must be a positive integer")
-    get_optimizer(optimizer)
+    _check_out(out)
+    workers = _cap_workers(workers, None, quiet)
     overrides = [cfg.parse_override(s) for s in sets]
     cfg.load_preset("paper-table3", overrides)  # validate before the long run
     res = run(Path(out), level=level, workers=workers, optimizer=optimizer, seed=seed,

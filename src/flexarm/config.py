@@ -295,6 +295,6 @@ def load_config(path: str | Path, overrides: list[tuple[str, Any]] | None = None
     except (OSError, UnicodeDecodeError) as exc:
         raise ConfigError("--config", str(path), f"cannot be read: {exc.__class__.__name__}: "
                           f"{getattr(exc, 'strerror', None) or exc}") from None
-    data = _read_toml_text(text, str(path))
+    data = _read_toml_text(text, f"--config {path}")
     data.pop("description", None)
     return scenario_from_dict(apply_overrides(data, overrides or []))

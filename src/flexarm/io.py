@@ -134,6 +134,8 @@ def check_output_dir(path: str | Path, option: str = "--out") -> Path:
     """
     from flexarm.errors import ConfigError
 
+    if not str(path).strip():
+        raise ConfigError(option, str(path), "must name a directory (it is empty)")
     path = Path(path)
     if path.exists() and not path.is_dir():
         raise ConfigError(option, str(path), "is an existing file; give a directory")

@@ -90,8 +90,16 @@ class TorqueTable:
         return self.tau.shape[1]
 
     def row_at(self, time_s: float) -> int:
-        """Data row (from 1) of the first sample at or after ``time_s``."""
-        return int(min(np.searchsorted(self.t, time_s, side="left"), self.t.size - 1)) + 1
+        """Data row (from 1) of the last sample at or before ``time_s``."""
+        k = int(np.searchsorted(self.t, time_s, side="right")) - 1
+        return min(max(k, 0), self.t.size - 1) + 1
+
+    def where(self, time_s: float) -> str:
+        """``"row k"`` or ``"between rows k and k+1"`` for a time, for messages."""
+        k = self.row_at(time_s)
+        if k == self.t.size or self.t[k - 1] == time_s:
+            return f"row {k}"
+        return f"between rows {k} and {k + 1}"
 
 
 def read_torques(path: str | Path, n_joints: int, source: str | None = None) -> TorqueTable:
@@ -117,7 +125,10 @@ def read_torques(path: str | Path, n_joints: int, source: str | None = None) -> 
     source = source or f"--torques {path}"
     if Path(path).is_dir():
         raise ConfigError(source, str(path), "is a directory; give the CSV file")
-    header, data = io.read_timeseries(path)
+    try:
+        header, data = io.read_timeseries(path)
+    except ConfigError as exc:
+        raise ConfigError(source, exc.value, exc.allowed) from None
     need = ["t"] + [f"tau{j + 1}" for j in range(n_joints)]
     missing = [c for c in need if c not in header]
     if missing:
@@ -250,7 +261,7 @@ def _finite_response(resp, what: str, at_row=None) -> None:
         if bad.any():
             k = int(np.argwhere(bad)[0][0])
             t = float(resp.t[k])
-            where = f" (row {at_row(t)})" if at_row is not None else ""
+            where = f" {at_row(t)} of the torques" if at_row is not None else ""
             raise SimulationError(f"{what}: the simulation overflowed ({name} is not finite)"
                                   f"{where}; check the magnitudes of the inputs", t)
 
@@ -310,10 +321,11 @@ def simulate(scenario: Scenario, profile: str = "trapezoid", params: Any = None,
             try:
                 resp = mdl.open_loop(scenario.arm, torques.t, torques.tau, q0, np.zeros(m))
             except SimulationError as exc:
+                reason = str(exc).rsplit(" (at t = ", 1)[0]
                 raise SimulationError(
-                    f"{torques.source}: the {scenario.model.kind} simulation diverged near row "
-                    f"{torques.row_at(exc.time)}; {exc.args[0]}", exc.time) from None
-            _finite_response(resp, torques.source, torques.row_at)
+                    f"{torques.source}: the {scenario.model.kind} simulation diverged "
+                    f"{torques.where(exc.time)} of the torques ({reason})", exc.time) from None
+            _finite_response(resp, torques.source, torques.where)
             wall = time.perf_counter() - started
             margins = response_margins(scenario, resp, None)
         return SimulationResult(scenario=scenario, response=resp, mode="open-loop",
