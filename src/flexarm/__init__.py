@@ -5,6 +5,7 @@ The method follows Esfandiar & Korayem, J. Theor. Appl. Mech. 54(1), 2016,
 """
 
 from flexarm.errors import ConfigError, FlexarmError, InfeasibleTaskError, SimulationError
+from flexarm.simulation import SimulationResult, simulate
 
 __version__ = "0.1.0"
 
@@ -13,5 +14,7 @@ __all__ = [
     "FlexarmError",
     "InfeasibleTaskError",
     "SimulationError",
+    "SimulationResult",
     "__version__",
+    "simulate",
 ]

@@ -95,11 +95,8 @@ class TorqueTable:
         return min(max(k, 0), self.t.size - 1) + 1
 
     def where(self, time_s: float) -> str:
-        """``"row k"`` or ``"between rows k and k+1"`` for a time, for messages."""
-        k = self.row_at(time_s)
-        if k == self.t.size or self.t[k - 1] == time_s:
-            return f"row {k}"
-        return f"between rows {k} and {k + 1}"
+        """``"after row k"`` (the last row at or before ``time_s``), for messages."""
+        return f"after row {self.row_at(time_s)}"
 
 
 def read_torques(path: str | Path, n_joints: int, source: str | None = None) -> TorqueTable:
