@@ -179,6 +179,9 @@ class Limits:
                                                          self.acceleration, m, positive=True))
         object.__setattr__(self, "torque", _vector("limits.torque", self.torque, m,
                                                    positive=True))
+        if isinstance(self.position, str):
+            raise ConfigError("limits.position", self.position, "must be a list of [lo, hi] "
+                              "pairs, not a string")
         if self.position is not None:
             try:
                 rows = list(self.position)

@@ -128,8 +128,9 @@ def _check_out(out: str | None) -> None:
         io.check_output_dir(out)
 
 
-def _cap_workers(workers: int, useful: int | None = None, quiet: bool = False) -> int:
-    """Workers capped at the CPU count (and the batch size when known), with a note."""
+def _cap_workers(workers: int, useful: int | None = None) -> int:
+    """Workers capped at the CPU count (and the batch size when known), with a note on
+    stderr (also under --quiet: the run uses fewer processes than asked)."""
     import os
 
     if isinstance(workers, bool) or workers < 1:
@@ -403,7 +404,7 @@ def plan(preset, config_file, sets, objective, model, profile, spline_param, dur
     opt_settings = dict(_parse_opt(o) for o in opt_sets)
     opt = _make_optimizer(optimizer, opt_settings)  # validates settings before running
     popts = _profile_options(profile, spline_param)
-    workers = _cap_workers(workers, _useful_workers(opt, profile, sc), quiet)
+    workers = _cap_workers(workers, _useful_workers(opt, profile, sc))
     total = budget or default_budget(objective, sc.model.kind)
     ckpt = Path(resume_dir if resume_dir is not None else out) / ".checkpoint"
     bar = _Progress(total, f"{optimizer} {objective} {sc.model.kind}", quiet)
@@ -456,7 +457,7 @@ def compare(preset, config_file, sets, objective, model, profile, spline_param, 
     _check_out(out)
     sc = _plan_scenario(preset, config_file, sets, objective, model, payload, duration, elements,
                         budget, workers)
-    workers = _cap_workers(workers, None, quiet)
+    workers = _cap_workers(workers)
     table = run_compare(sc, objective, profile, names, list(range(seeds)), budget=budget,
                         payload=payload, duration=duration,
                         workers=workers, out=Path(out), fmt=fmt, quiet=quiet,
@@ -485,7 +486,7 @@ def reproduce(level, workers, optimizer, seed, sets, fmt, quiet, out) -> None:
     from flexarm.report.reproduce import reproduce as run
 
     _check_out(out)
-    workers = _cap_workers(workers, None, quiet)
+    workers = _cap_workers(workers)
     overrides = [cfg.parse_override(s) for s in sets]
     cfg.load_preset("paper-table3", overrides)  # validate before the long run
     res = run(Path(out), level=level, workers=workers, optimizer=optimizer, seed=seed,
