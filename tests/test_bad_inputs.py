@@ -80,6 +80,7 @@ def test_uncreatable_out_is_refused_before_computing(command, where, tmp_path, c
     ([[0, 1, 1], [0.5, 1, "inf"], [1, 1, 1]], ["row 2", "tau2", "inf"]),
     ([[0, 1, 1]], ["1 data row", "at least 2 rows"]),
     ([[0, 1, 1], [0.5, 1, 1], [0.5, 1, 1]], ["row 3", "increase strictly"]),
+    ([[0.1, 1, 1], [0.5, 1, 1]], ["row 1", "first time must be 0"]),
 ])
 def test_bad_torque_rows_same_message_for_rigid_and_flexible(model, rows, needles, tmp_path,
                                                              capsys):
@@ -110,10 +111,14 @@ def test_torque_file_problems_name_the_option(tmp_path, capsys):
         "empty.csv": "t,tau1,tau2\n",
         "cols.csv": "t,tau1\n0,1\n1,1\n",
         "text.csv": "t,tau1,tau2\n0,a,b\n",
+        "three.csv": "t,tau1,tau2,tau3\n0,1,1,1\n1,1,1,1\n",  # a 3-joint file, 2-link arm
+        "binary.csv": b"t,tau1,tau2\n\xff\xfe,1\n",
     }
     for name, text in cases.items():
         path = tmp_path / name
-        if text is not None:
+        if isinstance(text, bytes):
+            path.write_bytes(text)
+        elif text is not None:
             path.write_text(text)
         code, _, err = run(SIM + ["--torques", path, "--out", tmp_path / "o"], capsys)
         clean_error(code, err, f"--torques {path}")
@@ -204,7 +209,12 @@ def test_mass_max_is_passed_to_plan(fake_plan, tmp_path, capsys):
     (["--objective", "dlcc", "--optimizer", "hs", "--opt", "bw=-1"], ["--opt bw", "-1"]),
     (["--objective", "dlcc", "--optimizer", "hs", "--opt", "novalue"], ["--opt", "novalue"]),
     (["--objective", "dlcc", "--optimizer", "hs", "--opt", "nope=1"], ["--opt nope"]),
+    (["--objective", "dlcc", "--mass-max", "1e300"], ["--mass-max", "at most"]),
     (["--objective", "dlcc", "--optimizer", "cma-es"], ["--optimizer", "cma-es"]),
+    (["--objective", "dlcc", "--duration", "-1"], ["--duration", "positive"]),
+    (["--objective", "dlcc", "--duration", "nan"], ["--duration"]),
+    (["--objective", "dlcc", "--duration", "1e308"], ["--duration", "at most"]),
+    (["--objective", "dlcc", "--seed", "-1"], ["--seed"]),
 ])
 def test_plan_option_errors(args, needles, fake_plan, tmp_path, capsys):
     code, _, err = run(["plan", "--preset", "paper-table3", "--budget", "5", *args, "--out",
@@ -328,6 +338,7 @@ def test_output_files_follow_the_umask(mask, tmp_path, capsys):
      ["--seeds"]),
     (["reproduce", "--workers", "0"], ["--workers"]),
     (["reproduce", "--optimizer", "xx"], ["--optimizer"]),
+    (["reproduce", "--seed", "-2"], ["--seed"]),
     (["reproduce", "--set", "links.length=nan"], ["links.1.length"]),
 ])
 def test_every_command_rejects_bad_inputs_cleanly(args, needles, tmp_path, capsys):

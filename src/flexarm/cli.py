@@ -298,10 +298,22 @@ def _check_plan_args(objective, payload, duration, budget, workers) -> None:
     if objective == "min-time" and duration is not None:
         raise ConfigError("--duration", duration, "is not used by --objective min-time, which "
                           "finds the shortest T")
+    if duration is not None:
+        _positive_number("--duration", duration, "s")
     if budget is not None and budget < 1:
         raise ConfigError("--budget", budget, "must be a positive integer")
     if workers < 1:
         raise ConfigError("--workers", workers, "must be a positive integer")
+
+
+def _positive_number(option: str, value: float, unit: str) -> float:
+    """A finite, positive option value no larger than the config bound MAX_MAGNITUDE."""
+    from flexarm.arm import MAX_MAGNITUDE
+
+    if not (np.isfinite(value) and 0 < value <= MAX_MAGNITUDE):
+        raise ConfigError(option, value, f"must be a positive number of {unit}, at most "
+                          f"{MAX_MAGNITUDE:g}")
+    return float(value)
 
 
 def _mass_max_option(objective: str, mass_max: float | None) -> dict[str, Any]:
@@ -310,9 +322,7 @@ def _mass_max_option(objective: str, mass_max: float | None) -> dict[str, Any]:
         return {}
     if objective != "dlcc":
         raise ConfigError("--mass-max", mass_max, "only applies to --objective dlcc")
-    if not (np.isfinite(mass_max) and mass_max > 0):
-        raise ConfigError("--mass-max", mass_max, "must be a positive number of kg")
-    return {"mass_max": float(mass_max)}
+    return {"mass_max": _positive_number("--mass-max", mass_max, "kg")}
 
 
 def _parse_opt(text: str) -> tuple[str, Any]:
@@ -368,7 +378,8 @@ def _profile_options(profile: str, spline_param: str | None) -> dict[str, Any]:
 @plan_options
 @click.option("--optimizer", type=_RegistryChoice("optimizer"), default="de", show_default=True,
               help="Optimizer (registry of flexarm.optim).")
-@click.option("--seed", type=int, default=0, show_default=True, help="Random seed.")
+@click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True,
+              help="Random seed.")
 @click.option("--mass-max", "mass_max", type=float, default=None, metavar="KG",
               help="dlcc: largest tip mass searched, kg (default: the planner's cap).")
 @click.option("--opt", "opt_sets", multiple=True, metavar="KEY=VALUE",
@@ -474,7 +485,7 @@ def compare(preset, config_file, sets, objective, model, profile, spline_param, 
 @click.option("--workers", type=int, default=1, show_default=True)
 @click.option("--optimizer", type=_RegistryChoice("optimizer"), default="hs", show_default=True,
               help="Optimizer of every case (the paper uses Harmony Search).")
-@click.option("--seed", type=int, default=0, show_default=True)
+@click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True)
 @click.option("--set", "sets", multiple=True, metavar="KEY=VALUE",
               help="Override a key of the paper-table3 preset (repeatable).")
 @click.option("--format", "fmt", type=click.Choice(["png", "svg"]), default="png",

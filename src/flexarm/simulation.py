@@ -131,6 +131,11 @@ def read_torques(path: str | Path, n_joints: int, source: str | None = None) -> 
     if missing:
         raise ConfigError(source, ",".join(header), "needs columns " + ",".join(need)
                           + " (missing " + ",".join(missing) + ")")
+    extra = sorted(c for c in header if c.startswith("tau") and c[3:].isdigit()
+                   and int(c[3:]) > n_joints)
+    if extra:
+        raise ConfigError(source, ",".join(header), f"has column {extra[0]} but the arm has "
+                          f"{n_joints} joints (tau1..tau{n_joints})")
     cols = [header.index(c) for c in need]
     return TorqueTable(t=data[:, cols[0]], tau=data[:, cols[1:]], source=source, path=str(path))
 
