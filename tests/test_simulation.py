@@ -63,3 +63,16 @@ def test_simulate_is_exported():
     import flexarm
 
     assert flexarm.simulate is simulate
+
+
+def test_cli_spline_parameterization_reaches_the_profile(table3, tmp_path):
+    out = tmp_path / "o"
+    x = [0.3, 0.6, 0.3, 0.6]
+    assert main(["simulate", "--preset", "paper-table3", "--profile", "spline",
+                 "--spline-parameterization", "via", "--params", ",".join(map(str, x)),
+                 "--samples", "201", "--no-plots", "-q", "--out", str(out)]) == 0
+    via = simulate(table3, "spline", x, samples=201, parameterization="via")
+    blend = simulate(table3, "spline", x, samples=201)
+    cli = json.loads((out / "result.json").read_text())
+    np.testing.assert_allclose(cli["peak_velocity"], via.peak_velocity, rtol=1e-12)
+    assert not np.allclose(via.peak_velocity, blend.peak_velocity)

@@ -183,6 +183,9 @@ def scenario_options(func):
               help="Dynamics model (default: the config's model.kind).")
 @click.option("--profile", type=_RegistryChoice("profile"),
               default="trapezoid", show_default=True, help="Joint profile family.")
+@click.option("--spline-parameterization", "spline_param",
+              type=click.Choice(["blend", "via"]), default=None,
+              help="Meaning of (za, zb) for the spline profile (default blend).")
 @click.option("--params", default=None,
               help="Design vector, e.g. za1,zb1,za2,zb2 for the trapezoid (eq. 4.1).")
 @click.option("--duration", type=float, default=None, help="Transfer time T, s.")
@@ -198,8 +201,8 @@ def scenario_options(func):
 @click.option("--quiet", "-q", is_flag=True, help="Print nothing on success.")
 @click.option("--out", required=True, type=click.Path(file_okay=False),
               help="Output directory.")
-def simulate(preset, config_file, sets, model, profile, params, duration, payload, elements,
-             torques_file, samples, fmt, no_plots, quiet, out) -> None:
+def simulate(preset, config_file, sets, model, profile, spline_param, params, duration, payload,
+             elements, torques_file, samples, fmt, no_plots, quiet, out) -> None:
     """Simulate one motion: prescribed joint profile, or open loop under torques."""
     from flexarm import io
     from flexarm.report.outputs import write_simulation
@@ -213,6 +216,10 @@ def simulate(preset, config_file, sets, model, profile, params, duration, payloa
     if torques_file is not None and samples is not None:
         raise ConfigError("--samples", samples, "cannot be combined with --torques: the "
                           "output samples are the times of the torque file")
+    popts = _profile_options(profile, spline_param)
+    if torques_file is not None and popts:
+        raise ConfigError("--spline-parameterization", spline_param, "cannot be combined with "
+                          "--torques (no profile)")
     if samples is not None and not 2 <= samples <= MAX_SAMPLES:
         raise ConfigError("--samples", samples, f"must be an integer in [2, {MAX_SAMPLES}]")
     sc = _load_scenario(preset, config_file, sets,
@@ -223,7 +230,7 @@ def simulate(preset, config_file, sets, model, profile, params, duration, payloa
     else:
         x = _parse_floats(params, "--params")
         try:
-            res = run_simulation(sc, profile, x if x.size else None, samples=samples)
+            res = run_simulation(sc, profile, x if x.size else None, samples=samples, **popts)
         except ConfigError as exc:
             if exc.key == "params":
                 raise ConfigError("--params", params, exc.allowed) from None
