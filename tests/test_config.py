@@ -100,3 +100,27 @@ def test_position_limits_validated():
         Limits((1, 1), (1, 1), (1, 1), position=((0, 1), (2, 1)))
     lim = Limits((1, 1), (1, 1), (1, 1), position=((-3, 3), (-2, 2)))
     assert lim.position == ((-3.0, 3.0), (-2.0, 2.0))
+
+
+def test_dump_toml_round_trips_random_values(rng, tmp_path):
+    """Random link properties over many decades and random printable/control names
+    survive dump_toml -> load_config exactly (compared with tomllib independently)."""
+    import dataclasses
+    import tomllib
+
+    base = cfg.load_preset("paper-table3")
+    alphabet = [chr(c) for c in range(0, 0x80)] + list("ζτ✓€\u2028\ufeff")
+    for _ in range(25):
+        name = "".join(rng.choice(alphabet, size=int(rng.integers(0, 12))))
+        links = tuple(dataclasses.replace(
+            lk, density=float(10 ** rng.uniform(-3, 6)),
+            youngs_modulus=float(10 ** rng.uniform(6, 14)),
+            second_moment=float(10 ** rng.uniform(-14, -2)),
+            elements=int(rng.integers(1, 9))) for lk in base.arm.links)
+        sc = dataclasses.replace(base, arm=dataclasses.replace(base.arm, links=links, name=name,
+                                                               gravity=float(rng.uniform(0, 20))))
+        text = cfg.dump_toml(sc)
+        assert tomllib.loads(text) == cfg.scenario_to_dict(sc)
+        path = tmp_path / "c.toml"
+        path.write_text(text, encoding="utf-8")
+        assert cfg.load_config(path) == sc
