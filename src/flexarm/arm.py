@@ -252,6 +252,10 @@ class ModelOptions:
     damping_mass, damping_stiffness : float
         Rayleigh damping coefficients alpha (1/s) and beta (s) of the flexible
         coordinates; 0 (no damping) by default.
+    damping_ratio : float
+        zeta_d in [0, 1): stiffness-proportional damping with beta set so that the
+        first locked-joint mode at the start pose, payload on, has damping ratio
+        zeta_d (:mod:`flexarm.dynamics.modal`); 0 = off. Excludes damping_stiffness.
     time_step : float
         Integrator step, s.
     newton_tol : float
@@ -273,6 +277,7 @@ class ModelOptions:
     initial: Literal["static", "undeformed"] = "static"
     damping_mass: float = 0.0
     damping_stiffness: float = 0.0
+    damping_ratio: float = 0.0
     time_step: float = 1e-3
     newton_tol: float = 1e-10
     grid: int = 2001
@@ -293,8 +298,15 @@ class ModelOptions:
         if not isinstance(self.rotary_inertia, bool):
             raise ConfigError("model.rotary_inertia", self.rotary_inertia,
                               "must be true or false")
-        for name in ("damping_mass", "damping_stiffness"):
+        for name in ("damping_mass", "damping_stiffness", "damping_ratio"):
             object.__setattr__(self, name, _nonneg(f"model.{name}", getattr(self, name)))
+        if self.damping_ratio >= 1.0:
+            raise ConfigError("model.damping_ratio", self.damping_ratio,
+                              "must be in [0, 1) (a fraction of critical damping)")
+        if self.damping_ratio > 0 and self.damping_stiffness > 0:
+            raise ConfigError("model.damping_ratio", self.damping_ratio,
+                              "sets the stiffness-proportional damping itself; do not also set "
+                              "model.damping_stiffness")
         dt = _positive("model.time_step", self.time_step)
         if dt > 0.1:
             raise ConfigError("model.time_step", dt, "must be in (0, 0.1] s")

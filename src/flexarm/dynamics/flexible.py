@@ -182,12 +182,26 @@ class FlexibleModel:
             return self.static_state(arm, q_joint, ch)
         return np.zeros(ch.nf), 0
 
-    def _damping(self, ch):
+    def _damping_matrix(self, ch):
+        """K_0: the linear stiffness of the flexible coordinates at q_f = 0, (n_f, n_f)."""
+        lin = Chain(**{**ch.__dict__, "flags": ch.flags * np.array([1, 1, 0, 1])})
+        _, K, _ = lin.elastic(np.zeros(ch.n))
+        return np.ascontiguousarray(K[ch.m:, ch.m:])
+
+    def stiffness_damping(self, arm, q_joint) -> float:
+        """Effective beta, s: ``model.damping_stiffness``, or the value that gives the
+        first locked-joint mode at ``q_joint`` the damping ratio ``model.damping_ratio``
+        (:mod:`flexarm.dynamics.modal`)."""
         o = self.options
-        if o.damping_stiffness > 0.0:
-            lin = Chain(**{**ch.__dict__, "flags": ch.flags * np.array([1, 1, 0, 1])})
-            _, K, _ = lin.elastic(np.zeros(ch.n))
-            return np.ascontiguousarray(K[ch.m:, ch.m:])
+        if o.damping_ratio > 0.0:
+            from flexarm.dynamics.modal import stiffness_damping_for_ratio
+
+            return stiffness_damping_for_ratio(self, arm, q_joint, o.damping_ratio)
+        return o.damping_stiffness
+
+    def _damping(self, ch, beta):
+        if beta > 0.0:
+            return self._damping_matrix(ch)
         return np.zeros((ch.nf, ch.nf))
 
     # -- protocol ----------------------------------------------------------------
@@ -203,13 +217,15 @@ class FlexibleModel:
         N = len(t)
         out = _outputs(N, ch)
         o = self.options
+        beta = self.stiffness_damping(arm, th[0])
+        K0 = self._damping(ch, beta)
         x0 = np.concatenate([th[0], qf0])
         v0 = np.concatenate([dth[0], np.zeros(ch.nf)])
-        a0 = _initial_accelerations(ch, x0, v0, ddth[0], None, self._damping(ch), o,
-                                    _first_step(t, o.time_step))
+        a0 = _initial_accelerations(ch, x0, v0, ddth[0], None, K0, o,
+                                    _first_step(t, o.time_step), beta)
         integrate.prescribed_loop(t, th, dth, ddth, qf0, v0[ch.m:], a0[ch.m:], o.time_step,
-                                  *ch.args(), o.damping_mass, o.damping_stiffness,
-                                  self._damping(ch), RHO_INF, o.newton_tol, MAX_NEWTON, *out)
+                                  *ch.args(), o.damping_mass, beta,
+                                  K0, RHO_INF, o.newton_tol, MAX_NEWTON, *out)
         return self._response(arm, ch, t, out, None, nstat, qf0)
 
     def open_loop(self, arm: Arm, t, tau, q0, dq0=None) -> Response:
@@ -228,10 +244,12 @@ class FlexibleModel:
         N = len(t)
         out = _outputs(N, ch)
         o = self.options
-        a0 = _initial_accelerations(ch, x0, v0, None, tau[0], self._damping(ch), o,
-                                    _first_step(t, o.time_step))
+        beta = self.stiffness_damping(arm, q0)
+        K0 = self._damping(ch, beta)
+        a0 = _initial_accelerations(ch, x0, v0, None, tau[0], K0, o,
+                                    _first_step(t, o.time_step), beta)
         integrate.open_loop_loop(t, tau, x0, v0, a0, o.time_step, *ch.args(), o.damping_mass,
-                                 o.damping_stiffness, self._damping(ch), RHO_INF,
+                                 beta, K0, RHO_INF,
                                  o.newton_tol, MAX_NEWTON, *out)
         return self._response(arm, ch, t, out, tau, nstat, qf0)
 
@@ -245,7 +263,8 @@ class FlexibleModel:
         q = Q[:, :m]
         tau = TAU if tau_in is None else tau_in
         energy = {"kinetic": EN[:, 0], "strain": EN[:, 1], "gravity": EN[:, 2]}
-        if self.options.damping_mass > 0 or self.options.damping_stiffness > 0:
+        o = self.options
+        if o.damping_mass > 0 or o.damping_stiffness > 0 or o.damping_ratio > 0:
             energy["dissipated"] = EN[:, 3]
         defl = Q[:, ch.tip_w_index]
         rigid_tip = kinematics.forward(arm.lengths, q)
@@ -273,7 +292,7 @@ class FlexibleModel:
                         energy=energy, info=info)
 
 
-def _initial_accelerations(ch, q, v, ddth, tau, K0, o, h0):
+def _initial_accelerations(ch, q, v, ddth, tau, K0, o, h0, beta):
     """Accelerations at t = 0 from eq. (5.2), regularized by the first step.
 
     M is singular without rotary inertia (psi carry no mass) and nearly
@@ -290,7 +309,7 @@ def _initial_accelerations(ch, q, v, ddth, tau, K0, o, h0):
     M, h, _ = ch.inertia(q, v)
     f, K, _ = ch.elastic(q)
     r = h + f
-    r[m:] += (o.damping_mass * M[m:, m:] + o.damping_stiffness * K0) @ v[m:]
+    r[m:] += (o.damping_mass * M[m:, m:] + beta * K0) @ v[m:]
     S = M + bp * K
     acc = np.zeros(ch.n)
     if ddth is not None:
