@@ -204,6 +204,15 @@ class Task:
         End-point accuracy epsilon, m (ERRATA item 5: deformed tip, Cartesian).
     singularity_margin : float
         Minimum distance of theta_2..theta_m from 0 and +-pi, rad.
+    settle_time : float
+        S >= 0, s: the joints rest at the goal for t in [T, T + S] while the flexible
+        model integrates on; the end-point and every other margin cover the hold
+        (0 = the paper's check at t = T only).
+    settle_tolerance : float or None
+        Tip error band that defines the settling time, m (default epsilon).
+    compensate : {"none", "static"}
+        "static": the start and goal joint angles put the statically deflected tip
+        (gravity and payload, chosen model) exactly on the start and goal points.
     """
 
     start: tuple[float, float]
@@ -212,6 +221,9 @@ class Task:
     duration: float = 1.0
     tolerance: float = 0.02
     singularity_margin: float = 0.05
+    settle_time: float = 0.0
+    settle_tolerance: float | None = None
+    compensate: Literal["none", "static"] = "none"
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "start", _vector("task.start", self.start, 2))
@@ -225,6 +237,20 @@ class Task:
         if margin >= math.pi / 2:
             raise ConfigError("task.singularity_margin", margin, "must be in [0, pi/2)")
         object.__setattr__(self, "singularity_margin", margin)
+        settle = _nonneg("task.settle_time", self.settle_time)
+        if settle > 3600.0:
+            raise ConfigError("task.settle_time", settle, "must be in [0, 3600] s")
+        object.__setattr__(self, "settle_time", settle)
+        if self.settle_tolerance is not None:
+            object.__setattr__(self, "settle_tolerance",
+                               _positive("task.settle_tolerance", self.settle_tolerance))
+        if self.compensate not in ("none", "static"):
+            raise ConfigError("task.compensate", self.compensate, "must be 'none' or 'static'")
+
+    @property
+    def settle_band(self) -> float:
+        """Tip error band of the settling time, m (``settle_tolerance`` or epsilon)."""
+        return float(self.tolerance if self.settle_tolerance is None else self.settle_tolerance)
 
 
 ModelKind = Literal["rigid", "small", "large"]
