@@ -1,6 +1,8 @@
 """Evidence behind the paper-table3 default G (ERRATA item 3): with the printed
 G = 1.6e6 the small-deformation arm sags more than epsilon at the goal at rest."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -15,7 +17,9 @@ def static_tip_error(G: float, kind: str, point: str) -> float:
     t = np.linspace(0.0, 0.01, 11)
     qs = np.broadcast_to(q, (11, 2)).copy()
     zero = np.zeros_like(qs)
-    resp = get_model(kind).prescribed(sc.arm, Trajectory(t, qs, zero, zero))
+    # the preset's (paper) model options, with the model kind asked for
+    model = get_model(dataclasses.replace(sc.model, kind=kind))
+    resp = model.prescribed(sc.arm, Trajectory(t, qs, zero, zero))
     # the arm held still from its static equilibrium stays there
     assert np.abs(resp.tip - resp.tip[0]).max() < 1e-8
     return float(np.linalg.norm(resp.tip[-1] - np.asarray(getattr(sc.task, point))))

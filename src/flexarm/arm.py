@@ -265,11 +265,11 @@ class ModelOptions:
     kind : {"rigid", "small", "large"}
         Rigid links, small-deformation (linear) Timoshenko elements, or
         large-deformation Timoshenko elements with the Green strains of eq. (2.2).
-    kinematics : {"paper", "complete"}
+    kinematics : {"complete", "paper"}
         "paper": link i+1's frame turns with the joint angles only (eq. 2.4);
-        "complete": it also turns with link i's tip section rotation.
+        "complete" (default): it also turns with link i's tip section rotation.
     rotary_inertia : bool
-        Include the rho*I*psi_dot^2 term absent from eq. (2.3).
+        Include the rho*I*psi_dot^2 term absent from eq. (2.3) (default true).
     shear : {"standard", "paper"}
         Shear energy 1/2 kGA gamma^2 (standard) or the literal 1/2 kGA Lambda^2
         of eq. (2.5) with Lambda = gamma/2 (ERRATA item 4).
@@ -289,16 +289,21 @@ class ModelOptions:
     grid : int
         Number of time samples of the constraint grid and of the output time series;
         2001 keeps every margin within 0.1 % of a 4x finer grid on the presets.
-    axial_strain : {"green", "none"}
-        Large model only: "green" keeps the axial Green strain E0 = w_x^2/2 of
+    axial_strain : {"none", "green"}
+        Large model only (default "none"): "green" keeps the axial Green strain E0 = w_x^2/2 of
         eq. (2.2) (with the paper's zero axial displacement it stiffens the link
         at large deflections); "none" drops it (axially free link, as a
         geometrically exact beam whose axial displacement relaxes E0).
+
+    The defaults are the physical options, those that agree with an independent
+    geometrically exact simulator (Exudyn, tests/dynamics/test_exudyn.py); the
+    ``paper-*`` presets set the paper's options (``"paper"``, false, ``"green"``)
+    explicitly.
     """
 
     kind: ModelKind = "rigid"
-    kinematics: Literal["paper", "complete"] = "paper"
-    rotary_inertia: bool = False
+    kinematics: Literal["paper", "complete"] = "complete"
+    rotary_inertia: bool = True
     shear: Literal["standard", "paper"] = "standard"
     initial: Literal["static", "undeformed"] = "static"
     damping_mass: float = 0.0
@@ -307,7 +312,7 @@ class ModelOptions:
     time_step: float = 1e-3
     newton_tol: float = 1e-10
     grid: int = 2001
-    axial_strain: Literal["green", "none"] = "green"
+    axial_strain: Literal["green", "none"] = "none"
 
     def __post_init__(self) -> None:
         choices = {

@@ -40,7 +40,7 @@ __all__ = [
     "scenario_to_dict",
 ]
 
-PRESETS = ("paper-table3", "paper-table2")
+PRESETS = ("paper-table3", "paper-table2", "table3-physical")
 
 _TOP_KEYS = {"name", "gravity", "links", "payload", "limits", "task", "model", "description"}
 _TABLES = {"payload": Payload, "limits": Limits, "task": Task, "model": ModelOptions}
