@@ -26,12 +26,13 @@ def test_against_brute_force_on_an_oscillating_margin():
     rng = np.random.default_rng(3)
     for _ in range(20):
         w0, ph, off = rng.uniform(1, 4), rng.uniform(0, 6), rng.uniform(-0.5, 0.5)
-        f = lambda x: np.cos(w0 * x + ph) + off  # noqa: E731
+        def f(x, w0=w0, ph=ph, off=off):
+            return np.cos(w0 * x + ph) + off
+
         got = feasible_windows(f, 0.5, 6.0, n=64, xtol=1e-9, geometric=True)
         xs = np.linspace(0.5, 6.0, 2_000_001)
         feas = f(xs) >= 0
         # brute-force windows
-        edges = np.flatnonzero(np.diff(feas.astype(int)))
         n_win = int(feas[0]) + int(np.sum(np.diff(feas.astype(int)) == 1))
         assert len(got.windows) == n_win
         if n_win:
@@ -39,7 +40,6 @@ def test_against_brute_force_on_an_oscillating_margin():
             last = xs[len(xs) - 1 - np.argmax(feas[::-1])]
             assert got.lowest == pytest.approx(first, abs=1e-5)
             assert got.highest == pytest.approx(last, abs=1e-5)
-        assert edges.size >= 0
 
 
 def test_none_feasible_and_bad_interval():
