@@ -222,6 +222,15 @@ class Task:
         End-point accuracy epsilon, m (ERRATA item 5: deformed tip, Cartesian).
     singularity_margin : float
         Minimum distance of theta_2..theta_m from 0 and +-pi, rad.
+    settle_time : float
+        S >= 0, s: the joints rest at the goal for t in [T, T + S] while the flexible
+        model integrates on; the end-point and every other margin cover the hold
+        (0 = the paper's check at t = T only).
+    settle_tolerance : float or None
+        Tip error band that defines the settling time, m (default epsilon).
+    compensate : {"none", "static"}
+        "static": the start and goal joint angles put the statically deflected tip
+        (gravity and payload, chosen model) exactly on the start and goal points.
     """
 
     start: tuple[float, float]
@@ -230,6 +239,9 @@ class Task:
     duration: float = 1.0
     tolerance: float = 0.02
     singularity_margin: float = 0.05
+    settle_time: float = 0.0
+    settle_tolerance: float | None = None
+    compensate: Literal["none", "static"] = "none"
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "start", _vector("task.start", self.start, 2))
@@ -243,6 +255,20 @@ class Task:
         if margin >= math.pi / 2:
             raise ConfigError("task.singularity_margin", margin, "must be in [0, pi/2)")
         object.__setattr__(self, "singularity_margin", margin)
+        settle = _nonneg("task.settle_time", self.settle_time)
+        if settle > 3600.0:
+            raise ConfigError("task.settle_time", settle, "must be in [0, 3600] s")
+        object.__setattr__(self, "settle_time", settle)
+        if self.settle_tolerance is not None:
+            object.__setattr__(self, "settle_tolerance",
+                               _positive("task.settle_tolerance", self.settle_tolerance))
+        if self.compensate not in ("none", "static"):
+            raise ConfigError("task.compensate", self.compensate, "must be 'none' or 'static'")
+
+    @property
+    def settle_band(self) -> float:
+        """Tip error band of the settling time, m (``settle_tolerance`` or epsilon)."""
+        return float(self.tolerance if self.settle_tolerance is None else self.settle_tolerance)
 
 
 ModelKind = Literal["rigid", "small", "large"]
@@ -257,11 +283,11 @@ class ModelOptions:
     kind : {"rigid", "small", "large"}
         Rigid links, small-deformation (linear) Timoshenko elements, or
         large-deformation Timoshenko elements with the Green strains of eq. (2.2).
-    kinematics : {"paper", "complete"}
+    kinematics : {"complete", "paper"}
         "paper": link i+1's frame turns with the joint angles only (eq. 2.4);
-        "complete": it also turns with link i's tip section rotation.
+        "complete" (default): it also turns with link i's tip section rotation.
     rotary_inertia : bool
-        Include the rho*I*psi_dot^2 term absent from eq. (2.3).
+        Include the rho*I*psi_dot^2 term absent from eq. (2.3) (default true).
     shear : {"standard", "paper"}
         Shear energy 1/2 kGA gamma^2 (standard) or the literal 1/2 kGA Lambda^2
         of eq. (2.5) with Lambda = gamma/2 (ERRATA item 4).
@@ -270,6 +296,10 @@ class ModelOptions:
     damping_mass, damping_stiffness : float
         Rayleigh damping coefficients alpha (1/s) and beta (s) of the flexible
         coordinates; 0 (no damping) by default.
+    damping_ratio : float
+        zeta_d in [0, 1): stiffness-proportional damping with beta set so that the
+        first locked-joint mode at the start pose, payload on, has damping ratio
+        zeta_d (:mod:`flexarm.dynamics.modal`); 0 = off. Excludes damping_stiffness.
     time_step : float
         Integrator step, s.
     newton_tol : float
@@ -277,24 +307,30 @@ class ModelOptions:
     grid : int
         Number of time samples of the constraint grid and of the output time series;
         2001 keeps every margin within 0.1 % of a 4x finer grid on the presets.
-    axial_strain : {"green", "none"}
-        Large model only: "green" keeps the axial Green strain E0 = w_x^2/2 of
+    axial_strain : {"none", "green"}
+        Large model only (default "none"): "green" keeps the axial Green strain E0 = w_x^2/2 of
         eq. (2.2) (with the paper's zero axial displacement it stiffens the link
         at large deflections); "none" drops it (axially free link, as a
         geometrically exact beam whose axial displacement relaxes E0).
+
+    The defaults are the physical options, those that agree with an independent
+    geometrically exact simulator (Exudyn, tests/dynamics/test_exudyn.py); the
+    ``paper-*`` presets set the paper's options (``"paper"``, false, ``"green"``)
+    explicitly.
     """
 
     kind: ModelKind = "rigid"
-    kinematics: Literal["paper", "complete"] = "paper"
-    rotary_inertia: bool = False
+    kinematics: Literal["paper", "complete"] = "complete"
+    rotary_inertia: bool = True
     shear: Literal["standard", "paper"] = "standard"
     initial: Literal["static", "undeformed"] = "static"
     damping_mass: float = 0.0
     damping_stiffness: float = 0.0
+    damping_ratio: float = 0.0
     time_step: float = 1e-3
     newton_tol: float = 1e-10
     grid: int = 2001
-    axial_strain: Literal["green", "none"] = "green"
+    axial_strain: Literal["green", "none"] = "none"
 
     def __post_init__(self) -> None:
         choices = {
@@ -311,8 +347,15 @@ class ModelOptions:
         if not isinstance(self.rotary_inertia, bool):
             raise ConfigError("model.rotary_inertia", self.rotary_inertia,
                               "must be true or false")
-        for name in ("damping_mass", "damping_stiffness"):
+        for name in ("damping_mass", "damping_stiffness", "damping_ratio"):
             object.__setattr__(self, name, _nonneg(f"model.{name}", getattr(self, name)))
+        if self.damping_ratio >= 1.0:
+            raise ConfigError("model.damping_ratio", self.damping_ratio,
+                              "must be in [0, 1) (a fraction of critical damping)")
+        if self.damping_ratio > 0 and self.damping_stiffness > 0:
+            raise ConfigError("model.damping_ratio", self.damping_ratio,
+                              "sets the stiffness-proportional damping itself; do not also set "
+                              "model.damping_stiffness")
         dt = _positive("model.time_step", self.time_step)
         if dt > 0.1:
             raise ConfigError("model.time_step", dt, "must be in (0, 0.1] s")
