@@ -18,12 +18,20 @@ __all__ = ["atomic_write_text", "output_dir", "read_timeseries", "to_jsonable",
 
 
 def to_jsonable(obj: Any) -> Any:
-    """Plain JSON values: numpy scalars/arrays to Python, tuples to lists, enums to their
-    names, and non-finite floats to None (JSON has no inf or nan)."""
+    """Plain JSON values, the one converter of the package.
+
+    Enums become their *names* (``Status.MAX_NFEV`` -> ``"MAX_NFEV"``, also for
+    ``IntEnum``/``StrEnum`` members), mappings become dicts with string keys,
+    tuples and numpy arrays become lists, numpy scalars Python scalars, and
+    non-finite floats None (JSON has no inf or nan).
+    """
     import enum
     import math
+    from collections.abc import Mapping
 
-    if isinstance(obj, dict):
+    if isinstance(obj, enum.Enum):
+        return obj.name
+    if isinstance(obj, Mapping):
         return {str(k): to_jsonable(v) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):
         return [to_jsonable(v) for v in obj]
@@ -33,19 +41,27 @@ def to_jsonable(obj: Any) -> Any:
         return to_jsonable(obj.item())
     if isinstance(obj, float) and not math.isfinite(obj):
         return None
-    if isinstance(obj, enum.Enum):
-        return obj.name
     return obj
 
 
-def atomic_write_text(path: str | Path, text: str) -> None:
-    """Write text to a temp file in the same folder, then rename over ``path``."""
+def atomic_write_text(path: str | Path, text: str | bytes) -> None:
+    """Write ``text`` (str as UTF-8, or bytes as is) atomically, the one writer of the package.
+
+    The data go to a temp file in the same folder, are fsynced, and the file
+    is renamed over ``path``: a reader sees the old file or the complete new
+    one, never a part; on any error (including KeyboardInterrupt) the temp
+    file is removed and ``path`` is untouched.
+    """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
+    data = text.encode("utf-8") if isinstance(text, str) else bytes(text)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="") as fh:
-            fh.write(text)
+        mask = os.umask(0)  # mkstemp creates 0600; published files follow the umask
+        os.umask(mask)
+        os.chmod(tmp, 0o666 & ~mask)
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
             fh.flush()
             os.fsync(fh.fileno())
         os.replace(tmp, path)

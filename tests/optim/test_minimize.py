@@ -16,7 +16,7 @@ from flexarm.optim import (
     load_checkpoint,
     minimize,
 )
-from flexarm.optim.base import CHECKPOINT_NAME, RESULT_NAME
+from flexarm.optim.checkpoint import CHECKPOINT_NAME, RESULT_NAME
 from flexarm.optim.testfunctions import G06, Rastrigin, SortedPair, Sphere
 
 ALL = ["hs", "ihs", "ghs", "de", "slsqp", "random"]

@@ -5,26 +5,20 @@ optimizers (:data:`OPTIMIZERS`: ``hs``, ``ihs``, ``ghs``, ``de``, ``slsqp``,
 ``random``) on any object following the :class:`Problem` protocol.
 """
 
-from . import adapters, harmony  # noqa: F401  (fills the registry)
+from . import adapters, harmony  # noqa: F401  (importing them fills the registry)
 from .adapters import DESettings, RandomSettings, SLSQPSettings
-from .base import (
-    OPTIMIZERS,
-    Budget,
-    IterativeOptimizer,
-    Optimizer,
-    OptimizeResult,
-    Problem,
-    Status,
-    get_optimizer,
-    load_checkpoint,
-    minimize,
-)
+from .base import IterativeOptimizer, Optimizer, Problem, minimize
+from .checkpoint import CheckpointError, load_checkpoint
 from .constraints import ConstraintHandling
+from .context import Budget, RunContext
 from .harmony import PAPER_HS, GHSSettings, HSSettings, IHSSettings
+from .registry import OPTIMIZERS, get_optimizer, register
+from .result import OptimizeResult, Status
 
 __all__ = [
     "OPTIMIZERS",
     "Budget",
+    "CheckpointError",
     "ConstraintHandling",
     "DESettings",
     "GHSSettings",
@@ -36,12 +30,14 @@ __all__ = [
     "PAPER_HS",
     "Problem",
     "RandomSettings",
+    "RunContext",
     "SLSQPSettings",
     "Status",
     "default_settings",
     "get_optimizer",
     "load_checkpoint",
     "minimize",
+    "register",
 ]
 
 

@@ -35,9 +35,13 @@ import numpy as np
 import scipy.optimize as so
 
 from flexarm.errors import ConfigError
+from flexarm.validate import check_range
 
-from .base import IterativeOptimizer, Optimizer, RunContext, Status, check_range, register
+from .base import IterativeOptimizer, Optimizer
 from .constraints import ConstraintHandling, check_handling, penalty_fitness
+from .context import RunContext
+from .registry import register
+from .result import Status
 
 __all__ = [
     "RandomSettings",

@@ -27,7 +27,10 @@ import numpy as np
 
 from flexarm.errors import ConfigError
 
-from .base import Budget, OptimizeResult, Problem, get_optimizer, minimize
+from .base import Problem, minimize
+from .context import Budget
+from .registry import get_optimizer
+from .result import OptimizeResult
 
 __all__ = ["RunRecord", "CompareRow", "CompareResult", "compare", "target_value"]
 

@@ -217,8 +217,7 @@ def check_handling(prefix: str, s: object) -> None:
     ``{prefix}.constraint_handling``.
     """
     from flexarm.errors import ConfigError
-
-    from .base import check_range
+    from flexarm.validate import check_range
 
     try:
         object.__setattr__(s, "constraint_handling", ConstraintHandling(s.constraint_handling))

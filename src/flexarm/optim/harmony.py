@@ -44,9 +44,12 @@ from typing import NamedTuple
 import numpy as np
 
 from flexarm.errors import ConfigError
+from flexarm.validate import check_range
 
-from .base import IterativeOptimizer, RunContext, check_range, register
+from .base import IterativeOptimizer
 from .constraints import ConstraintHandling, better_one, check_handling, rank
+from .context import RunContext
+from .registry import register
 
 __all__ = [
     "HSDraws",
