@@ -295,9 +295,13 @@ def plan(preset, config_file, sets, objective, model, profile, spline_param, dur
         if resume_dir is None:
             raise ConfigError("--out", None, "is required (or give --resume DIR)")
         out = resume_dir
-    if resume_dir is not None and not (Path(resume_dir) / ".checkpoint").is_dir():
-        raise ConfigError("--resume", resume_dir, "holds no checkpoint (.checkpoint/) of an "
-                          "earlier plan")
+    from flexarm.optim import CheckpointError
+    from flexarm.optim.checkpoint import CHECKPOINT_NAME
+
+    if resume_dir is not None and not (Path(resume_dir) / ".checkpoint" / CHECKPOINT_NAME
+                                       ).is_file():
+        raise ConfigError("--resume", resume_dir, "holds no checkpoint (.checkpoint/"
+                          f"{CHECKPOINT_NAME}) of an earlier plan")
     sc = _plan_scenario(preset, config_file, sets, objective, model, payload, duration, elements,
                         budget, workers)
     opt_settings = dict(cfg.parse_override(o) for o in opt_sets)
@@ -306,16 +310,30 @@ def plan(preset, config_file, sets, objective, model, profile, spline_param, dur
     total = budget or default_budget(objective, sc.model.kind)
     ckpt = Path(resume_dir if resume_dir is not None else out) / ".checkpoint"
     bar = _Progress(total, f"{optimizer} {objective} {sc.model.kind}", quiet)
+    created = not Path(out).exists()
+    guard = _InterruptGuard()
     try:
-        result = run_plan(sc, objective, profile, optimizer=optimizer, seed=seed, budget=budget,
-                          payload=payload, workers=workers,
-                          checkpoint_dir=ckpt, resume=resume_dir is not None, callback=bar,
-                          duration=duration, optimizer_settings=opt_settings, **popts)
-    finally:
-        bar.close()
-    with io.output_dir(out) as stage:
-        write_plan(stage, result, fmt=fmt, plots=not no_plots)
-    interrupted = result.info.get("optimizer_status") == "INTERRUPTED"
+        with guard:
+            try:
+                result = run_plan(sc, objective, profile, optimizer=optimizer, seed=seed,
+                                  budget=budget, payload=payload, workers=workers,
+                                  checkpoint_dir=ckpt, resume=resume_dir is not None,
+                                  callback=bar, duration=duration,
+                                  optimizer_settings=opt_settings,
+                                  after_optimize=guard.defer, **popts)
+            finally:
+                bar.close()
+            with io.output_dir(out) as stage:
+                write_plan(stage, result, fmt=fmt, plots=not no_plots)
+    except CheckpointError as exc:
+        raise FlexarmError(f"--resume {resume_dir}: {exc.reason}") from None
+    except BaseException:
+        if created:  # nothing complete was written: leave no directory behind
+            import shutil
+
+            shutil.rmtree(out, ignore_errors=True)
+        raise
+    interrupted = guard.pending or result.info.get("optimizer_status") == "INTERRUPTED"
     if not quiet:
         click.echo(result.summary())
         click.echo(f"-> {out}")
@@ -399,16 +417,64 @@ def _simple_margins(sc: Scenario, resp, x: np.ndarray | None) -> dict[str, Any]:
     return {m.name: m.to_dict() for m in response_margins(sc, resp, x)}
 
 
+class _InterruptGuard:
+    """Ctrl-C policy of ``plan``: interrupt the optimizer, then finish the output.
+
+    While the optimizer runs, SIGINT raises KeyboardInterrupt as usual (the
+    optimizer stops and returns its best point).  After :meth:`defer` (called
+    when the optimizer has returned) the first SIGINT only sets
+    :attr:`pending` and the best point is re-simulated and written completely
+    (the command then exits 130); a second SIGINT abandons the output.
+    Outside the main thread it does nothing.
+    """
+
+    def __init__(self) -> None:
+        self.pending = False
+        self._deferring = False
+        self._old: Any = None
+
+    def _handler(self, signum, frame) -> None:
+        if not self._deferring or self.pending:
+            raise KeyboardInterrupt
+        self.pending = True
+        click.echo("flexarm: interrupt received; writing the best point so far "
+                   "(Ctrl-C again to abandon)", err=True)
+
+    def defer(self) -> None:
+        self._deferring = True
+
+    def __enter__(self) -> _InterruptGuard:
+        import signal
+        import threading
+
+        if threading.current_thread() is threading.main_thread():
+            self._old = signal.signal(signal.SIGINT, self._handler)
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        import signal
+
+        if self._old is not None:
+            signal.signal(signal.SIGINT, self._old)
+            self._old = None
+
+
 # ----------------------------------------------------------------------------- entry point
 def main(argv: list[str] | None = None) -> int:
-    """Console entry point; returns the exit code."""
+    """Console entry point; returns the exit code.
+
+    0 on success, 2 for a user error (one line on stderr), 130 after Ctrl-C.
+    """
     try:
-        cli.main(args=argv, prog_name="flexarm", standalone_mode=False)
+        rc = cli.main(args=argv, prog_name="flexarm", standalone_mode=False)
     except click.exceptions.Exit as exc:
         return int(exc.exit_code or 0)
-    except click.exceptions.Abort:
-        click.echo("flexarm: aborted", err=True)
-        return 130
+    except click.exceptions.Abort as exc:
+        if exc.__cause__ is None or isinstance(exc.__cause__, KeyboardInterrupt):
+            click.echo("flexarm: interrupted", err=True)
+            return 130
+        click.echo(f"flexarm: error: unexpected end of input ({exc.__cause__!r})", err=True)
+        return EXIT_USAGE
     except click.ClickException as exc:
         click.echo(f"flexarm: error: {exc.format_message()}", err=True)
         return EXIT_USAGE
@@ -418,7 +484,7 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         click.echo("flexarm: interrupted", err=True)
         return 130
-    return 0
+    return rc if isinstance(rc, int) else 0
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -194,7 +194,7 @@ def minimize(
         result does not depend on ``workers``.
     checkpoint_dir : path, optional
         Directory for ``checkpoint.npz`` (written every ``checkpoint_every``
-        evaluations and on Ctrl-C) and ``result.json`` (written at the end).
+        evaluations, on Ctrl-C and at the end of the run) and ``result.json`` (written at the end).
     checkpoint_every : int
         Evaluations between checkpoints.
     resume : bool
@@ -262,8 +262,10 @@ def minimize(
         except KeyboardInterrupt:
             ctx.status = Status.INTERRUPTED
             log.warning("run interrupted after %d evaluations; returning best so far", ctx.nfev)
-            if ctx._checkpoint_hook is not None:
-                ctx._checkpoint_hook()
+        # a final checkpoint, so that any run can be continued with a larger budget
+        # (not while replaying: the checkpoint on disk holds more than this run has seen)
+        if ctx._checkpoint_hook is not None and not ctx.replaying:
+            ctx._checkpoint_hook()
 
     hb, ht = ctx.history()
     x = ctx.best_x if ctx.best_x is not None else np.full(ctx.n_var, np.nan)

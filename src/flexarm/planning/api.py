@@ -17,7 +17,8 @@ from flexarm.profiles import get_profile
 from .problems import PROBLEMS, Candidate, PlanningProblem, TipInertia, make_problem
 from .result import PlanResult
 
-__all__ = ["DEFAULT_BUDGETS", "default_budget", "evaluate_candidate", "make", "plan"]
+__all__ = ["DEFAULT_BUDGETS", "default_budget", "evaluate_candidate", "make", "plan",
+           "run_fingerprint"]
 
 log = logging.getLogger(__name__)
 
@@ -99,6 +100,7 @@ def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", optimiz
          duration: float | None = None, tip_inertia: TipInertia | None = None,
          effort: str = "peak", optimizer_settings: dict | None = None,
          problem_options: dict | None = None, min_samples: int = 2001,
+         after_optimize: Callable[[], Any] | None = None,
          **profile_options: Any) -> PlanResult:
     """Plan an optimal point-to-point motion.
 
@@ -132,8 +134,18 @@ def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", optimiz
         See :func:`make`.
     min_samples : int
         Minimum size of the constraint grid (:func:`~.constraints.constraint_grid`).
+    after_optimize : callable, optional
+        Called with no argument when the optimizer has returned, before the
+        optimum is re-simulated (the CLI defers Ctrl-C from then on so that
+        the best point is written completely).
     **profile_options
         Options of the profile family.
+
+    Notes
+    -----
+    With ``checkpoint_dir`` the checkpoint records :func:`run_fingerprint`;
+    ``resume=True`` refuses a checkpoint of a different problem
+    (:class:`flexarm.optim.CheckpointError`); a different ``budget`` is allowed.
 
     Returns
     -------
@@ -149,8 +161,15 @@ def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", optimiz
     if budget is None:
         budget = default_budget(objective, scenario.model.kind)
     opt = get_optimizer(optimizer, **(optimizer_settings or {}))
+    fingerprint = run_fingerprint(scenario, objective, profile, profile_options,
+                                  duration=duration, payload=payload, tip_inertia=tip_inertia,
+                                  effort=effort, problem_options=problem_options,
+                                  min_samples=min_samples, grid_samples=int(problem.zeta.size))
     res = minimize(problem, opt, budget=int(budget), seed=int(seed), workers=workers,
-                   checkpoint_dir=checkpoint_dir, resume=resume, callback=callback)
+                   checkpoint_dir=checkpoint_dir, resume=resume, callback=callback,
+                   fingerprint=fingerprint)
+    if after_optimize is not None:
+        after_optimize()
     x = np.asarray(res.x, float)
     if not np.all(np.isfinite(x)):
         raise ConfigError("budget", budget, "too small: no design vector was evaluated")
@@ -179,6 +198,38 @@ def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", optimiz
         info={**cand.info, "optimizer_value": float(problem.value_of(res.fun)),
               "optimizer_status": res.status.name}, message=res.message,
     )
+
+
+def run_fingerprint(scenario: Scenario, objective: str, profile: str,
+                    profile_options: dict | None = None, *, duration: float | None = None,
+                    payload: float | None = None, tip_inertia: TipInertia | None = None,
+                    effort: str = "peak", problem_options: dict | None = None,
+                    min_samples: int = 2001, grid_samples: int | None = None) -> dict:
+    """Everything that defines a planning problem, as plain JSON values (for checkpoints).
+
+    The optimizer, its settings and the seed are added by
+    :func:`flexarm.optim.minimize`; the budget is deliberately not part of it.
+    Keys come in the order in which a difference is reported.
+    """
+    from dataclasses import asdict
+
+    from flexarm.config import scenario_to_dict
+    from flexarm.io import to_jsonable
+
+    return to_jsonable({
+        "objective": objective,
+        "profile": profile,
+        "profile_options": dict(profile_options or {}),
+        "model": scenario.model.kind,
+        "duration": scenario.task.duration if duration is None else duration,
+        "payload": scenario.arm.payload.mass if payload is None else payload,
+        "tip_inertia": None if tip_inertia is None else asdict(tip_inertia),
+        "effort": effort if objective == "min-effort" else None,
+        "problem_options": dict(problem_options or {}),
+        "min_samples": min_samples,
+        "grid_samples": grid_samples,
+        "scenario": scenario_to_dict(scenario),
+    })
 
 
 def _model_dict(scenario: Scenario) -> dict:
