@@ -54,6 +54,7 @@ _STATUS = {
     1: "Newton iteration of the implicit integrator did not converge",
     2: "the flexible simulation diverged (non-finite or unbounded state)",
     3: "singular iteration matrix in the flexible simulation",
+    4: "aborted",
 }
 
 
@@ -199,6 +200,7 @@ class FlexibleModel:
         dth = np.ascontiguousarray(traj.dq, dtype=float)
         ddth = np.ascontiguousarray(traj.ddq, dtype=float)
         _check_samples(t, th, ch.m)
+        integrate.check_steps(t, self.options.time_step)
         qf0, nstat = self._initial(arm, ch, th[0])
         N = len(t)
         out = _outputs(N, ch)
@@ -207,9 +209,10 @@ class FlexibleModel:
         v0 = np.concatenate([dth[0], np.zeros(ch.nf)])
         a0 = _initial_accelerations(ch, x0, v0, ddth[0], None, self._damping(ch), o,
                                     _first_step(t, o.time_step))
-        integrate.prescribed_loop(t, th, dth, ddth, qf0, v0[ch.m:], a0[ch.m:], o.time_step,
-                                  *ch.args(), o.damping_mass, o.damping_stiffness,
-                                  self._damping(ch), RHO_INF, o.newton_tol, MAX_NEWTON, *out)
+        integrate.run_loop(integrate.prescribed_loop, t, th, dth, ddth, qf0, v0[ch.m:],
+                           a0[ch.m:], o.time_step, *ch.args(), o.damping_mass,
+                           o.damping_stiffness, self._damping(ch), RHO_INF, o.newton_tol,
+                           MAX_NEWTON, *out)
         return self._response(arm, ch, t, out, None, nstat, qf0)
 
     def open_loop(self, arm: Arm, t, tau, q0, dq0=None) -> Response:
@@ -218,6 +221,7 @@ class FlexibleModel:
         t = np.ascontiguousarray(t, dtype=float)
         tau = np.ascontiguousarray(tau, dtype=float)
         _check_samples(t, tau, ch.m)
+        integrate.check_steps(t, self.options.time_step)
         q0 = np.asarray(q0, dtype=float)
         dq0 = np.zeros(ch.m) if dq0 is None else np.asarray(dq0, dtype=float)
         if q0.shape != (ch.m,) or dq0.shape != (ch.m,):
@@ -230,9 +234,9 @@ class FlexibleModel:
         o = self.options
         a0 = _initial_accelerations(ch, x0, v0, None, tau[0], self._damping(ch), o,
                                     _first_step(t, o.time_step))
-        integrate.open_loop_loop(t, tau, x0, v0, a0, o.time_step, *ch.args(), o.damping_mass,
-                                 o.damping_stiffness, self._damping(ch), RHO_INF,
-                                 o.newton_tol, MAX_NEWTON, *out)
+        integrate.run_loop(integrate.open_loop_loop, t, tau, x0, v0, a0, o.time_step,
+                           *ch.args(), o.damping_mass, o.damping_stiffness, self._damping(ch),
+                           RHO_INF, o.newton_tol, MAX_NEWTON, *out)
         return self._response(arm, ch, t, out, tau, nstat, qf0)
 
     def _response(self, arm, ch, t, out, tau_in, nstat, qf0) -> Response:

@@ -25,12 +25,28 @@ only slows convergence by a factor ~1e-3 per iteration at h = 1 ms).
 Convergence: ``|dq|_inf <= tol * max(|q_f|_inf, 1e-6)``.
 
 Status codes returned in ``stats[0]``: 0 ok, 1 Newton did not converge,
-2 non-finite or diverged state, 3 singular iteration matrix.
+2 non-finite or diverged state, 3 singular iteration matrix, 4 aborted.
+
+Interrupts and size limit
+-------------------------
+The compiled loops release the GIL (``nogil``) and look at an ``abort`` flag
+(int64 array of length 1) once per time step.  :func:`run_loop` runs a loop in
+a helper thread while the main thread waits in short slices, so Ctrl-C is
+seen within ~0.1 s: it sets the flag, the loop returns at the next step and
+KeyboardInterrupt is re-raised.  The cost is one thread start per simulation
+(tens of microseconds) and one memory read per step.
+
+A run whose step count (:func:`count_steps`) would exceed :data:`MAX_STEPS`
+is refused up front by :func:`check_steps`; the limit is a module constant
+that may be raised (``flexarm.dynamics.integrate.MAX_STEPS = 10**9``).
 """
 
 from __future__ import annotations
 
 import math
+import threading
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 from numba import njit
@@ -43,8 +59,78 @@ from flexarm.dynamics._kernels import (
     lu_factor,
     lu_solve,
 )
+from flexarm.errors import ConfigError
 
-__all__ = ["alpha_parameters", "open_loop_loop", "prescribed_loop", "static_equilibrium"]
+__all__ = ["MAX_STEPS", "alpha_parameters", "check_steps", "count_steps", "open_loop_loop",
+           "prescribed_loop", "run_loop", "static_equilibrium"]
+
+MAX_STEPS = 50_000_000
+"""Largest number of integration steps one simulation may take (about 10-30 min of
+computing on the paper's arm); :func:`check_steps` refuses longer runs up front."""
+
+ABORTED = 4
+"""``stats[0]`` of a loop stopped through its ``abort`` flag."""
+
+_WAIT_S = 0.05
+
+
+def count_steps(t: np.ndarray, dt: float) -> int:
+    """Integration steps the loops take over the output times.
+
+    Parameters
+    ----------
+    t : ndarray, shape (N,)
+        Increasing output times, s.
+    dt : float
+        Largest step, s (each interval is split into ``ceil(d / dt)`` equal steps).
+    """
+    d = np.diff(np.asarray(t, dtype=float))
+    return int(np.sum(np.maximum(1.0, np.ceil(d / dt - 1e-9))))
+
+
+def check_steps(t: np.ndarray, dt: float) -> int:
+    """Step count of a simulation, or ConfigError if it exceeds :data:`MAX_STEPS`."""
+    n = count_steps(t, dt)
+    if n > MAX_STEPS:
+        span = float(t[-1] - t[0])
+        raise ConfigError("simulation", f"{span:g} s at time_step {dt:g} s",
+                          f"would need {n:,} integration steps, more than the limit "
+                          f"{MAX_STEPS:,} (flexarm.dynamics.integrate.MAX_STEPS); shorten the "
+                          "duration or raise model.time_step or the limit")
+    return n
+
+
+def run_loop(loop: Callable[..., None], *args: Any) -> None:
+    """Call a compiled loop with an ``abort`` flag appended, interruptible by Ctrl-C.
+
+    In the main thread the loop runs in a helper thread (it releases the GIL)
+    while this thread waits in slices of 50 ms; a KeyboardInterrupt sets the
+    flag, waits for the loop to return (within one time step) and is
+    re-raised.  In other threads the loop is called directly.
+    """
+    abort = np.zeros(1, dtype=np.int64)
+    if threading.current_thread() is not threading.main_thread():
+        loop(*args, abort)
+        return
+    failure: list[BaseException] = []
+
+    def target() -> None:
+        try:
+            loop(*args, abort)
+        except BaseException as exc:  # pragma: no cover - re-raised below
+            failure.append(exc)
+
+    worker = threading.Thread(target=target, name="flexarm-integrator", daemon=True)
+    worker.start()
+    try:
+        while worker.is_alive():
+            worker.join(_WAIT_S)
+    except BaseException:
+        abort[0] = 1
+        worker.join()
+        raise
+    if failure:  # pragma: no cover - the loops do not raise
+        raise failure[0]
 
 
 @njit(cache=True)
@@ -150,9 +236,9 @@ def _dissipation(vf, M, K0, m, ad, bd):
     return p
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def prescribed_loop(t, th, dth, ddth, qf0, vf0, af0, dt, lk, ne, off, rhoA, rhoI, EA, EI, kGA, sc,
-                    flags, ad, bd, K0, rho, tol, maxit, Q, V, A, TAU, TIP, EN, stats):
+                    flags, ad, bd, K0, rho, tol, maxit, Q, V, A, TAU, TIP, EN, stats, abort):
     """Prescribed joint motion: integrate the flexible rows of eq. (5.2).
 
     t (N,), th/dth/ddth (N, m): the joint motion at the output samples; between
@@ -160,7 +246,8 @@ def prescribed_loop(t, th, dth, ddth, qf0, vf0, af0, dt, lk, ne, off, rhoA, rhoI
     flexible state and accelerations (see ``flexible._initial_accelerations``).
     Outputs Q, V, A (N, n), TAU (N, m), TIP (N, 2), EN (N, 4)
     [kinetic, strain, gravity, dissipated]; stats (5,) [status, time reached,
-    steps, Newton iterations, max Newton iterations per step].
+    steps, Newton iterations, max Newton iterations per step]. abort (1,) int64:
+    the loop returns with status 4 at the next step once ``abort[0] != 0``.
     """
     N = t.shape[0]
     m = lk.shape[0]
@@ -213,6 +300,11 @@ def prescribed_loop(t, th, dth, ddth, qf0, vf0, af0, dt, lk, ne, off, rhoA, rhoI
         gp = hs * gam * c1
         for js in range(ns):
             tt = t[k] + (js + 1) * hs
+            if abort[0] != 0:
+                stats[0] = 4
+                stats[1] = tt - hs
+                stats[2] = steps
+                return
             if js == ns - 1:
                 for j in range(m):
                     thq[j] = th[k + 1, j]
@@ -294,9 +386,9 @@ def prescribed_loop(t, th, dth, ddth, qf0, vf0, af0, dt, lk, ne, off, rhoA, rhoI
     stats[4] = nit_max
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def open_loop_loop(t, tau, q0, v0, a0, dt, lk, ne, off, rhoA, rhoI, EA, EI, kGA, sc, flags, ad, bd,
-                   K0, rho, tol, maxit, Q, V, A, TAU, TIP, EN, stats):
+                   K0, rho, tol, maxit, Q, V, A, TAU, TIP, EN, stats, abort):
     """Joint torques tau (N, m) given (linear between samples): integrate all of eq. (5.2).
 
     q0, v0, a0 (n,): initial state and accelerations. Outputs as :func:`prescribed_loop` (TAU is
@@ -342,6 +434,11 @@ def open_loop_loop(t, tau, q0, v0, a0, dt, lk, ne, off, rhoA, rhoI, EA, EI, kGA,
         gp = hs * gam * c1
         for js in range(ns):
             tt = t[k] + (js + 1) * hs
+            if abort[0] != 0:
+                stats[0] = 4
+                stats[1] = tt - hs
+                stats[2] = steps
+                return
             s = (js + 1.0) / ns
             for j in range(m):
                 tq[j] = (1.0 - s) * tau[k, j] + s * tau[k + 1, j]

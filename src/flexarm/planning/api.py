@@ -172,6 +172,8 @@ def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", optimiz
         after_optimize()
     x = np.asarray(res.x, float)
     if not np.all(np.isfinite(x)):
+        if res.status.name == "INTERRUPTED":  # Ctrl-C before any evaluation: nothing to plan
+            raise KeyboardInterrupt
         raise ConfigError("budget", budget, "too small: no design vector was evaluated")
     cand = problem.candidate(x)
     hist = problem.value_of(res.history_best)
