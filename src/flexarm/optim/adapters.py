@@ -4,7 +4,7 @@ scipy is wrapped, not reimplemented.  Every evaluation goes through
 :meth:`RunContext.evaluate`, so the budget, repair, best-so-far record and
 parallel map are the same as for Harmony Search; when the budget is used up
 the wrapped solver is unwound with an internal exception.  The scipy solvers
-checkpoint by replay (see :mod:`flexarm.optim.base`).
+checkpoint by replay (see :mod:`flexarm.optim.checkpoint`).
 
 Differential evolution
     ``scipy.optimize.differential_evolution`` with ``vectorized=True`` and
