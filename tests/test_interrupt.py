@@ -192,11 +192,19 @@ def test_count_steps_matches_the_loop(table3):
 def test_too_many_steps_refused_up_front(tmp_path, capsys, monkeypatch):
     args = ["simulate", "--preset", "paper-table3", "--model", "small", "--params",
             "0.25,0.75,0.25,0.75", "--no-plots", "-q"]
-    t0 = time.perf_counter()
-    assert main(args + ["--duration", "1e6", "--out", str(tmp_path / "a")]) == 2
-    assert time.perf_counter() - t0 < 10
-    err = capsys.readouterr().err.strip()
-    assert len(err.splitlines()) == 1 and "would need 1,000,000," in err
+    # in a subprocess with a timeout, so that a missing check fails instead of hanging
+    p = _popen(args + ["--duration", "1e6", "--out", "a"], tmp_path)
+    try:
+        _, err = p.communicate(timeout=60)
+    except subprocess.TimeoutExpired:
+        p.kill()
+        p.communicate()
+        pytest.fail("a 1e9-step simulation was started instead of refused")
+    err = err.strip()
+    assert p.returncode == 2 and len(err.splitlines()) == 1, err
+    # 2000 intervals of 500 s at 1 ms: 1e9 steps, give or take one per interval
+    n = int(err.split("would need ")[1].split(" integration")[0].replace(",", ""))
+    assert 10**9 <= n <= 10**9 + 2000
     assert f"{integrate.MAX_STEPS:,}" in err and not (tmp_path / "a").exists()
     # the limit is a module constant: lowering it refuses an ordinary 2 s run (2000 steps)
     monkeypatch.setattr(integrate, "MAX_STEPS", 1999)
