@@ -122,3 +122,17 @@ def test_unreadable_checkpoint_is_a_checkpoint_error(tmp_path, content):
         minimize(Sphere(2), "hs", 100, seed=0, checkpoint_dir=tmp_path, resume=True)
     with pytest.raises(CheckpointError):
         load_checkpoint(tmp_path / "missing.npz")
+
+
+def test_optimizer_library_imports_nothing_of_robots():
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    code = ("import sys, flexarm.optim; print(' '.join(sorted(m for m in sys.modules "
+            "if m.startswith('flexarm'))))")
+    src = str(Path(__file__).resolve().parents[2] / "src")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         env={**os.environ, "PYTHONPATH": src}, check=True).stdout.split()
+    allowed = {"flexarm", "flexarm.errors", "flexarm.io", "flexarm.validate"}
+    assert {m for m in out if not m.startswith("flexarm.optim")} <= allowed, out
