@@ -91,6 +91,9 @@ def _corrupt(path, how):
     elif how == "foreign-npz":
         with path.open("wb") as fh:
             np.savez(fh, a=np.arange(3))
+    elif how == "npy":
+        with path.open("wb") as fh:
+            np.save(fh, np.arange(3))
     elif how == "foreign-meta":
         with path.open("wb") as fh:
             np.savez(fh, meta=np.array(json.dumps({"hello": 1})), hist_best=np.zeros(0),
@@ -114,6 +117,7 @@ def _corrupt(path, how):
     ("flipped", "truncated or corrupted"),
     ("text", "truncated or corrupted"),
     ("foreign-npz", "not a flexarm checkpoint"),
+    ("npy", "not a flexarm checkpoint"),
     ("foreign-meta", "not a flexarm checkpoint"),
     ("bad-json", "meta record is corrupted"),
     ("bad-rng", "the checkpoint is inconsistent"),

@@ -156,12 +156,22 @@ def test_resume_equals_uninterrupted(tmp_path, name):
 
 def test_periodic_checkpoint_resume_without_interrupt(tmp_path):
     full = minimize(Rastrigin(3), "hs", 700, seed=2)
-    minimize(Rastrigin(3), "hs", 700, seed=2, checkpoint_dir=tmp_path, checkpoint_every=250)
+
+    def crash(nfev, best):  # a crash (not Ctrl-C): no final checkpoint is written
+        if nfev >= 650:
+            raise RuntimeError("power cut")
+
+    with pytest.raises(RuntimeError):
+        minimize(Rastrigin(3), "hs", 700, seed=2, checkpoint_dir=tmp_path,
+                 checkpoint_every=250, callback=crash)
     meta, arrays = load_checkpoint(tmp_path / CHECKPOINT_NAME)
     assert meta["nfev"] == 500 and arrays["state__memory"].shape == (10, 3)
     # resume from the 500-evaluation checkpoint reproduces the tail
     again = minimize(Rastrigin(3), "hs", 700, seed=2, checkpoint_dir=tmp_path, resume=True)
     _same(full, again)
+    # a finished run leaves a final checkpoint: resuming it with the same budget changes nothing
+    assert load_checkpoint(tmp_path / CHECKPOINT_NAME)[0]["nfev"] == 700
+    _same(full, minimize(Rastrigin(3), "hs", 700, seed=2, checkpoint_dir=tmp_path, resume=True))
 
 
 def test_problems_and_results_pickle():

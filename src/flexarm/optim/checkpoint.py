@@ -200,9 +200,11 @@ def load_checkpoint(path: str | os.PathLike) -> tuple[dict, dict[str, np.ndarray
     try:
         if path.stat().st_size == 0:
             raise CheckpointError(path, "the checkpoint file is empty")
-        with np.load(path, allow_pickle=False) as data:
-            files = list(data.files)
-            arrays = {k: data[k] for k in files}
+        data = np.load(path, allow_pickle=False)
+        if not isinstance(data, np.lib.npyio.NpzFile):  # a bare .npy array
+            raise CheckpointError(path, "the file is not a flexarm checkpoint (not an .npz)")
+        with data:
+            arrays = {k: data[k] for k in data.files}
     except CheckpointError:
         raise
     except FileNotFoundError:
