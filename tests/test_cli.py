@@ -12,10 +12,11 @@ def run(args, capsys):
     return code, out.out, out.err
 
 
-def test_presets_lists_both(capsys):
+def test_presets_lists_all(capsys):
     code, out, _ = run(["presets"], capsys)
     assert code == 0
-    assert out.count("\n") == 2 and "paper-table3" in out and "paper-table2" in out
+    assert out.count("\n") == 3
+    assert all(n in out for n in ("paper-table3", "paper-table2", "table3-physical"))
 
 
 def test_simulate_rigid_writes_files(tmp_path, capsys):
