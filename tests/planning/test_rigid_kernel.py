@@ -307,8 +307,19 @@ def test_uniform_grid_without_rest_equals_todays_problems(name):
     gm = rk.mintime_batch(sc.arm, br, cf, None, 3.0, float(inertia(3.0)), zeta=pt.zeta,
                           rest=False)
     tb = pt.bands(X)
-    for k in ("T_lower", "T_upper", "T_v", "T_A", "T_min"):
+    for k in ("T_upper", "T_v", "T_min"):
         np.testing.assert_allclose(gm[k], getattr(tb, k), rtol=REL, atol=REL)
+    # T_lower = sqrt(|h| / (1 -+ Q)) and T_A = sqrt(max |q''| / k_a) are square roots of a
+    # round-off when q'' ~ 0: q'' at the far end of a tiny blend is a cancellation in the
+    # local power basis (~eps |D| / width). That happens here for za = 3e-4, zb = 1 - 3e-4,
+    # whose blends fall between the 2001 samples (issue 9's defect), leaving only z = 0, 1.
+    # Compare both where above 1e-6 s; below, both are round-off (T_min is unaffected).
+    for k in ("T_lower", "T_A"):
+        tl, rl = gm[k], getattr(tb, k)
+        big = np.maximum(tl, rl) > 1e-6
+        np.testing.assert_allclose(tl[big], rl[big], rtol=REL)
+        assert np.all(tl[~big] < 1e-6) and np.all(rl[~big] < 1e-6)
+        assert big.sum() >= len(X) - 1
     np.testing.assert_array_equal(gm["feasible"], tb.feasible)
     # today's torque margin at the evaluation time
     bm = pt.rigid_margins(X, gm["T_eval"], 3.0)

@@ -67,7 +67,7 @@ __all__ = [
 
 
 # ----------------------------------------------------------------------------- helpers
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _grid(br, per_piece, zfixed, z):
     """Sample points of one candidate into z; returns their number.
 
@@ -91,45 +91,126 @@ def _grid(br, per_piece, zfixed, z):
     return n + 1
 
 
-@njit(cache=True)
-def _profile(br, cf, z, N, q, dq, ddq):
-    """q, q', q'' of one candidate at z[:N] (increasing) into (m, N) arrays."""
+_CHUNK = 256
+"""Samples per block: the block's (m, _CHUNK) scratch rows stay in the L1/L2 cache."""
+
+_JIT = {"cache": True, "error_model": "numpy"}
+
+
+@njit(**_JIT)
+def _profile(br, cf, z, c0, nC, ptr, q, dq, ddq):
+    """q, q', q'' of one candidate at z[c0:c0+nC] (increasing) into (m, >= nC) rows.
+
+    ``ptr`` (m,) holds the current piece of each joint and is advanced (blocks are
+    visited in order). Piece k serves ``breaks[k] <= zeta < breaks[k+1]``, the last
+    piece also zeta = 1.
+    """
     m, P1 = br.shape
     P = P1 - 1
     D = cf.shape[2] - 1
     for j in range(m):
         n = 0
-        for k in range(P):
+        k = ptr[j]
+        while n < nC:
             if k == P - 1:
-                hi = N
+                hi = nC
             else:
                 hi = n
                 edge = br[j, k + 1]
-                while hi < N and z[hi] < edge:
+                while hi < nC and z[c0 + hi] < edge:
                     hi += 1
             z0 = br[j, k]
-            for s_i in range(n, hi):
-                s = z[s_i] - z0
-                p = cf[j, k, D]
-                p1 = 0.0
-                p2 = 0.0
-                for d in range(D - 1, -1, -1):
-                    p2 = p2 * s + p1
-                    p1 = p1 * s + p
-                    p = p * s + cf[j, k, d]
-                q[j, s_i] = p
-                dq[j, s_i] = p1
-                ddq[j, s_i] = 2.0 * p2
+            if D <= 5:
+                a0 = cf[j, k, 0]
+                a1 = cf[j, k, 1] if D >= 1 else 0.0
+                a2 = cf[j, k, 2] if D >= 2 else 0.0
+                a3 = cf[j, k, 3] if D >= 3 else 0.0
+                a4 = cf[j, k, 4] if D >= 4 else 0.0
+                a5 = cf[j, k, 5] if D >= 5 else 0.0
+                for i in range(n, hi):
+                    s = z[c0 + i] - z0
+                    q[j, i] = a0 + s * (a1 + s * (a2 + s * (a3 + s * (a4 + s * a5))))
+                    dq[j, i] = a1 + s * (2.0 * a2 + s * (3.0 * a3 + s * (4.0 * a4
+                                                                     + s * (5.0 * a5))))
+                    ddq[j, i] = 2.0 * a2 + s * (6.0 * a3 + s * (12.0 * a4 + s * (20.0 * a5)))
+            else:
+                for i in range(n, hi):
+                    s = z[c0 + i] - z0
+                    p = cf[j, k, D]
+                    p1 = 0.0
+                    p2 = 0.0
+                    for d in range(D - 1, -1, -1):
+                        p2 = p2 * s + p1
+                        p1 = p1 * s + p
+                        p = p * s + cf[j, k, d]
+                    q[j, i] = p
+                    dq[j, i] = p1
+                    ddq[j, i] = 2.0 * p2
             n = hi
+            if n < nC:
+                k += 1
+        ptr[j] = k
 
 
-@njit(cache=True)
-def _terms(q, dq, ddq, N, L, mass, Ic, g, hL, hT, QL, QT, al_m, cs, sn, acx, acz):
-    """The five torque terms (module docstring) at N states given as (m, N) arrays.
+# fdlibm's kernels __kernel_sin / __kernel_cos on [-pi/4, pi/4] and a three-part
+# Cody-Waite reduction by pi/2: within 1 ulp of libm for |x| < 1e5, and branch-free so
+# that LLVM vectorizes it (numba has no SVML here; libm sin + cos is ~5x slower).
+_PIO2_1 = 1.57079632673412561417e+00
+_PIO2_2 = 6.07710050630396597660e-11
+_PIO2_3 = 2.02226624879595063154e-21
+_S1, _S2, _S3 = -1.66666666666666324348e-01, 8.33333333332248946124e-03, \
+    -1.98412698298579493134e-04
+_S4, _S5, _S6 = 2.75573137070700676789e-06, -2.50507602534068634195e-08, \
+    1.58969099521155010221e-10
+_C1, _C2, _C3 = 4.16666666666666019037e-02, -1.38888888888741095749e-03, \
+    2.48015872894767294178e-05
+_C4, _C5, _C6 = -2.75573143513906633035e-07, 2.08757232129817482790e-09, \
+    -1.13596475577881948265e-11
 
-    ``q, dq, ddq`` are joint angles and their derivatives (relative angles). On
-    return ``q, dq, ddq`` hold absolute angles, rates and accelerations
-    (cumulative sums), ``hL, hT, QL, QT`` (m, N) and ``al_m`` (N,) the terms.
+
+@njit(**_JIT)
+def _sincos(x, N, c, s):
+    """c[:N] = cos(x[:N]), s[:N] = sin(x[:N]) (libm beyond |x| = 1e5)."""
+    big = False
+    for n in range(N):
+        if abs(x[n]) > 1e5 or x[n] != x[n]:
+            big = True
+    if big:
+        for n in range(N):
+            c[n] = math.cos(x[n])
+            s[n] = math.sin(x[n])
+        return
+    for n in range(N):
+        v = x[n]
+        k = np.floor(v * (2.0 / np.pi) + 0.5)
+        r = v - k * _PIO2_1
+        r = r - k * _PIO2_2
+        r = r - k * _PIO2_3
+        z = r * r
+        sr = r + r * z * (_S1 + z * (_S2 + z * (_S3 + z * (_S4 + z * (_S5 + z * _S6)))))
+        cr = 1.0 - 0.5 * z + z * z * (_C1 + z * (_C2 + z * (_C3 + z * (_C4 + z * (
+            _C5 + z * _C6)))))
+        q = int(k) & 3
+        # quadrant q: sin = (s, c, -s, -c)[q], cos = (c, -s, -c, s)[q]
+        swap = (q & 1) == 1
+        ss = cr if swap else sr
+        cc = sr if swap else cr
+        if q == 1 or q == 2:
+            cc = -cc
+        if q >= 2:
+            ss = -ss
+        c[n] = cc
+        s[n] = ss
+
+
+@njit(**_JIT)
+def _terms(q, dq, ddq, N, L, mass, Ic, g, hL, hT, QL, QT, al_m, cs, sn, acx, acz, v):
+    """The five torque terms (module docstring) at N states given as (m, >= N) rows.
+
+    ``q, dq, ddq`` are relative joint angles and their derivatives; on return they
+    hold absolute angles, rates and accelerations. Outputs ``hL, hT, QL, QT``
+    (m, >= N) and ``al_m`` (>= N,). ``cs, sn, acx, acz`` (m, >= N) and ``v``
+    (6, >= N) are scratch. Loops run over the samples innermost (vectorized).
     """
     m = q.shape[0]
     for i in range(1, m):
@@ -138,52 +219,61 @@ def _terms(q, dq, ddq, N, L, mass, Ic, g, hL, hT, QL, QT, al_m, cs, sn, acx, acz
             dq[i, n] += dq[i - 1, n]
             ddq[i, n] += ddq[i - 1, n]
     for i in range(m):
-        for n in range(N):
-            cs[i, n] = math.cos(q[i, n])
-            sn[i, n] = math.sin(q[i, n])
-    # per sample: forward pass (joint and centre-of-mass accelerations, gravity
-    # excluded), then backward pass accumulating the five terms
+        _sincos(q[i], N, cs[i], sn[i])
+    ax = v[0]
+    az = v[1]
     for n in range(N):
-        ax = 0.0
-        az = 0.0
-        for i in range(m):
-            rx = L[i] * cs[i, n]
-            rz = L[i] * sn[i, n]
+        ax[n] = 0.0
+        az[n] = 0.0
+    # forward pass: centre-of-mass accelerations and the tip's (gravity excluded)
+    for i in range(m):
+        Li = L[i]
+        for n in range(N):
+            rx = Li * cs[i, n]
+            rz = Li * sn[i, n]
             a = ddq[i, n]
             w2 = dq[i, n] * dq[i, n]
             # a + alpha perp(r) - omega^2 r, perp(r) = (-rz, rx)
-            acx[i, n] = ax + 0.5 * (-a * rz - w2 * rx)
-            acz[i, n] = az + 0.5 * (a * rx - w2 * rz)
-            ax = ax - a * rz - w2 * rx
-            az = az + a * rx - w2 * rz
-        # backward pass
-        fx = 0.0
-        fz = 0.0
-        nl = 0.0
-        nt = 0.0
-        fg = 0.0
-        ng = 0.0
-        xt = 0.0
-        for i in range(m - 1, -1, -1):
-            rx = L[i] * cs[i, n]
-            rz = L[i] * sn[i, n]
-            fix = mass[i] * acx[i, n]
-            fiz = mass[i] * acz[i, n]
-            nl += Ic[i] * ddq[i, n] + 0.5 * (rx * fiz - rz * fix) + (rx * fz - rz * fx)
-            fx += fix
-            fz += fiz
-            hL[i, n] = nl
-            nt += rx * az - rz * ax
-            hT[i, n] = nt
-            ng += (0.5 * mass[i] * g) * rx + rx * fg
-            fg += mass[i] * g
-            QL[i, n] = ng
-            xt += rx
-            QT[i, n] = g * xt
+            acx[i, n] = ax[n] + 0.5 * (-a * rz - w2 * rx)
+            acz[i, n] = az[n] + 0.5 * (a * rx - w2 * rz)
+            ax[n] = ax[n] - a * rz - w2 * rx
+            az[n] = az[n] + a * rx - w2 * rz
+    # backward pass: links' force (fx, fz) and moment nl, tip lever terms nt, xt
+    fx = v[2]
+    fz = v[3]
+    nl = v[4]
+    nt = v[5]
+    for n in range(N):
+        fx[n] = 0.0
+        fz[n] = 0.0
+        nl[n] = 0.0
+        nt[n] = 0.0
+    fg = 0.0
+    for i in range(m - 1, -1, -1):
+        Li = L[i]
+        mi = mass[i]
+        Ii = Ic[i]
+        hg = 0.5 * mi * g
+        for n in range(N):
+            rx = Li * cs[i, n]
+            rz = Li * sn[i, n]
+            fix = mi * acx[i, n]
+            fiz = mi * acz[i, n]
+            nl[n] += Ii * ddq[i, n] + 0.5 * (rx * fiz - rz * fix) + (rx * fz[n] - rz * fx[n])
+            fx[n] += fix
+            fz[n] += fiz
+            hL[i, n] = nl[n]
+            nt[n] += rx * az[n] - rz * ax[n]
+            hT[i, n] = nt[n]
+            # gravity: the links' torque, and the tip lever arm (x) times g
+            QL[i, n] = (QL[i + 1, n] if i + 1 < m else 0.0) + hg * rx + rx * fg
+            QT[i, n] = (QT[i + 1, n] if i + 1 < m else 0.0) + g * rx
+        fg += mi * g
+    for n in range(N):
         al_m[n] = ddq[m - 1, n]
 
 
-@njit(cache=True)
+@njit(**_JIT)
 def _rest_pose(br, cf, at_end, out):
     """q at zeta = 0 (at_end False) or 1 of one candidate into out (m,)."""
     m, P1 = br.shape
@@ -197,7 +287,7 @@ def _rest_pose(br, cf, at_end, out):
         out[j] = p
 
 
-@njit(cache=True)
+@njit(**_JIT)
 def _rest_terms(q, L, mass, g, QLr, QTr):
     """Gravity terms Q^L, Q^T (m,) at one static pose q (m,) (relative angles)."""
     m = q.shape[0]
@@ -218,251 +308,247 @@ def _rest_terms(q, L, mass, g, QLr, QTr):
         QTr[i] = g * xt
 
 
+@njit(**_JIT)
+def _first_ext(v, Ns, want_max):
+    """First index of the extremum of the rows v[j, :Ns]: combined in (sample, joint) order.
+
+    Returns (value, sample, joint) of the first maximum (``want_max``) or minimum
+    in the row-major order of ``v.T`` (as numpy's argmax/argmin of a (N, m) array).
+    """
+    m = v.shape[0]
+    best = 0.0
+    kb = -1
+    jb = 0
+    for j in range(m):
+        bj = v[j, 0]
+        kj = 0
+        if want_max:
+            for n in range(1, Ns):
+                if v[j, n] > bj:
+                    bj = v[j, n]
+                    kj = n
+        else:
+            for n in range(1, Ns):
+                if v[j, n] < bj:
+                    bj = v[j, n]
+                    kj = n
+        better = kb < 0 or (bj > best if want_max else bj < best) or (bj == best and kj < kb)
+        if better:
+            best = bj
+            kb = kj
+            jb = j
+    return best, kb, jb
+
+
 # ----------------------------------------------------------------------------- DLCC
-@njit(cache=True)
+@njit(**_JIT)
+def _fill(br, cf, per_piece, zfixed, rest, L, mass, Ic, g, kv, ka, mode, s0, s1, s2, z, tz,
+          w, v, ptr, qr, QLr, QTr, out0, out1, peaks):
+    """Grid, profile and torque terms of one candidate, combined into (m, Ns) rows.
+
+    ``mode`` 0 (DLCC, ``s0 = 1/T^2``, ``s1 = c``, ``s2 = r^2``):
+    ``out0 = tau_0 = (hL + s1 al) s0 + QL`` and ``out1 = tau_1 = (hT + s2 al) s0 + QT``.
+    ``mode`` 1 (min time, ``s1 = m_t``, ``s2 = I_t``): ``out0 = h = hL + s1 hT + s2 al``
+    and ``out1 = Q = QL + s1 QT``. With ``rest`` the first and last columns are the
+    rest samples (h = 0). ``tz`` gets each column's zeta; ``peaks`` the maxima of
+    |q'| / kv and |q''| / ka over the grid. Returns Ns.
+    """
+    m = br.shape[0]
+    N = _grid(br, per_piece, zfixed, z)
+    off = 0
+    if rest:
+        _rest_pose(br, cf, False, qr)
+        _rest_terms(qr, L, mass, g, QLr, QTr)
+        for j in range(m):
+            if mode == 0:
+                out0[j, 0] = QLr[j]
+                out1[j, 0] = QTr[j]
+            else:
+                out0[j, 0] = 0.0
+                out1[j, 0] = QLr[j] + s1 * QTr[j]
+        tz[0] = 0.0
+        off = 1
+    for j in range(m):
+        ptr[j] = 0
+    vmax = 0.0
+    amax = 0.0
+    C = w.shape[2]
+    for c0 in range(0, N, C):
+        nC = min(C, N - c0)
+        _profile(br, cf, z, c0, nC, ptr, w[0], w[1], w[2])
+        for j in range(m):
+            ikv = 1.0 / kv[j]
+            ika = 1.0 / ka[j]
+            for n in range(nC):
+                vmax = max(vmax, abs(w[1, j, n]) * ikv)
+                amax = max(amax, abs(w[2, j, n]) * ika)
+        _terms(w[0], w[1], w[2], nC, L, mass, Ic, g, w[3], w[4], w[5], w[6], v[6], w[7], w[8],
+               w[9], w[10], v)
+        al = v[6]
+        o = off + c0
+        for j in range(m):
+            if mode == 0:
+                for n in range(nC):
+                    out0[j, o + n] = (w[3, j, n] + s1 * al[n]) * s0 + w[5, j, n]
+                    out1[j, o + n] = (w[4, j, n] + s2 * al[n]) * s0 + w[6, j, n]
+            else:
+                for n in range(nC):
+                    out0[j, o + n] = w[3, j, n] + s1 * w[4, j, n] + s2 * al[n]
+                    out1[j, o + n] = w[5, j, n] + s1 * w[6, j, n]
+        for n in range(nC):
+            tz[o + n] = z[c0 + n]
+    Ns = N + off
+    if rest:
+        _rest_pose(br, cf, True, qr)
+        _rest_terms(qr, L, mass, g, QLr, QTr)
+        for j in range(m):
+            if mode == 0:
+                out0[j, Ns] = QLr[j]
+                out1[j, Ns] = QTr[j]
+            else:
+                out0[j, Ns] = 0.0
+                out1[j, Ns] = QLr[j] + s1 * QTr[j]
+        tz[Ns] = 1.0
+        Ns += 1
+    peaks[0] = vmax
+    peaks[1] = amax
+    return Ns
+
+
+@njit(**_JIT)
 def _dlcc_kernel(breaks, coef, per_piece, zfixed, rest, T, i0, r2, mass_max, L, mass, Ic, g,
-                 tmax, Nmax, out_f, out_i):
+                 tmax, kv, ka, Nmax, out_f, out_i):
     """Closed-form DLCC of a batch; fills out_f (B, 7) and out_i (B, 2).
 
     out_f columns: m_lo, m_hi, t_hi, margin, t_margin, |tau|, limit;
     out_i columns: j_hi, j_margin.
     """
     B, m = breaks.shape[0], breaks.shape[1]
+    C = min(_CHUNK, Nmax)
     z = np.empty(Nmax)
-    w = np.empty((11, m, Nmax))
-    al = np.empty(Nmax)
+    w = np.empty((11, m, C))
+    v = np.empty((7, C))
+    ptr = np.empty(m, dtype=np.int64)
     t0 = np.empty((m, Nmax + 2))
     t1 = np.empty((m, Nmax + 2))
+    up = np.empty((m, Nmax + 2))
     tz = np.empty(Nmax + 2)
     qr = np.empty(m)
     QLr = np.empty(m)
     QTr = np.empty(m)
+    peaks = np.empty(2)
     iT2 = 1.0 / (T * T)
     inf = np.inf
     for b in range(B):
-        br = breaks[b]
-        cf = coef[b]
-        N = _grid(br, per_piece, zfixed, z)
-        _profile(br, cf, z, N, w[0], w[1], w[2])
-        _terms(w[0], w[1], w[2], N, L, mass, Ic, g, w[3], w[4], w[5], w[6], al, w[7], w[8],
-               w[9], w[10])
-        # samples in order: [rest at 0], grid..., [rest at 1]; tz in zeta
-        off = 0
-        if rest:
-            _rest_pose(br, cf, False, qr)
-            _rest_terms(qr, L, mass, g, QLr, QTr)
-            for j in range(m):
-                t0[j, 0] = QLr[j]
-                t1[j, 0] = QTr[j]
-            tz[0] = 0.0
-            off = 1
-        for j in range(m):
-            for n in range(N):
-                a = al[n]
-                t0[j, off + n] = (w[3, j, n] + i0 * a) * iT2 + w[5, j, n]
-                t1[j, off + n] = (w[4, j, n] + r2 * a) * iT2 + w[6, j, n]
-        for n in range(N):
-            tz[off + n] = z[n]
-        Ns = N + off
-        if rest:
-            _rest_pose(br, cf, True, qr)
-            _rest_terms(qr, L, mass, g, QLr, QTr)
-            for j in range(m):
-                t0[j, Ns] = QLr[j]
-                t1[j, Ns] = QTr[j]
-            tz[Ns] = 1.0
-            Ns += 1
-        # mass interval: first minimum of the upper bounds in (sample, joint) order
-        up_best = inf
-        k_best = -1
-        j_best = 0
+        Ns = _fill(breaks[b], coef[b], per_piece, zfixed, rest, L, mass, Ic, g, kv, ka, 0, iT2,
+                   i0, r2, z, tz, w, v, ptr, qr, QLr, QTr, t0, t1, peaks)
+        # each sample bounds m on one side (DLCCProblem.rigid_mass_bounds)
         lo_best = -inf
-        for n in range(Ns):
-            for j in range(m):
+        for j in range(m):
+            tm = tmax[j]
+            for n in range(Ns):
                 a0 = t0[j, n]
                 a1 = t1[j, n]
-                tm = tmax[j]
-                if a1 > 0.0:
-                    up = (tm - a0) / a1
-                    lo = (-tm - a0) / a1
-                elif a1 < 0.0:
-                    up = (-tm - a0) / a1
-                    lo = (tm - a0) / a1
-                elif abs(a0) > tm:
-                    up = -inf
-                    lo = inf
-                else:
-                    up = inf
-                    lo = -inf
-                if k_best < 0 or up < up_best:
-                    up_best = up
-                    k_best = n
-                    j_best = j
-                if lo > lo_best:
-                    lo_best = lo
+                pu = (tm - a0) / a1
+                nu = (-tm - a0) / a1
+                stuck = inf if abs(a0) <= tm else -inf
+                up[j, n] = pu if a1 > 0.0 else (nu if a1 < 0.0 else stuck)
+                lo = nu if a1 > 0.0 else (pu if a1 < 0.0 else -stuck)
+                lo_best = max(lo_best, lo)
+        up_best, k_best, j_best = _first_ext(up, Ns, False)
         m_hi = min(up_best, mass_max)
         ms = max(m_hi, 0.0)
         # torque margin at m*: first maximum of |tau| / tau_max
-        r_best = -1.0
-        kr = 0
-        jr = 0
-        q_best = 0.0
-        for n in range(Ns):
-            for j in range(m):
-                tq = abs(t0[j, n] + ms * t1[j, n])
-                r = tq / tmax[j]
-                if r > r_best:
-                    r_best = r
-                    kr = n
-                    jr = j
-                    q_best = tq
+        for j in range(m):
+            itm = 1.0 / tmax[j]
+            for n in range(Ns):
+                up[j, n] = abs(t0[j, n] + ms * t1[j, n]) * itm
+        r_best, kr, jr = _first_ext(up, Ns, True)
         out_f[b, 0] = lo_best
         out_f[b, 1] = m_hi
         out_f[b, 2] = tz[k_best] * T
         out_f[b, 3] = 1.0 - r_best
         out_f[b, 4] = tz[kr] * T
-        out_f[b, 5] = q_best
+        out_f[b, 5] = abs(t0[jr, kr] + ms * t1[jr, kr])
         out_f[b, 6] = tmax[jr]
         out_i[b, 0] = j_best
         out_i[b, 1] = jr
 
 
 # ----------------------------------------------------------------------------- min time
-@njit(cache=True)
+@njit(**_JIT)
 def _mintime_kernel(breaks, coef, per_piece, zfixed, rest, Mt, It, T_eval, L, mass, Ic, g,
                     tmax, kv, ka, Nmax, out_f, out_i):
     """Rigid time bands of a batch; fills out_f (B, 10) and out_i (B, 3).
 
     out_f columns: T_v, T_A, T_lower, T_upper, z_lower, z_upper, margin, t_margin,
-    |tau|, limit; out_i columns: j_lower, j_upper, j_margin.
+    |tau|, limit; out_i columns: j_lower, j_upper, j_margin. ``T_eval[b] <= 0``
+    selects T_min (or the kinematic bound if T_min is infinite) and is overwritten.
     """
     B, m = breaks.shape[0], breaks.shape[1]
+    C = min(_CHUNK, Nmax)
     z = np.empty(Nmax)
-    w = np.empty((11, m, Nmax))
-    al = np.empty(Nmax)
+    w = np.empty((11, m, C))
+    v = np.empty((7, C))
+    ptr = np.empty(m, dtype=np.int64)
     hh = np.empty((m, Nmax + 2))
     QQ = np.empty((m, Nmax + 2))
+    TLa = np.empty((m, Nmax + 2))
+    TRa = np.empty((m, Nmax + 2))
     tz = np.empty(Nmax + 2)
     qr = np.empty(m)
     QLr = np.empty(m)
     QTr = np.empty(m)
+    peaks = np.empty(2)
     inf = np.inf
     for b in range(B):
-        br = breaks[b]
-        cf = coef[b]
-        N = _grid(br, per_piece, zfixed, z)
-        _profile(br, cf, z, N, w[0], w[1], w[2])
-        # kinematic peaks of the profile (relative rates), before _terms sums them
-        vmax = 0.0
-        amax = 0.0
+        Ns = _fill(breaks[b], coef[b], per_piece, zfixed, rest, L, mass, Ic, g, kv, ka, 1, 1.0,
+                   Mt, It, z, tz, w, v, ptr, qr, QLr, QTr, hh, QQ, peaks)
+        # per-sample bands of timescale.torque_bands (ERRATA item 2)
         for j in range(m):
-            for n in range(N):
-                v = abs(w[1, j, n]) / kv[j]
-                a = abs(w[2, j, n]) / ka[j]
-                if v > vmax:
-                    vmax = v
-                if a > amax:
-                    amax = a
-        _terms(w[0], w[1], w[2], N, L, mass, Ic, g, w[3], w[4], w[5], w[6], al, w[7], w[8],
-               w[9], w[10])
-        off = 0
-        if rest:
-            _rest_pose(br, cf, False, qr)
-            _rest_terms(qr, L, mass, g, QLr, QTr)
-            for j in range(m):
-                hh[j, 0] = 0.0
-                QQ[j, 0] = QLr[j] + Mt * QTr[j]
-            tz[0] = 0.0
-            off = 1
-        for j in range(m):
-            for n in range(N):
-                hh[j, off + n] = w[3, j, n] + Mt * w[4, j, n] + It * al[n]
-                QQ[j, off + n] = w[5, j, n] + Mt * w[6, j, n]
-        for n in range(N):
-            tz[off + n] = z[n]
-        Ns = N + off
-        if rest:
-            _rest_pose(br, cf, True, qr)
-            _rest_terms(qr, L, mass, g, QLr, QTr)
-            for j in range(m):
-                hh[j, Ns] = 0.0
-                QQ[j, Ns] = QLr[j] + Mt * QTr[j]
-            tz[Ns] = 1.0
-            Ns += 1
-        # bands (timescale.torque_bands), first max of T_L and first min of T_R
-        TLb = -1.0
-        TRb = inf
-        kl = 0
-        jl = 0
-        kr = -1
-        jr = 0
-        for n in range(Ns):
-            for j in range(m):
-                hb = hh[j, n] / tmax[j]
-                Qb = QQ[j, n] / tmax[j]
+            itm = 1.0 / tmax[j]
+            for n in range(Ns):
+                hb = hh[j, n] * itm
+                Qb = QQ[j, n] * itm
                 a = 1.0 - Qb
                 bb = 1.0 + Qb
-                TL = 0.0
-                TR = inf
-                empty = False
-                if hb > 0.0:
-                    if a > 0.0:
-                        TL = math.sqrt(hb / a)
-                    else:
-                        empty = True
-                    if bb < 0.0:
-                        TR = math.sqrt(hb / -bb)
-                elif hb < 0.0:
-                    if bb > 0.0:
-                        TL = math.sqrt(-hb / bb)
-                    else:
-                        empty = True
-                    if a < 0.0:
-                        TR = math.sqrt(hb / a)
-                elif abs(Qb) > 1.0:
-                    empty = True
-                if empty:
-                    TL = inf
-                    TR = 0.0
-                if TL > TLb:
-                    TLb = TL
-                    kl = n
-                    jl = j
-                if kr < 0 or TR < TRb:
-                    TRb = TR
-                    kr = n
-                    jr = j
+                pos = hb > 0.0
+                neg = hb < 0.0
+                TL = math.sqrt(abs(hb / a if pos else -hb / bb))
+                TL = TL if (pos & (a > 0.0)) | (neg & (bb > 0.0)) else 0.0
+                TR = math.sqrt(abs(hb / -bb if pos else hb / a))
+                TR = TR if (pos & (bb < 0.0)) | (neg & (a < 0.0)) else inf
+                empty = (pos & ~(a > 0.0)) | (neg & ~(bb > 0.0)) | (
+                    ~(pos | neg) & (abs(Qb) > 1.0))
+                TLa[j, n] = inf if empty else TL
+                TRa[j, n] = 0.0 if empty else TR
+        TLb, kl, jl = _first_ext(TLa, Ns, True)
+        TRb, kr, jr = _first_ext(TRa, Ns, False)
+        vmax = peaks[0]
+        TA = math.sqrt(peaks[1])
         Te = T_eval[b]
         if not Te > 0.0:
             # MinTimeProblem's evaluation time: T_min if finite, else the kinematic bound
-            Tk = max(vmax, math.sqrt(amax))
+            Tk = max(vmax, TA)
             Te = max(Tk, TLb)
             if not Te < inf:
                 Te = Tk
         iT2 = 1.0 / (Te * Te)
-        r_best = -1.0
-        km = 0
-        jm = 0
-        q_best = 0.0
-        for n in range(Ns):
-            for j in range(m):
-                tq = abs(hh[j, n] * iT2 + QQ[j, n])
-                r = tq / tmax[j]
-                if r > r_best:
-                    r_best = r
-                    km = n
-                    jm = j
-                    q_best = tq
+        for j in range(m):
+            itm = 1.0 / tmax[j]
+            for n in range(Ns):
+                TLa[j, n] = abs(hh[j, n] * iT2 + QQ[j, n]) * itm
+        r_best, km, jm = _first_ext(TLa, Ns, True)
         T_eval[b] = Te
         out_f[b, 0] = vmax
-        out_f[b, 1] = math.sqrt(amax)
+        out_f[b, 1] = TA
         out_f[b, 2] = TLb
         out_f[b, 3] = TRb
         out_f[b, 4] = tz[kl]
         out_f[b, 5] = tz[kr]
         out_f[b, 6] = 1.0 - r_best
         out_f[b, 7] = tz[km] * Te
-        out_f[b, 8] = q_best
+        out_f[b, 8] = abs(hh[jm, km] * iT2 + QQ[jm, km])
         out_f[b, 9] = tmax[jm]
         out_i[b, 0] = jl if TLb > 0.0 else -1
         out_i[b, 1] = jr if TRb < inf else -1
@@ -470,16 +556,21 @@ def _mintime_kernel(breaks, coef, per_piece, zfixed, rest, Mt, It, T_eval, L, ma
 
 
 # ----------------------------------------------------------------------------- debug
-@njit(cache=True)
+@njit(**_JIT)
 def _states_kernel(breaks, coef, per_piece, zfixed, Nmax, q, dq, ddq, zout, nout):
     m = breaks.shape[1]
     z = np.empty(Nmax)
     w0 = np.empty((m, Nmax))
     w1 = np.empty((m, Nmax))
     w2 = np.empty((m, Nmax))
+    ptr = np.zeros(m, dtype=np.int64)
     for b in range(breaks.shape[0]):
         N = _grid(breaks[b], per_piece, zfixed, z)
-        _profile(breaks[b], coef[b], z, N, w0, w1, w2)
+        ptr[:] = 0
+        # two blocks, to exercise the piece pointers carried across blocks
+        h = N // 2
+        _profile(breaks[b], coef[b], z, 0, h, ptr, w0, w1, w2)
+        _profile(breaks[b], coef[b], z, h, N - h, ptr, w0[:, h:], w1[:, h:], w2[:, h:])
         for n in range(N):
             zout[b, n] = z[n]
             for j in range(m):
@@ -489,14 +580,15 @@ def _states_kernel(breaks, coef, per_piece, zfixed, Nmax, q, dq, ddq, zout, nout
         nout[b] = N
 
 
-@njit(cache=True)
+@njit(**_JIT)
 def _terms_kernel(q, dq, ddq, L, mass, Ic, g, hL, hT, QL, QT, al):
     m, N = q.shape
     cs = np.empty((m, N))
     sn = np.empty((m, N))
     acx = np.empty((m, N))
     acz = np.empty((m, N))
-    _terms(q, dq, ddq, N, L, mass, Ic, g, hL, hT, QL, QT, al, cs, sn, acx, acz)
+    v = np.empty((6, N))
+    _terms(q, dq, ddq, N, L, mass, Ic, g, hL, hT, QL, QT, al, cs, sn, acx, acz, v)
 
 
 # ----------------------------------------------------------------------------- wrappers
@@ -645,9 +737,11 @@ def dlcc_batch(arm: Arm, breaks: np.ndarray, coef: np.ndarray, per_piece: int | 
     B = breaks.shape[0]
     out_f = np.empty((B, 7))
     out_i = np.empty((B, 2), dtype=np.int64)
+    kv = np.ascontiguousarray(arm.limits.velocity, dtype=float)
+    ka = np.ascontiguousarray(arm.limits.acceleration, dtype=float)
     _dlcc_kernel(breaks, coef, pp, zf, bool(rest), float(T), float(inertia_const),
-                 float(inertia_radius) ** 2, float(mass_max), L, mass, Ic, g, tmax, Nmax,
-                 out_f, out_i)
+                 float(inertia_radius) ** 2, float(mass_max), L, mass, Ic, g, tmax, kv, ka,
+                 Nmax, out_f, out_i)
     return {"m_lo": out_f[:, 0], "m_hi": out_f[:, 1], "t_hi": out_f[:, 2], "j_hi": out_i[:, 0],
             "torque": (out_f[:, 3], out_f[:, 4], out_i[:, 1], out_f[:, 5], out_f[:, 6])}
 
