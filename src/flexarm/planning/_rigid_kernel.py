@@ -309,31 +309,114 @@ def _rest_terms(q, L, mass, g, QLr, QTr):
 
 
 @njit(**_JIT)
-def _first_ext(v, Ns, want_max):
-    """First index of the extremum of the rows v[j, :Ns]: combined in (sample, joint) order.
+def _argmax_row(v, N):
+    """First maximum of v[:N] (N >= 1): (value, index), as numpy.argmax.
 
-    Returns (value, sample, joint) of the first maximum (``want_max``) or minimum
-    in the row-major order of ``v.T`` (as numpy's argmax/argmin of a (N, m) array).
+    Eight independent lanes (v[n], v[n+8], ...) break the compare-select chain;
+    each lane keeps its first maximum, and lanes tie-break on the smaller index.
     """
-    m = v.shape[0]
+    b0 = b1 = b2 = b3 = b4 = b5 = b6 = b7 = v[0]
+    k0 = k1 = k2 = k3 = k4 = k5 = k6 = k7 = 0
+    n = 0
+    while n + 8 <= N:
+        x = v[n + 0]
+        if x > b0:
+            b0 = x
+            k0 = n + 0
+        x = v[n + 1]
+        if x > b1:
+            b1 = x
+            k1 = n + 1
+        x = v[n + 2]
+        if x > b2:
+            b2 = x
+            k2 = n + 2
+        x = v[n + 3]
+        if x > b3:
+            b3 = x
+            k3 = n + 3
+        x = v[n + 4]
+        if x > b4:
+            b4 = x
+            k4 = n + 4
+        x = v[n + 5]
+        if x > b5:
+            b5 = x
+            k5 = n + 5
+        x = v[n + 6]
+        if x > b6:
+            b6 = x
+            k6 = n + 6
+        x = v[n + 7]
+        if x > b7:
+            b7 = x
+            k7 = n + 7
+        n += 8
+    while n < N:
+        x = v[n]
+        if x > b0:
+            b0 = x
+            k0 = n
+        n += 1
+    best = b0
+    k = k0
+    if b1 > best or (b1 == best and k1 < k):
+        best = b1
+        k = k1
+    if b2 > best or (b2 == best and k2 < k):
+        best = b2
+        k = k2
+    if b3 > best or (b3 == best and k3 < k):
+        best = b3
+        k = k3
+    if b4 > best or (b4 == best and k4 < k):
+        best = b4
+        k = k4
+    if b5 > best or (b5 == best and k5 < k):
+        best = b5
+        k = k5
+    if b6 > best or (b6 == best and k6 < k):
+        best = b6
+        k = k6
+    if b7 > best or (b7 == best and k7 < k):
+        best = b7
+        k = k7
+    return best, k
+
+
+@njit(**_JIT)
+def _max_row(v, N):
+    """max(v[:N]) (N >= 1), eight lanes."""
+    b0 = b1 = b2 = b3 = b4 = b5 = b6 = b7 = v[0]
+    n = 0
+    while n + 8 <= N:
+        b0 = v[n + 0] if v[n + 0] > b0 else b0
+        b1 = v[n + 1] if v[n + 1] > b1 else b1
+        b2 = v[n + 2] if v[n + 2] > b2 else b2
+        b3 = v[n + 3] if v[n + 3] > b3 else b3
+        b4 = v[n + 4] if v[n + 4] > b4 else b4
+        b5 = v[n + 5] if v[n + 5] > b5 else b5
+        b6 = v[n + 6] if v[n + 6] > b6 else b6
+        b7 = v[n + 7] if v[n + 7] > b7 else b7
+        n += 8
+    while n < N:
+        b0 = v[n] if v[n] > b0 else b0
+        n += 1
+    return max(max(max(b0, b1), max(b2, b3)), max(max(b4, b5), max(b6, b7)))
+
+
+@njit(**_JIT)
+def _first_max(v, Ns):
+    """First maximum of the (m, >= Ns) rows v[:, :Ns] in (sample, joint) order.
+
+    Returns (value, sample, joint), as numpy's argmax of the (Ns, m) transpose.
+    """
     best = 0.0
     kb = -1
     jb = 0
-    for j in range(m):
-        bj = v[j, 0]
-        kj = 0
-        if want_max:
-            for n in range(1, Ns):
-                if v[j, n] > bj:
-                    bj = v[j, n]
-                    kj = n
-        else:
-            for n in range(1, Ns):
-                if v[j, n] < bj:
-                    bj = v[j, n]
-                    kj = n
-        better = kb < 0 or (bj > best if want_max else bj < best) or (bj == best and kj < kb)
-        if better:
+    for j in range(v.shape[0]):
+        bj, kj = _argmax_row(v[j], Ns)
+        if kb < 0 or bj > best or (bj == best and kj < kb):
             best = bj
             kb = kj
             jb = j
@@ -376,12 +459,16 @@ def _fill(br, cf, per_piece, zfixed, rest, L, mass, Ic, g, kv, ka, mode, s0, s1,
     for c0 in range(0, N, C):
         nC = min(C, N - c0)
         _profile(br, cf, z, c0, nC, ptr, w[0], w[1], w[2])
+        tmp = v[7]
         for j in range(m):
             ikv = 1.0 / kv[j]
+            for n in range(nC):
+                tmp[n] = abs(w[1, j, n]) * ikv
+            vmax = max(vmax, _max_row(tmp, nC))
             ika = 1.0 / ka[j]
             for n in range(nC):
-                vmax = max(vmax, abs(w[1, j, n]) * ikv)
-                amax = max(amax, abs(w[2, j, n]) * ika)
+                tmp[n] = abs(w[2, j, n]) * ika
+            amax = max(amax, _max_row(tmp, nC))
         _terms(w[0], w[1], w[2], nC, L, mass, Ic, g, w[3], w[4], w[5], w[6], v[6], w[7], w[8],
                w[9], w[10], v)
         al = v[6]
@@ -427,11 +514,12 @@ def _dlcc_kernel(breaks, coef, per_piece, zfixed, rest, T, i0, r2, mass_max, L, 
     C = min(_CHUNK, Nmax)
     z = np.empty(Nmax)
     w = np.empty((11, m, C))
-    v = np.empty((7, C))
+    v = np.empty((8, C))
     ptr = np.empty(m, dtype=np.int64)
     t0 = np.empty((m, Nmax + 2))
     t1 = np.empty((m, Nmax + 2))
-    up = np.empty((m, Nmax + 2))
+    nup = np.empty((m, Nmax + 2))
+    lo = np.empty((m, Nmax + 2))
     tz = np.empty(Nmax + 2)
     qr = np.empty(m)
     QLr = np.empty(m)
@@ -442,28 +530,30 @@ def _dlcc_kernel(breaks, coef, per_piece, zfixed, rest, T, i0, r2, mass_max, L, 
     for b in range(B):
         Ns = _fill(breaks[b], coef[b], per_piece, zfixed, rest, L, mass, Ic, g, kv, ka, 0, iT2,
                    i0, r2, z, tz, w, v, ptr, qr, QLr, QTr, t0, t1, peaks)
-        # each sample bounds m on one side (DLCCProblem.rigid_mass_bounds)
-        lo_best = -inf
+        # each sample bounds m on one side (DLCCProblem.rigid_mass_bounds); nup = -upper
         for j in range(m):
             tm = tmax[j]
             for n in range(Ns):
                 a0 = t0[j, n]
                 a1 = t1[j, n]
-                pu = (tm - a0) / a1
-                nu = (-tm - a0) / a1
+                ia = 1.0 / a1
+                pu = (tm - a0) * ia
+                nu = (-tm - a0) * ia
                 stuck = inf if abs(a0) <= tm else -inf
-                up[j, n] = pu if a1 > 0.0 else (nu if a1 < 0.0 else stuck)
-                lo = nu if a1 > 0.0 else (pu if a1 < 0.0 else -stuck)
-                lo_best = max(lo_best, lo)
-        up_best, k_best, j_best = _first_ext(up, Ns, False)
-        m_hi = min(up_best, mass_max)
+                nup[j, n] = -(pu if a1 > 0.0 else (nu if a1 < 0.0 else stuck))
+                lo[j, n] = nu if a1 > 0.0 else (pu if a1 < 0.0 else -stuck)
+        lo_best = -inf
+        for j in range(m):
+            lo_best = max(lo_best, _max_row(lo[j], Ns))
+        nup_best, k_best, j_best = _first_max(nup, Ns)
+        m_hi = min(-nup_best, mass_max)
         ms = max(m_hi, 0.0)
         # torque margin at m*: first maximum of |tau| / tau_max
         for j in range(m):
             itm = 1.0 / tmax[j]
             for n in range(Ns):
-                up[j, n] = abs(t0[j, n] + ms * t1[j, n]) * itm
-        r_best, kr, jr = _first_ext(up, Ns, True)
+                lo[j, n] = abs(t0[j, n] + ms * t1[j, n]) * itm
+        r_best, kr, jr = _first_max(lo, Ns)
         out_f[b, 0] = lo_best
         out_f[b, 1] = m_hi
         out_f[b, 2] = tz[k_best] * T
@@ -489,7 +579,7 @@ def _mintime_kernel(breaks, coef, per_piece, zfixed, rest, Mt, It, T_eval, L, ma
     C = min(_CHUNK, Nmax)
     z = np.empty(Nmax)
     w = np.empty((11, m, C))
-    v = np.empty((7, C))
+    v = np.empty((8, C))
     ptr = np.empty(m, dtype=np.int64)
     hh = np.empty((m, Nmax + 2))
     QQ = np.empty((m, Nmax + 2))
@@ -504,7 +594,8 @@ def _mintime_kernel(breaks, coef, per_piece, zfixed, rest, Mt, It, T_eval, L, ma
     for b in range(B):
         Ns = _fill(breaks[b], coef[b], per_piece, zfixed, rest, L, mass, Ic, g, kv, ka, 1, 1.0,
                    Mt, It, z, tz, w, v, ptr, qr, QLr, QTr, hh, QQ, peaks)
-        # per-sample bands of timescale.torque_bands (ERRATA item 2)
+        # per-sample bands of timescale.torque_bands (ERRATA item 2), squared: sqrt is
+        # monotone and correctly rounded, so sqrt(max T_L^2) = max T_L exactly
         for j in range(m):
             itm = 1.0 / tmax[j]
             for n in range(Ns):
@@ -514,16 +605,18 @@ def _mintime_kernel(breaks, coef, per_piece, zfixed, rest, Mt, It, T_eval, L, ma
                 bb = 1.0 + Qb
                 pos = hb > 0.0
                 neg = hb < 0.0
-                TL = math.sqrt(abs(hb / a if pos else -hb / bb))
+                TL = abs(hb / a if pos else -hb / bb)
                 TL = TL if (pos & (a > 0.0)) | (neg & (bb > 0.0)) else 0.0
-                TR = math.sqrt(abs(hb / -bb if pos else hb / a))
+                TR = abs(hb / -bb if pos else hb / a)
                 TR = TR if (pos & (bb < 0.0)) | (neg & (a < 0.0)) else inf
                 empty = (pos & ~(a > 0.0)) | (neg & ~(bb > 0.0)) | (
                     ~(pos | neg) & (abs(Qb) > 1.0))
                 TLa[j, n] = inf if empty else TL
-                TRa[j, n] = 0.0 if empty else TR
-        TLb, kl, jl = _first_ext(TLa, Ns, True)
-        TRb, kr, jr = _first_ext(TRa, Ns, False)
+                TRa[j, n] = -0.0 if empty else -TR
+        TLb, kl, jl = _first_max(TLa, Ns)
+        nTRb, kr, jr = _first_max(TRa, Ns)    # TRa holds -T_R^2
+        TLb = math.sqrt(TLb)
+        TRb = math.sqrt(-nTRb)
         vmax = peaks[0]
         TA = math.sqrt(peaks[1])
         Te = T_eval[b]
@@ -538,7 +631,7 @@ def _mintime_kernel(breaks, coef, per_piece, zfixed, rest, Mt, It, T_eval, L, ma
             itm = 1.0 / tmax[j]
             for n in range(Ns):
                 TLa[j, n] = abs(hh[j, n] * iT2 + QQ[j, n]) * itm
-        r_best, km, jm = _first_ext(TLa, Ns, True)
+        r_best, km, jm = _first_max(TLa, Ns)
         T_eval[b] = Te
         out_f[b, 0] = vmax
         out_f[b, 1] = TA
