@@ -223,16 +223,18 @@ def _setup(presetname, name, n_random, seed):
     return sc.arm, pb.q0, pb.q1, X, profile_obj(name, 2)
 
 
+# per_piece = 100: N = 701 spans several of the kernel's 256-sample blocks
+@pytest.mark.parametrize("pp", [32, 100])
 @pytest.mark.parametrize("presetname", ["paper-table3", "paper-table2"])
 @pytest.mark.parametrize("name", ["trapezoid", "spline"])
-def test_dlcc_batch_equals_numpy_reference(presetname, name):
+def test_dlcc_batch_equals_numpy_reference(presetname, name, pp):
     arm, q0, q1, X, prof = _setup(presetname, name, 12, 1)
     br, cf = PP[name](X, q0, q1)
     T = 2.0 if presetname == "paper-table3" else 1.0
     for inertia in (TipInertia(), TipInertia(constant=0.02, radius=0.15)):
-        got = rk.dlcc_batch(arm, br, cf, 32, T, inertia.constant, inertia.radius, 1e3)
+        got = rk.dlcc_batch(arm, br, cf, pp, T, inertia.constant, inertia.radius, 1e3)
         for b, x in enumerate(X):
-            ref = ref_dlcc(arm, prof, x, ref_grid(br[b], 32), q0, q1, T, inertia, 1e3, True)
+            ref = ref_dlcc(arm, prof, x, ref_grid(br[b], pp), q0, q1, T, inertia, 1e3, True)
             what = f"{name} x={x}"
             for k in ("m_lo", "m_hi", "t_hi"):
                 close(got[k][b], ref[k], f"{what} {k}")
@@ -240,15 +242,16 @@ def test_dlcc_batch_equals_numpy_reference(presetname, name):
             check_torque(got["torque"], ref["torque"], b, what)
 
 
+@pytest.mark.parametrize("pp", [32, 100])
 @pytest.mark.parametrize("presetname", ["paper-table3", "paper-table2"])
 @pytest.mark.parametrize("name", ["trapezoid", "spline"])
-def test_mintime_batch_equals_numpy_reference(presetname, name):
+def test_mintime_batch_equals_numpy_reference(presetname, name, pp):
     arm, q0, q1, X, prof = _setup(presetname, name, 12, 2)
     br, cf = PP[name](X, q0, q1)
     for mass, inertia in ((0.0, 0.0), (4.0, 0.05)):
-        got = rk.mintime_batch(arm, br, cf, 32, mass, inertia)
+        got = rk.mintime_batch(arm, br, cf, pp, mass, inertia)
         for b, x in enumerate(X):
-            ref = ref_mintime(arm, prof, x, ref_grid(br[b], 32), q0, q1, mass, inertia, True)
+            ref = ref_mintime(arm, prof, x, ref_grid(br[b], pp), q0, q1, mass, inertia, True)
             what = f"{name} x={x} mass={mass}"
             for k in ("T_v", "T_A", "T_lower", "T_upper", "T_min", "T_eval"):
                 close(got[k][b], ref[k], f"{what} {k}")
@@ -271,10 +274,11 @@ def test_batches_on_random_arms_with_one_and_three_links(m, name):
     br, cf = PP[name](X, q0, q1)
     prof = profile_obj(name, m)
     inertia = TipInertia(constant=0.01, radius=0.1)
-    got = rk.dlcc_batch(arm, br, cf, 16, 1.5, inertia.constant, inertia.radius, 50.0)
-    gmt = rk.mintime_batch(arm, br, cf, 16, 2.0, 0.03, T_eval=1.7)
+    pp = 40 if m == 3 else 16    # m = 3: N = 441, two blocks
+    got = rk.dlcc_batch(arm, br, cf, pp, 1.5, inertia.constant, inertia.radius, 50.0)
+    gmt = rk.mintime_batch(arm, br, cf, pp, 2.0, 0.03, T_eval=1.7)
     for b, x in enumerate(X):
-        z = ref_grid(br[b], 16)
+        z = ref_grid(br[b], pp)
         ref = ref_dlcc(arm, prof, x, z, q0, q1, 1.5, inertia, 50.0, True)
         for k in ("m_lo", "m_hi", "t_hi"):
             close(got[k][b], ref[k], k)

@@ -5,7 +5,9 @@ planar m-link arm of :mod:`flexarm.dynamics.rigid` and returns the closed-form
 DLCC mass interval (eq. 3.2) or the minimum-time torque bands (eqs. 3.4-3.6)
 together with the torque margin of :func:`flexarm.planning.constraints.torque_margin`,
 without building any ``(B, N, m)`` array: each candidate is evaluated on its own
-grid in ``(m, N)`` scratch arrays reused for the whole batch.
+grid, in blocks of :data:`_CHUNK` samples held in ``(m, _CHUNK)`` scratch rows, into
+two ``(m, N + 2)`` rows (the torque's two parts) that the reductions scan; all
+scratch is allocated once per call and reused over the batch.
 
 Profile representation
 ----------------------
@@ -45,6 +47,18 @@ links and of a unit tip mass. The DLCC split ``tau = tau_0 + m tau_1`` with a
 tip inertia ``I(m) = c + r^2 m`` (:class:`flexarm.planning.problems.TipInertia`)
 is ``tau_0 = (h^L + c alpha_m)/T^2 + Q^L`` and
 ``tau_1 = (h^T + r^2 alpha_m)/T^2 + Q^T``.
+
+Reductions follow numpy's conventions exactly: the binding sample and joint are
+the *first* extremum in (sample, joint) order, samples ordered [rest at 0], grid,
+[rest at 1], as ``argmin``/``argmax`` of a ``(N, m)`` array in
+:mod:`flexarm.planning.problems` and :mod:`flexarm.planning.constraints`.
+
+Implementation notes (speed on one core, ``bench/bench_rigid.py``): loops run over
+the samples innermost so that LLVM vectorizes them; sin/cos are fdlibm's kernels
+with a branch-free argument reduction (numba has no vector libm without SVML);
+first-extremum scans use eight independent lanes; the time bands are reduced as
+T^2 with one square root per candidate. No ``parallel=True``: the planning code
+parallelizes over processes.
 """
 
 from __future__ import annotations
@@ -67,7 +81,13 @@ __all__ = [
 
 
 # ----------------------------------------------------------------------------- helpers
-@njit(cache=True, error_model="numpy")
+_CHUNK = 256
+"""Samples per block: the block's (m, _CHUNK) scratch rows stay in the L1/L2 cache."""
+
+_JIT = {"cache": True, "error_model": "numpy"}
+
+
+@njit(**_JIT)
 def _grid(br, per_piece, zfixed, z):
     """Sample points of one candidate into z; returns their number.
 
@@ -89,12 +109,6 @@ def _grid(br, per_piece, zfixed, z):
                 n += 1
     z[n] = 1.0
     return n + 1
-
-
-_CHUNK = 256
-"""Samples per block: the block's (m, _CHUNK) scratch rows stay in the L1/L2 cache."""
-
-_JIT = {"cache": True, "error_model": "numpy"}
 
 
 @njit(**_JIT)
