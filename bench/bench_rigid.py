@@ -70,13 +70,20 @@ def spline_pp(x, q0, q1):
 PP = {"trapezoid": trapezoid_pp, "spline": spline_pp}
 
 
-def best_of(fn, repeats: int) -> float:
-    """Smallest wall time of ``repeats`` calls, s."""
+def best_of(fn, repeats: int, window: float = 0.0) -> float:
+    """Smallest wall time of at least ``repeats`` calls (and ``window`` seconds), s.
+
+    The machine is shared: the best of many short calls is the figure least
+    disturbed by other processes.
+    """
     best = np.inf
-    for _ in range(repeats):
+    t_end = time.perf_counter() + window
+    k = 0
+    while k < repeats or time.perf_counter() < t_end:
         t0 = time.perf_counter()
         fn()
         best = min(best, time.perf_counter() - t0)
+        k += 1
     return best
 
 
@@ -108,7 +115,7 @@ def bench_case(sc, obj: str, prof: str, rows: list) -> None:
             ns = f"N={(2 * 4 - 1) * pp + 1} ({np.mean([z.size for z in nz]):.0f} distinct)"
         else:
             ns = f"N={zeta.size}"
-        rate = B / best_of(lambda pp=pp, zeta=zeta: run(pp, zeta), 15)
+        rate = B / best_of(lambda pp=pp, zeta=zeta: run(pp, zeta), 15, 0.5)
         flag = "ok" if rate >= TARGET else "BELOW TARGET"
         print(f"    kernel {label:13s} {ns:24s} {rate:9.0f}/s  x{rate / base:7.1f} "
               f"vs evaluate, x{rate / base_part:6.1f} vs part  [{flag}]")
@@ -124,7 +131,7 @@ def main() -> None:
     rk.dlcc_batch(sc.arm, b1, c1, 8, 2.0, 0.0, 0.0, 1e3)
     rk.mintime_batch(sc.arm, b1, c1, 8, 0.0, 0.0)
     print(f"first kernel calls (numba compile or cache load): {time.perf_counter() - t0:.2f} s")
-    print(f"paper-table3, batch of {B}, one core; candidates/s (best of repeats); "
+    print(f"paper-table3, batch of {B}, one core; candidates/s (best of >= 0.5 s of repeats); "
           f"ratio = kernel / baseline\n")
     rows: list = []
     for prof in ("trapezoid", "spline"):
