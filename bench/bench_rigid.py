@@ -95,9 +95,9 @@ def bench_case(sc, obj: str, prof: str, rows: list) -> None:
     X = pd.repair(pd.xl + np.random.default_rng(0).random((B, pd.n_var)) * (pd.xu - pd.xl))
     q0, q1 = pd.q0, pd.q1
     pb.evaluate(X[:4])
-    base = B / best_of(lambda: pb.evaluate(X), 3)
+    base = B / best_of(lambda: pb.evaluate(X), 5)
     part = pb.rigid_mass_bounds if obj == "dlcc" else pb.bands
-    base_part = B / best_of(lambda: part(X), 3)
+    base_part = B / best_of(lambda: part(X), 5)
     print(f"{obj:8s} {prof:9s} baseline evaluate (2001 grid): {base:8.0f}/s   "
           f"{'rigid_mass_bounds' if obj == 'dlcc' else 'bands'} alone: {base_part:8.0f}/s")
 
