@@ -331,6 +331,27 @@ def test_uniform_grid_without_rest_equals_todays_problems(name):
     np.testing.assert_array_equal(gm["torque"][2], bm.joint["torque"])
 
 
+@pytest.mark.parametrize("name", ["trapezoid", "spline"])
+def test_mintime_with_an_external_kinematic_bound(name):
+    """T_kin (e.g. exact kinematic peaks) replaces the grid's max(T_v, T_A)."""
+    arm, q0, q1, X, prof = _setup("paper-table3", name, 8, 4)
+    br, cf = PP[name](X, q0, q1)
+    grid = rk.mintime_batch(arm, br, cf, 50, 1.0, 0.0)
+    T_kin = 1.3 * np.maximum(grid["T_v"], grid["T_A"])
+    got = rk.mintime_batch(arm, br, cf, 50, 1.0, 0.0, T_kin=T_kin)
+    T_min = np.maximum(T_kin, grid["T_lower"])
+    np.testing.assert_array_equal(got["T_min"], T_min)
+    np.testing.assert_array_equal(got["feasible"], T_min <= grid["T_upper"])
+    np.testing.assert_array_equal(got["T_eval"], T_min)
+    for b, x in enumerate(X):
+        zr, qr, dqr, ddqr = _states(prof, x, ref_grid(br[b], 50), q0, q1, True)
+        Te = T_min[b]
+        tau = rigid.inverse_dynamics(arm, qr, dqr / Te, ddqr / Te**2, payload_mass=1.0,
+                                     payload_inertia=0.0)
+        tm = torque_margin(zr * Te, tau, arm.limits)["torque"]
+        check_torque(got["torque"], tuple(np.asarray(v)[0] for v in tm), b, "T_kin")
+
+
 def test_rest_samples_bind_the_holding_torque():
     """A spline starts with q'' != 0; the rest sample is the holding torque Q(q0)."""
     sc = preset("paper-table3")

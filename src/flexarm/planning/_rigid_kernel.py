@@ -581,13 +581,14 @@ def _dlcc_kernel(breaks, coef, per_piece, zfixed, rest, T, i0, r2, mass_max, L, 
 
 # ----------------------------------------------------------------------------- min time
 @njit(**_JIT)
-def _mintime_kernel(breaks, coef, per_piece, zfixed, rest, Mt, It, T_eval, L, mass, Ic, g,
-                    tmax, kv, ka, Nmax, out_f, out_i):
+def _mintime_kernel(breaks, coef, per_piece, zfixed, rest, Mt, It, T_eval, T_kin, L, mass, Ic,
+                    g, tmax, kv, ka, Nmax, out_f, out_i):
     """Rigid time bands of a batch; fills out_f (B, 10) and out_i (B, 3).
 
     out_f columns: T_v, T_A, T_lower, T_upper, z_lower, z_upper, margin, t_margin,
     |tau|, limit; out_i columns: j_lower, j_upper, j_margin. ``T_eval[b] <= 0``
-    selects T_min (or the kinematic bound if T_min is infinite) and is overwritten.
+    selects T_min (or the kinematic bound if T_min is infinite) and is overwritten;
+    ``T_kin[b] > 0`` replaces the grid's max(T_v, T_A) as the kinematic bound.
     """
     B, m = breaks.shape[0], breaks.shape[1]
     C = min(_CHUNK, Nmax)
@@ -636,7 +637,7 @@ def _mintime_kernel(breaks, coef, per_piece, zfixed, rest, Mt, It, T_eval, L, ma
         Te = T_eval[b]
         if not Te > 0.0:
             # MinTimeProblem's evaluation time: T_min if finite, else the kinematic bound
-            Tk = max(vmax, TA)
+            Tk = T_kin[b] if T_kin[b] > 0.0 else max(vmax, TA)
             Te = max(Tk, TLb)
             if not Te < inf:
                 Te = Tk
@@ -855,7 +856,8 @@ def dlcc_batch(arm: Arm, breaks: np.ndarray, coef: np.ndarray, per_piece: int | 
 
 def mintime_batch(arm: Arm, breaks: np.ndarray, coef: np.ndarray, per_piece: int | None,
                   payload: float, inertia: float, T_eval: np.ndarray | float | None = None, *,
-                  zeta: np.ndarray | None = None, rest: bool = True) -> dict:
+                  T_kin: np.ndarray | float | None = None, zeta: np.ndarray | None = None,
+                  rest: bool = True) -> dict:
     """Rigid minimum-time bands of a batch (eqs. 3.3-3.6), fused.
 
     With u = 1/T^2 every sample and joint gives ``|h u + Q| <= tau_max``
@@ -872,7 +874,11 @@ def mintime_batch(arm: Arm, breaks: np.ndarray, coef: np.ndarray, per_piece: int
         Tip mass (kg) and tip inertia (kg m^2).
     T_eval : float or array, shape (B,), optional
         Times at which the torque margin is reported (default: T_min where finite,
-        else max(T_v, T_A), as ``MinTimeProblem``).
+        else the kinematic bound, as ``MinTimeProblem``).
+    T_kin : float or array, shape (B,), optional
+        Kinematic lower bound of T to use instead of the grid's max(T_v, T_A)
+        (e.g. the exact closed-form peaks of the profile, issue 9 item 1): it
+        enters ``T_min``, ``feasible`` and the default ``T_eval``.
 
     Returns
     -------
@@ -880,7 +886,7 @@ def mintime_batch(arm: Arm, breaks: np.ndarray, coef: np.ndarray, per_piece: int
         ``T_v``, ``T_A`` (B,) on the kernel's grid (eq. 3.3); ``T_lower``,
         ``T_upper`` (B,) as :class:`flexarm.planning.timescale.TimeBands`
         (``inf, 0`` when empty, ``T_upper = inf`` when unbounded); ``T_min``,
-        ``feasible`` (B,) as its properties; ``z_lower``, ``j_lower``,
+        ``feasible`` (B,) as its properties (with ``T_kin`` if given); ``z_lower``, ``j_lower``,
         ``z_upper``, ``j_upper``: zeta and 0-based joint of the binding band ends
         (joint -1 where none, as ``where_lower``/``where_upper``); ``T_eval`` (B,);
         ``torque``: ``(value, time, joint, quantity, limit)`` at ``T_eval``.
@@ -901,10 +907,17 @@ def mintime_batch(arm: Arm, breaks: np.ndarray, coef: np.ndarray, per_piece: int
         Te = np.array(np.broadcast_to(np.asarray(T_eval, float), (B,)))
         if not np.all(np.isfinite(Te) & (Te > 0)):
             raise ConfigError("T_eval", T_eval, "must be finite numbers > 0")
-    _mintime_kernel(breaks, coef, pp, zf, bool(rest), float(payload), float(inertia), Te, L,
-                    mass, Ic, g, tmax, kv, ka, Nmax, out_f, out_i)
+    if T_kin is None:
+        Tk = np.zeros(B)     # <= 0: the grid's max(T_v, T_A)
+    else:
+        Tk = np.array(np.broadcast_to(np.asarray(T_kin, float), (B,)))
+        if not np.all(np.isfinite(Tk) & (Tk > 0)):
+            raise ConfigError("T_kin", T_kin, "must be finite numbers > 0")
+    _mintime_kernel(breaks, coef, pp, zf, bool(rest), float(payload), float(inertia), Te, Tk,
+                    L, mass, Ic, g, tmax, kv, ka, Nmax, out_f, out_i)
     T_v, T_A, T_lo, T_up = out_f[:, 0], out_f[:, 1], out_f[:, 2], out_f[:, 3]
-    T_min = np.maximum(np.maximum(T_v, T_A), T_lo)
+    kin = np.maximum(T_v, T_A) if T_kin is None else Tk
+    T_min = np.maximum(kin, T_lo)
     feasible = np.isfinite(T_min) & (T_min <= T_up)
     return {"T_v": T_v, "T_A": T_A, "T_lower": T_lo, "T_upper": T_up, "T_min": T_min,
             "feasible": feasible, "z_lower": out_f[:, 4], "j_lower": out_i[:, 0],
