@@ -308,6 +308,12 @@ def test_uniform_grid_without_rest_equals_todays_problems(name):
     for k in ("m_lo", "m_hi", "t_hi"):
         np.testing.assert_allclose(got[k], ref[k], rtol=REL, atol=REL)
     np.testing.assert_array_equal(got["j_hi"], ref["j_hi"])
+    # today's torque margin at m* = max(m_hi, 0), as DLCCProblem._evaluate_rigid forms it
+    bm = pd.rigid_margins(X, pd.duration, np.maximum(ref["m_hi"], 0.0))
+    for f, i in (("value", 0), ("time", 1), ("quantity", 3), ("limit", 4)):
+        np.testing.assert_allclose(got["torque"][i], getattr(bm, f)["torque"], rtol=REL,
+                                   atol=REL)
+    np.testing.assert_array_equal(got["torque"][2], bm.joint["torque"])
     gm = rk.mintime_batch(sc.arm, br, cf, None, 3.0, float(inertia(3.0)), zeta=pt.zeta,
                           rest=False)
     tb = pt.bands(X)
@@ -327,7 +333,9 @@ def test_uniform_grid_without_rest_equals_todays_problems(name):
     np.testing.assert_array_equal(gm["feasible"], tb.feasible)
     # today's torque margin at the evaluation time
     bm = pt.rigid_margins(X, gm["T_eval"], 3.0)
-    np.testing.assert_allclose(gm["torque"][0], bm.value["torque"], rtol=REL, atol=REL)
+    for f, i in (("value", 0), ("time", 1), ("quantity", 3), ("limit", 4)):
+        np.testing.assert_allclose(gm["torque"][i], getattr(bm, f)["torque"], rtol=REL,
+                                   atol=REL)
     np.testing.assert_array_equal(gm["torque"][2], bm.joint["torque"])
 
 
