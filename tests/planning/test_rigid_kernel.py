@@ -107,15 +107,19 @@ def test_terms_equal_rnea_for_random_states(m):
         arm = random_arm(rng, m, gravity=[9.81, 0.0, 3.7][trial])
         N = 50
         q, dq, ddq = (rng.uniform(-3, 3, (N, m)) for _ in range(3))
-        t = rk.inverse_dynamics_terms(arm, q, dq, ddq)
-        for mt, it in [(0.0, 0.0), (1.0, 0.0), (rng.uniform(0, 5), rng.uniform(0, 0.5))]:
-            tau = t["hL"] + mt * t["hT"] + it * t["al"][:, None] + t["QL"] + mt * t["QT"]
-            ref = rigid.inverse_dynamics(arm, q, dq, ddq, payload_mass=mt, payload_inertia=it)
-            scale = np.abs(ref).max()
-            np.testing.assert_allclose(tau, ref, rtol=REL, atol=REL * scale)
-        # the gravity parts alone are rigid.gravity
-        np.testing.assert_allclose(t["QL"], rigid.gravity(arm, q, payload_mass=0.0),
-                                   rtol=REL, atol=1e-12)
+        # generic=True: the m-link recursion (the batches use a fused loop for m = 2)
+        for generic in (False, True):
+            t = rk.inverse_dynamics_terms(arm, q, dq, ddq, generic=generic)
+            for mt, it in [(0.0, 0.0), (1.0, 0.0), (rng.uniform(0, 5), rng.uniform(0, 0.5))]:
+                tau = t["hL"] + mt * t["hT"] + it * t["al"][:, None] + t["QL"] + mt * t["QT"]
+                ref = rigid.inverse_dynamics(arm, q, dq, ddq, payload_mass=mt,
+                                             payload_inertia=it)
+                scale = np.abs(ref).max()
+                np.testing.assert_allclose(tau, ref, rtol=REL, atol=REL * scale)
+            # the gravity parts alone are rigid.gravity
+            np.testing.assert_allclose(t["QL"], rigid.gravity(arm, q, payload_mass=0.0),
+                                       rtol=REL, atol=1e-12)
+            np.testing.assert_allclose(t["al"], ddq.sum(-1), rtol=1e-15, atol=1e-15)
 
 
 @pytest.mark.parametrize("name", ["trapezoid", "spline"])

@@ -221,11 +221,78 @@ def _sincos(x, N, c, s):
 def _terms(q, dq, ddq, N, L, mass, Ic, g, hL, hT, QL, QT, al_m, cs, sn, acx, acz, v):
     """The five torque terms (module docstring) at N states given as (m, >= N) rows.
 
-    ``q, dq, ddq`` are relative joint angles and their derivatives; on return they
-    hold absolute angles, rates and accelerations. Outputs ``hL, hT, QL, QT``
-    (m, >= N) and ``al_m`` (>= N,). ``cs, sn, acx, acz`` (m, >= N) and ``v``
-    (6, >= N) are scratch. Loops run over the samples innermost (vectorized).
+    ``q, dq, ddq`` are relative joint angles and their derivatives (overwritten).
+    Outputs ``hL, hT, QL, QT`` (m, >= N) and ``al_m`` (>= N,). ``cs, sn, acx, acz``
+    (m, >= N) and ``v`` (6, >= N) are scratch. Two links (both presets) take a fused
+    single loop, about twice as fast; other m the general recursion.
     """
+    if q.shape[0] == 2:
+        _terms_2link(q, dq, ddq, N, L, mass, Ic, g, hL, hT, QL, QT, al_m, cs, sn, v)
+    else:
+        _terms_generic(q, dq, ddq, N, L, mass, Ic, g, hL, hT, QL, QT, al_m, cs, sn, acx, acz,
+                       v)
+
+
+@njit(**_JIT)
+def _terms_2link(q, dq, ddq, N, L, mass, Ic, g, hL, hT, QL, QT, al_m, cs, sn, v):
+    """:func:`_terms` for m = 2 in one loop over the samples (same recursion, unrolled)."""
+    c0 = cs[0]
+    s0 = sn[0]
+    c1 = cs[1]
+    s1 = sn[1]
+    ph1 = v[0]
+    for n in range(N):
+        ph1[n] = q[0, n] + q[1, n]
+    _sincos(q[0], N, c0, s0)
+    _sincos(ph1, N, c1, s1)
+    L0 = L[0]
+    L1 = L[1]
+    m0 = mass[0]
+    m1 = mass[1]
+    I0 = Ic[0]
+    I1 = Ic[1]
+    hg0 = 0.5 * m0 * g
+    hg1 = 0.5 * m1 * g
+    g1 = m1 * g
+    for n in range(N):
+        w0 = dq[0, n]
+        w1 = w0 + dq[1, n]
+        a0 = ddq[0, n]
+        a1 = a0 + ddq[1, n]
+        rx0 = L0 * c0[n]
+        rz0 = L0 * s0[n]
+        rx1 = L1 * c1[n]
+        rz1 = L1 * s1[n]
+        ww0 = w0 * w0
+        ww1 = w1 * w1
+        # forward: each link's own acceleration alpha perp(r) - omega^2 r
+        ux0 = -a0 * rz0 - ww0 * rx0
+        uz0 = a0 * rx0 - ww0 * rz0
+        ux1 = -a1 * rz1 - ww1 * rx1
+        uz1 = a1 * rx1 - ww1 * rz1
+        ax = ux0 + ux1                       # tip
+        az = uz0 + uz1
+        # backward, link 2 then link 1
+        fx1 = m1 * (ux0 + 0.5 * ux1)
+        fz1 = m1 * (uz0 + 0.5 * uz1)
+        nl1 = I1 * a1 + 0.5 * (rx1 * fz1 - rz1 * fx1)
+        nt1 = rx1 * az - rz1 * ax
+        fx0 = m0 * (0.5 * ux0)
+        fz0 = m0 * (0.5 * uz0)
+        hL[0, n] = nl1 + I0 * a0 + 0.5 * (rx0 * fz0 - rz0 * fx0) + (rx0 * fz1 - rz0 * fx1)
+        hL[1, n] = nl1
+        hT[0, n] = nt1 + (rx0 * az - rz0 * ax)
+        hT[1, n] = nt1
+        QL[0, n] = hg1 * rx1 + (hg0 * rx0 + rx0 * g1)
+        QL[1, n] = hg1 * rx1
+        QT[0, n] = g * rx1 + g * rx0
+        QT[1, n] = g * rx1
+        al_m[n] = a1
+
+
+@njit(**_JIT)
+def _terms_generic(q, dq, ddq, N, L, mass, Ic, g, hL, hT, QL, QT, al_m, cs, sn, acx, acz, v):
+    """:func:`_terms` for any m: forward and backward passes, one link at a time."""
     m = q.shape[0]
     for i in range(1, m):
         for n in range(N):
@@ -689,14 +756,17 @@ def _states_kernel(breaks, coef, per_piece, zfixed, Nmax, q, dq, ddq, zout, nout
 
 
 @njit(**_JIT)
-def _terms_kernel(q, dq, ddq, L, mass, Ic, g, hL, hT, QL, QT, al):
+def _terms_kernel(q, dq, ddq, L, mass, Ic, g, hL, hT, QL, QT, al, generic):
     m, N = q.shape
     cs = np.empty((m, N))
     sn = np.empty((m, N))
     acx = np.empty((m, N))
     acz = np.empty((m, N))
     v = np.empty((6, N))
-    _terms(q, dq, ddq, N, L, mass, Ic, g, hL, hT, QL, QT, al, cs, sn, acx, acz, v)
+    if generic:
+        _terms_generic(q, dq, ddq, N, L, mass, Ic, g, hL, hT, QL, QT, al, cs, sn, acx, acz, v)
+    else:
+        _terms(q, dq, ddq, N, L, mass, Ic, g, hL, hT, QL, QT, al, cs, sn, acx, acz, v)
 
 
 # ----------------------------------------------------------------------------- wrappers
@@ -778,14 +848,17 @@ def profile_states(breaks: np.ndarray, coef: np.ndarray, per_piece: int | None =
             [dq[b, :nout[b]] for b in range(B)], [ddq[b, :nout[b]] for b in range(B)])
 
 
-def inverse_dynamics_terms(arm: Arm, q: np.ndarray, dq: np.ndarray,
-                           ddq: np.ndarray) -> dict[str, np.ndarray]:
+def inverse_dynamics_terms(arm: Arm, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray,
+                           generic: bool = False) -> dict[str, np.ndarray]:
     """Debug entry: the five torque terms of the kernel at states (N, m).
 
     Parameters
     ----------
     q, dq, ddq : arrays, shape (N, m)
         Relative joint angles, rates, accelerations (any time unit).
+    generic : bool
+        Use the general m-link recursion also for m = 2 (the batches use the fused
+        two-link loop).
 
     Returns
     -------
@@ -798,7 +871,7 @@ def inverse_dynamics_terms(arm: Arm, q: np.ndarray, dq: np.ndarray,
     m, N = qq.shape
     hL, hT, QL, QT = (np.empty((m, N)) for _ in range(4))
     al = np.empty(N)
-    _terms_kernel(qq, vv, aa, L, mass, Ic, g, hL, hT, QL, QT, al)
+    _terms_kernel(qq, vv, aa, L, mass, Ic, g, hL, hT, QL, QT, al, bool(generic))
     return {"hL": hL.T, "hT": hT.T, "QL": QL.T, "QT": QT.T, "al": al}
 
 
