@@ -504,7 +504,7 @@ def _first_max(v, Ns):
     return best, kb, jb
 
 
-# ----------------------------------------------------------------------------- DLCC
+# ----------------------------------------------------------------------------- one candidate
 @njit(**_JIT)
 def _fill(br, cf, per_piece, zfixed, rest, L, mass, Ic, g, kv, ka, mode, s0, s1, s2, z, tz,
           w, v, ptr, qr, QLr, QTr, out0, out1, peaks):
@@ -583,6 +583,7 @@ def _fill(br, cf, per_piece, zfixed, rest, L, mass, Ic, g, kv, ka, mode, s0, s1,
     return Ns
 
 
+# ----------------------------------------------------------------------------- DLCC
 @njit(**_JIT)
 def _dlcc_kernel(breaks, coef, per_piece, zfixed, rest, T, i0, r2, mass_max, L, mass, Ic, g,
                  tmax, kv, ka, Nmax, out_f, out_i):
