@@ -4,8 +4,9 @@ The method follows Esfandiar & Korayem, J. Theor. Appl. Mech. 54(1), 2016,
 179-193 (equation numbers in docstrings refer to that paper).
 """
 
+from typing import Any
+
 from flexarm.errors import ConfigError, FlexarmError, InfeasibleTaskError, SimulationError
-from flexarm.simulation import SimulationResult, simulate
 
 __version__ = "0.1.0"
 
@@ -18,3 +19,12 @@ __all__ = [
     "__version__",
     "simulate",
 ]
+
+
+def __getattr__(name: str) -> Any:
+    """Lazy top-level names (importing a subpackage such as flexarm.optim stays light)."""
+    if name in ("simulate", "SimulationResult"):
+        from flexarm import simulation
+
+        return getattr(simulation, name)
+    raise AttributeError(f"module 'flexarm' has no attribute {name!r}")
