@@ -1,0 +1,150 @@
+"""bound(): the rigid optimal-control bound of a scenario, re-checked by the planning code."""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from flexarm.arm import Scenario
+from flexarm.errors import ConfigError
+from flexarm.models import Trajectory, get_model
+from flexarm.planning.constraints import response_batch_margins
+from flexarm.planning.problems import joint_endpoints
+
+from .result import VIOLATION_TOL, BoundResult
+from .transcription import OBJECTIVES, Solution, TranscriptionSettings, solve_transcription
+
+__all__ = ["UNITS", "bound", "dense_trajectory"]
+
+UNITS = {"dlcc": "kg", "min-time": "s", "min-effort": "1"}
+
+
+def dense_trajectory(sol: Solution, refine: int = 10) -> Trajectory:
+    """The transcription's own piecewise polynomials on a grid ``refine`` times finer.
+
+    q is quadratic, q_dot linear and q_ddot constant on each interval; the sample at
+    a node carries the acceleration of the interval that starts there (the last one
+    that of the last interval).
+
+    Parameters
+    ----------
+    sol : Solution
+        N intervals, node arrays (N + 1, m), controls (N, m).
+    refine : int
+        Sub-samples per interval (>= 1).
+
+    Returns
+    -------
+    Trajectory
+        ``refine * N + 1`` samples over [0, T].
+    """
+    N = sol.a.shape[0]
+    h = sol.T / N
+    tau = np.arange(refine) * (h / refine)                  # (r,)
+    q = sol.q[:-1, None, :] + sol.dq[:-1, None, :] * tau[None, :, None] \
+        + 0.5 * sol.a[:, None, :] * tau[None, :, None] ** 2
+    dq = sol.dq[:-1, None, :] + sol.a[:, None, :] * tau[None, :, None]
+    ddq = np.broadcast_to(sol.a[:, None, :], q.shape)
+    m = sol.q.shape[1]
+    t = (np.arange(N)[:, None] * h + tau[None, :]).reshape(-1)
+    return Trajectory(t=np.append(t, sol.T),
+                      q=np.vstack([q.reshape(-1, m), sol.q[-1]]),
+                      dq=np.vstack([dq.reshape(-1, m), sol.dq[-1]]),
+                      ddq=np.vstack([ddq.reshape(-1, m), sol.a[-1]]))
+
+
+def bound(scenario: Scenario, objective: str, *, duration: float | None = None,
+          payload: float | None = None, intervals: int = 200, jerk: float | None = None,
+          refine: int = 10, max_iter: int = 3000, tol: float = 1e-9,
+          verbose: bool = False) -> BoundResult:
+    """Best rigid rest-to-rest motion under the planning constraints (direct transcription).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        Arm, task; the model must be "rigid".
+    objective : {"dlcc", "min-time", "min-effort"}
+        Largest tip mass at fixed T (eq. 3.2), shortest T at fixed tip mass (eq. 3.6), or
+        lowest peak |tau_i|/tau_max,i at fixed T and mass.
+    duration : float, optional
+        T for dlcc / min-effort (default ``scenario.task.duration``).
+    payload : float, optional
+        Tip mass for min-time / min-effort (default the arm's).
+    intervals : int
+        N of :mod:`flexarm.bound.transcription`.
+    jerk : float, optional
+        Jerk bound, rad/s^3.
+    refine : int
+        The re-check grid is ``refine`` times finer than the intervals.
+    max_iter, tol, verbose
+        IPOPT settings.
+
+    Returns
+    -------
+    BoundResult
+        ``feasible`` is False (value nan) when IPOPT does not converge; the re-check's
+        violations are reported in either case.
+
+    Raises
+    ------
+    ConfigError
+        Bad options.
+    InfeasibleTaskError
+        Infeasible before any motion (holding torque, poses, T below the kinematic
+        rest-to-rest time).
+    """
+    t0 = time.perf_counter()
+    if objective not in OBJECTIVES:
+        raise ConfigError("--objective", objective, "must be one of " + ", ".join(OBJECTIVES))
+    if scenario.model.kind != "rigid":
+        raise ConfigError("--model", scenario.model.kind,
+                          "the bound is computed for the rigid model only: use --model rigid")
+    if objective == "dlcc" and payload is not None:
+        raise ConfigError("--payload", payload, "is not used by --objective dlcc, which finds "
+                          "the largest tip mass")
+    if objective == "min-time" and duration is not None:
+        raise ConfigError("--duration", duration, "is not used by --objective min-time, "
+                          "which finds the shortest T")
+    if isinstance(refine, bool) or not isinstance(refine, int) or not 1 <= refine <= 1000:
+        raise ConfigError("refine", refine, "must be an integer in [1, 1000]")
+    settings = TranscriptionSettings(intervals=intervals, jerk=jerk, max_iter=max_iter,
+                                     tol=tol, verbose=verbose)
+    T = float(scenario.task.duration if duration is None else duration)
+    if not (math.isfinite(T) and T > 0):
+        raise ConfigError("--duration", duration, "must be a positive number of seconds")
+    mass = float(scenario.arm.payload.mass if payload is None else payload)
+    if not (math.isfinite(mass) and mass >= 0):
+        raise ConfigError("--payload", payload, "must be a number >= 0 (kg)")
+    q0, q1 = joint_endpoints(scenario)
+    sol = solve_transcription(scenario.arm, scenario.task, q0, q1, objective,
+                              duration=None if objective == "min-time" else T,
+                              payload=None if objective == "dlcc" else mass,
+                              settings=settings)
+    value = {"dlcc": sol.mass, "min-time": sol.T, "min-effort": sol.effort}[objective]
+    arm = scenario.arm.with_payload(sol.mass)
+    traj = dense_trajectory(sol, refine)
+    resp = get_model("rigid").prescribed(arm, traj)
+    bm = response_batch_margins(scenario, resp, None, sol.T)
+    margins = bm.record(0)
+    worst = min((mg.value for mg in margins if math.isfinite(mg.value)), default=math.inf)
+    if objective == "min-effort":
+        # the torque "limit" of min-effort is the optimum s itself; re-check it against the
+        # true limit (margin 1 - s) and report its excess over s separately
+        peak = float(np.max(np.abs(resp.tau) / np.asarray(scenario.arm.limits.torque)))
+        info = {"recheck_effort": peak, "effort_excess": peak / sol.effort - 1.0}
+    else:
+        info = {}
+    max_violation = max(0.0, -worst)
+    feasible = sol.success and max_violation <= VIOLATION_TOL
+    info.update({"refine": refine, "tol": tol, "max_iter": max_iter})
+    return BoundResult(
+        objective=objective, value=float(value) if sol.success else math.nan,
+        unit=UNITS[objective], feasible=bool(feasible), duration=sol.T, payload=sol.mass,
+        q_start=q0, q_goal=q1, intervals=settings.intervals, jerk=settings.jerk,
+        status=sol.status, iterations=sol.iterations, solve_s=sol.solve_s, margins=margins,
+        max_violation=float(max_violation), recheck_samples=int(traj.t.size),
+        nodes_t=np.linspace(0.0, sol.T, settings.intervals + 1), nodes_q=sol.q,
+        nodes_dq=sol.dq, controls_a=sol.a, response=resp, scenario=scenario,
+        wall_s=time.perf_counter() - t0, info=info)

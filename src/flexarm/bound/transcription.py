@@ -1,0 +1,368 @@
+"""Direct transcription of the rigid rest-to-rest optimal control problem for IPOPT.
+
+The motion is cut into N uniform intervals of length h = T/N. The joint acceleration is
+the control, piecewise constant (``a_k`` on interval k), so the joint rates are piecewise
+linear and the joint angles piecewise quadratic, *exactly*:
+
+.. math::
+
+    q_{k+1} = q_k + h \\dot q_k + \\tfrac{h^2}{2} a_k, \\qquad
+    \\dot q_{k+1} = \\dot q_k + h a_k, \\qquad k = 0, \\dots, N-1 .
+
+There is no integration error; the only discretization is where the path constraints
+are imposed. The velocity (linear in t) and acceleration (constant) bounds hold
+everywhere once they hold at the nodes; the torque of eq. (3.1),
+``tau = M(q) a + C(q, qdot) + Q(q)``, is imposed at both ends and the midpoint of every
+interval (with the interval's own acceleration, so both one-sided limits at a node);
+joint ranges and the singularity margin are box bounds on the nodal angles. Between
+those points a constraint can be exceeded by O(h^2): the solution is therefore
+re-checked on a 10x finer grid by the planning layer's margin code
+(:mod:`flexarm.bound.api`).
+
+Objectives (eq. 3.2, eq. 3.6, ERRATA item 9):
+
+* ``dlcc``: maximize the tip mass m at fixed T (m a decision variable; tau is affine in m);
+* ``min-time``: minimize T at fixed m (T a decision variable, h = T/N);
+* ``min-effort``: minimize s subject to |tau_i| <= s tau_max,i at fixed T and m.
+
+Constraints shared by all: ``q_0 = q_start``, ``q_N = q_goal``, ``qdot_0 = qdot_N = 0``,
+|qdot| <= k_v, |a| <= k_a, |tau| <= tau_max, joint ranges, theta_2..theta_m inside the
+open interval (k pi, (k+1) pi) of the start pose shrunk by the singularity margin, and the
+static holding torque |Q(q)| <= tau_max at both rest poses. The optional jerk bound is
+|a_{k+1} - a_k| <= J h, with a_{-1} = a_N = 0 (the arm starts and ends at rest with zero
+acceleration).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from typing import Literal
+
+import casadi as ca
+import numpy as np
+
+from flexarm.arm import Arm, Limits, Task
+from flexarm.dynamics import rigid
+from flexarm.errors import ConfigError, InfeasibleTaskError
+
+from .dynamics import inverse_dynamics_function
+
+__all__ = ["OBJECTIVES", "Solution", "TranscriptionSettings", "joint_boxes",
+           "static_mass_limit", "solve_transcription"]
+
+Objective = Literal["dlcc", "min-time", "min-effort"]
+OBJECTIVES: tuple[str, ...] = ("dlcc", "min-time", "min-effort")
+
+_SUCCESS = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+
+
+@dataclass(frozen=True)
+class TranscriptionSettings:
+    """Discretization and solver settings of the bound.
+
+    Parameters
+    ----------
+    intervals : int
+        Number N of uniform intervals, in [4, 20000].
+    jerk : float or None
+        Jerk bound J, rad/s^3 (None: no bound).
+    max_iter : int
+        IPOPT iteration limit.
+    tol : float
+        IPOPT convergence tolerance.
+    verbose : bool
+        Show IPOPT's output.
+    """
+
+    intervals: int = 200
+    jerk: float | None = None
+    max_iter: int = 3000
+    tol: float = 1e-9
+    verbose: bool = False
+
+    def __post_init__(self) -> None:
+        n = self.intervals
+        if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or not 4 <= n <= 20000:
+            raise ConfigError("--intervals", n, "must be an integer in [4, 20000]")
+        object.__setattr__(self, "intervals", int(n))
+        if self.jerk is not None:
+            j = self.jerk
+            if isinstance(j, bool) or not isinstance(j, (int, float)) or not math.isfinite(j) \
+                    or j <= 0:
+                raise ConfigError("--jerk", j, "must be a positive number (rad/s^3)")
+            object.__setattr__(self, "jerk", float(j))
+        if isinstance(self.max_iter, bool) or not isinstance(self.max_iter, int) \
+                or self.max_iter < 1:
+            raise ConfigError("max_iter", self.max_iter, "must be a positive integer")
+        if not (isinstance(self.tol, (int, float)) and 0 < self.tol < 1e-2):
+            raise ConfigError("tol", self.tol, "must be in (0, 1e-2)")
+
+
+@dataclass(frozen=True)
+class Solution:
+    """The transcription's optimum (node values and the solver's report).
+
+    Attributes
+    ----------
+    T : float
+        Transfer time, s.
+    mass : float
+        Tip mass, kg.
+    effort : float
+        Peak |tau_i| / tau_max,i at the constraint points (the min-effort epigraph s).
+    q, dq : arrays, shape (N + 1, m)
+        Node angles and rates.
+    a : array, shape (N, m)
+        Piecewise-constant accelerations.
+    success : bool
+        IPOPT reported convergence.
+    status : str
+        IPOPT's return status.
+    iterations : int
+    solve_s : float
+        Wall time of the solve, s.
+    """
+
+    T: float
+    mass: float
+    effort: float
+    q: np.ndarray
+    dq: np.ndarray
+    a: np.ndarray
+    success: bool
+    status: str
+    iterations: int
+    solve_s: float
+
+
+def joint_boxes(q0: np.ndarray, q1: np.ndarray, limits: Limits,
+                task: Task) -> tuple[np.ndarray, np.ndarray]:
+    """Box bounds on the joint angles: joint ranges and the singularity margin.
+
+    theta_2..theta_m must stay in the open interval (k pi, (k+1) pi) that holds the start
+    pose (the elbow branch), shrunk by ``task.singularity_margin`` on both sides.
+
+    Returns
+    -------
+    lo, hi : arrays, shape (m,)
+
+    Raises
+    ------
+    InfeasibleTaskError
+        If the goal pose lies on the other side of a singularity, or outside the box.
+    """
+    m = q0.size
+    lo = np.full(m, -np.inf)
+    hi = np.full(m, np.inf)
+    if limits.position is not None:
+        pos = np.asarray(limits.position, float)
+        lo, hi = pos[:, 0].copy(), pos[:, 1].copy()
+    s = float(task.singularity_margin)
+    for j in range(1, m):
+        k = math.floor(q0[j] / math.pi)
+        lo[j] = max(lo[j], k * math.pi + s)
+        hi[j] = min(hi[j], (k + 1) * math.pi - s)
+    for name, qq in (("start", q0), ("goal", q1)):
+        bad = np.flatnonzero((qq < lo - 1e-12) | (qq > hi + 1e-12))
+        if bad.size:
+            j = int(bad[0])
+            raise InfeasibleTaskError(
+                f"the {name} pose has theta{j + 1} = {qq[j]:.6g} rad outside "
+                f"[{lo[j]:.6g}, {hi[j]:.6g}] rad (joint range, or the singularity margin "
+                f"{s:g} rad on the start pose's elbow branch)")
+    return lo, hi
+
+
+def static_mass_limit(arm: Arm, poses: np.ndarray, inertia: float) -> float:
+    """Largest tip mass whose static holding torque |Q(q)| <= tau_max at every pose.
+
+    Q(q) is affine in the mass, so the limit is closed form.
+
+    Parameters
+    ----------
+    poses : array, shape (P, m)
+
+    Returns
+    -------
+    float
+        kg; negative if the unloaded arm cannot hold one of the poses.
+    """
+    z = np.zeros_like(poses)
+    g0 = rigid.inverse_dynamics(arm, poses, z, z, payload_mass=0.0, payload_inertia=inertia)
+    g1 = rigid.inverse_dynamics(arm, poses, z, z, payload_mass=1.0,
+                                payload_inertia=inertia) - g0
+    tmax = np.asarray(arm.limits.torque, float)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ub = np.where(g1 > 0, (tmax - g0) / g1, np.where(g1 < 0, (-tmax - g0) / g1, np.inf))
+    lim = float(np.min(ub))
+    if np.any(np.abs(g0) > tmax):
+        return -1.0
+    return lim
+
+
+def _rest_to_rest_time(d: np.ndarray, kv: np.ndarray, ka: np.ndarray) -> float:
+    """Kinematic lower bound on T: the bang-bang rest-to-rest time of the slowest joint."""
+    d = np.abs(d)
+    t = np.where(d <= kv**2 / ka, 2 * np.sqrt(d / ka), d / kv + kv / ka)
+    return float(np.max(t))
+
+
+def solve_transcription(arm: Arm, task: Task, q0: np.ndarray, q1: np.ndarray,
+                        objective: Objective, *, duration: float | None, payload: float | None,
+                        settings: TranscriptionSettings) -> Solution:
+    """Build the NLP of the module docstring and solve it with IPOPT.
+
+    Parameters
+    ----------
+    arm : Arm
+        Its payload inertia is the tip's rotary inertia; its payload mass is ignored
+        (``payload`` is used).
+    task : Task
+    q0, q1 : arrays, shape (m,)
+        Rest poses (from :func:`flexarm.planning.problems.joint_endpoints`).
+    objective : {"dlcc", "min-time", "min-effort"}
+    duration : float or None
+        T, s, for "dlcc" and "min-effort".
+    payload : float or None
+        Tip mass, kg, for "min-time" and "min-effort".
+    settings : TranscriptionSettings
+
+    Returns
+    -------
+    Solution
+
+    Raises
+    ------
+    InfeasibleTaskError
+        When the task is infeasible before any motion (holding torque, poses, or T below
+        the kinematic rest-to-rest time).
+    """
+    if objective not in OBJECTIVES:
+        raise ConfigError("--objective", objective, "must be one of " + ", ".join(OBJECTIVES))
+    N, m = settings.intervals, arm.n_links
+    lim = arm.limits
+    kv = np.asarray(lim.velocity, float)
+    ka = np.asarray(lim.acceleration, float)
+    tmax = np.asarray(lim.torque, float)
+    inertia = float(arm.payload.inertia)
+    lo, hi = joint_boxes(q0, q1, lim, task)
+    m_static = static_mass_limit(arm, np.stack([q0, q1]), inertia)
+    if m_static < 0:
+        raise InfeasibleTaskError("the unloaded arm cannot hold the start or goal pose: "
+                                  "its static gravity torque exceeds limits.torque")
+    if objective != "dlcc" and payload > m_static:
+        raise InfeasibleTaskError(
+            f"payload {payload:g} kg: the static holding torque at a rest pose exceeds "
+            f"limits.torque = {list(lim.torque)} N m (the arm holds at most {m_static:.6g} kg)")
+    T_kin = _rest_to_rest_time(q1 - q0, kv, ka)
+    if objective != "min-time" and duration < T_kin * (1 - 1e-9):
+        raise InfeasibleTaskError(
+            f"duration {duration:g} s is below the kinematic rest-to-rest time {T_kin:.6g} s "
+            f"of the velocity and acceleration limits")
+
+    f_id = inverse_dynamics_function(arm)
+    opti = ca.Opti()
+    Q = opti.variable(m, N + 1)
+    V = opti.variable(m, N + 1)
+    Ah = opti.variable(m, N)                    # a / k_a, in [-1, 1]
+    A = ca.repmat(ca.DM(ka), 1, N) * Ah
+    if objective == "min-time":
+        T = opti.variable()
+        opti.subject_to(opti.bounded(1e-3 * T_kin, T, 1e3 * max(T_kin, 1.0)))
+    else:
+        T = float(duration)
+    h = T / N
+    if objective == "dlcc":
+        mass = opti.variable()
+        opti.subject_to(opti.bounded(0.0, mass, max(m_static, 0.0)))
+    else:
+        mass = float(payload)
+    # exact integration of the piecewise-constant acceleration
+    opti.subject_to(Q[:, 1:] == Q[:, :-1] + h * V[:, :-1] + 0.5 * h**2 * A)
+    opti.subject_to(V[:, 1:] == V[:, :-1] + h * A)
+    opti.subject_to(Q[:, 0] == q0)
+    opti.subject_to(Q[:, N] == q1)
+    opti.subject_to(V[:, 0] == 0)
+    opti.subject_to(V[:, N] == 0)
+    kvm = ca.repmat(ca.DM(kv), 1, N + 1)
+    opti.subject_to(opti.bounded(-kvm, V, kvm))
+    opti.subject_to(opti.bounded(-1, Ah, 1))
+    for j in range(m):
+        if math.isfinite(lo[j]):
+            opti.subject_to(Q[j, :] >= lo[j])
+        if math.isfinite(hi[j]):
+            opti.subject_to(Q[j, :] <= hi[j])
+    # torques at the start, midpoint and end of every interval, with its acceleration
+    fmap = f_id.map(N)
+    Qm = Q[:, :-1] + 0.5 * h * V[:, :-1] + 0.125 * h**2 * A
+    Vm = V[:, :-1] + 0.5 * h * A
+    scale = ca.repmat(ca.DM(1.0 / tmax), 1, N)
+    taus = [scale * fmap(Q[:, :-1], V[:, :-1], A, mass, inertia),
+            scale * fmap(Qm, Vm, A, mass, inertia),
+            scale * fmap(Q[:, 1:], V[:, 1:], A, mass, inertia)]
+    if objective == "min-effort":
+        s = opti.variable()
+        for tau in taus:
+            opti.subject_to(ca.vec(tau) - s <= 0)
+            opti.subject_to(ca.vec(tau) + s >= 0)
+        opti.subject_to(opti.bounded(0.0, s, 10.0))
+    else:
+        for tau in taus:
+            opti.subject_to(opti.bounded(-1, tau, 1))
+    # static holding torque at both rest poses (a fixed payload was checked above)
+    if objective == "dlcc":
+        z = np.zeros(m)
+        for qq in (q0, q1):
+            g = f_id(qq, z, z, mass, inertia) / tmax
+            opti.subject_to(opti.bounded(-1, g, 1))
+    if settings.jerk is not None:
+        jb = ca.repmat(ca.DM(settings.jerk / ka), 1, N + 1) * h   # J h in units of k_a
+        padded = ca.horzcat(ca.DM.zeros(m, 1), Ah, ca.DM.zeros(m, 1))
+        d = padded[:, 1:] - padded[:, :-1]
+        opti.subject_to(opti.bounded(-jb, d, jb))
+    # objective
+    if objective == "dlcc":
+        opti.minimize(-mass / max(m_static, 1e-3))
+    elif objective == "min-time":
+        opti.minimize(T / T_kin)
+    else:
+        opti.minimize(s)
+    # initial guess: the straight joint path with a quintic time law
+    T0 = float(T_kin * 1.3) if objective == "min-time" else float(duration)
+    tt = np.linspace(0.0, 1.0, N + 1)
+    p = 10 * tt**3 - 15 * tt**4 + 6 * tt**5
+    dp = (30 * tt**2 - 60 * tt**3 + 30 * tt**4) / T0
+    dqg = np.outer(dp, q1 - q0)
+    opti.set_initial(Q, (q0 + np.outer(p, q1 - q0)).T)
+    opti.set_initial(V, dqg.T)
+    opti.set_initial(Ah, (np.diff(dqg, axis=0) / (T0 / N) / ka).T)
+    if objective == "min-time":
+        opti.set_initial(T, T0)
+    if objective == "dlcc":
+        opti.set_initial(mass, 0.5 * m_static)
+    if objective == "min-effort":
+        opti.set_initial(s, 1.0)
+    opts = {"expand": True, "print_time": False}
+    ipopt = {"max_iter": settings.max_iter, "tol": settings.tol, "sb": "yes",
+             "print_level": 5 if settings.verbose else 0}
+    opti.solver("ipopt", opts, ipopt)
+    started = time.perf_counter()
+    try:
+        sol = opti.solve()
+        val = sol.value
+    except RuntimeError:
+        val = opti.debug.value
+    solve_s = time.perf_counter() - started
+    stats = opti.stats()
+    status = str(stats.get("return_status", "unknown"))
+    Tv = float(val(T)) if objective == "min-time" else float(T)
+    mv = float(val(mass)) if objective == "dlcc" else float(mass)
+    effort = float(max(np.max(np.abs(np.asarray(val(t)))) for t in taus))
+    a = (np.asarray(val(Ah)).reshape(m, N) * ka[:, None]).T
+    return Solution(T=Tv, mass=mv, effort=effort,
+                    q=np.asarray(val(Q)).reshape(m, N + 1).T,
+                    dq=np.asarray(val(V)).reshape(m, N + 1).T, a=a,
+                    success=status in _SUCCESS, status=status,
+                    iterations=int(stats.get("iter_count", -1)), solve_s=solve_s)
