@@ -399,6 +399,9 @@ def _simple_margins(sc: Scenario, resp, x: np.ndarray | None) -> dict[str, Any]:
     return {m.name: m.to_dict() for m in response_margins(sc, resp, x)}
 
 
+from flexarm.cli_bound import bound as _bound; cli.add_command(_bound)  # noqa: E402,E702,I001
+
+
 # ----------------------------------------------------------------------------- entry point
 def main(argv: list[str] | None = None) -> int:
     """Console entry point; returns the exit code."""

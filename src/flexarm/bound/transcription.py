@@ -346,6 +346,7 @@ def solve_transcription(arm: Arm, task: Task, q0: np.ndarray, q1: np.ndarray,
         opti.set_initial(s, 1.0)
     opts = {"expand": True, "print_time": False}
     ipopt = {"max_iter": settings.max_iter, "tol": settings.tol, "sb": "yes",
+             "bound_relax_factor": 0.0,
              "print_level": 5 if settings.verbose else 0}
     opti.solver("ipopt", opts, ipopt)
     started = time.perf_counter()
