@@ -55,6 +55,9 @@ __all__ = ["OBJECTIVES", "Solution", "TranscriptionSettings", "joint_boxes",
 Objective = Literal["dlcc", "min-time", "min-effort"]
 OBJECTIVES: tuple[str, ...] = ("dlcc", "min-time", "min-effort")
 
+MASS_MAX = 1e3
+"""Upper bound of the DLCC mass variable, kg (reached only without gravity)."""
+
 _SUCCESS = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 
 
@@ -202,6 +205,17 @@ def static_mass_limit(arm: Arm, poses: np.ndarray, inertia: float) -> float:
     return lim
 
 
+def _affine_mass(arm: Arm, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray, inertia: float,
+                 cap: float) -> float:
+    """Largest tip mass a sampled motion (N, m) carries within limits.torque, in [0, cap]."""
+    t0 = rigid.inverse_dynamics(arm, q, dq, ddq, payload_mass=0.0, payload_inertia=inertia)
+    t1 = rigid.inverse_dynamics(arm, q, dq, ddq, payload_mass=1.0, payload_inertia=inertia) - t0
+    tmax = np.asarray(arm.limits.torque, float)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ub = np.where(t1 > 0, (tmax - t0) / t1, np.where(t1 < 0, (-tmax - t0) / t1, np.inf))
+    return float(np.clip(np.min(ub), 0.0, cap))
+
+
 def _rest_to_rest_time(d: np.ndarray, kv: np.ndarray, ka: np.ndarray) -> float:
     """Kinematic lower bound on T: the bang-bang rest-to-rest time of the slowest joint."""
     d = np.abs(d)
@@ -276,7 +290,8 @@ def solve_transcription(arm: Arm, task: Task, q0: np.ndarray, q1: np.ndarray,
     h = T / N
     if objective == "dlcc":
         mass = opti.variable()
-        opti.subject_to(opti.bounded(0.0, mass, max(m_static, 0.0)))
+        m_cap = min(m_static, MASS_MAX)
+        opti.subject_to(opti.bounded(0.0, mass, m_cap))
     else:
         mass = float(payload)
     # exact integration of the piecewise-constant acceleration
@@ -312,7 +327,7 @@ def solve_transcription(arm: Arm, task: Task, q0: np.ndarray, q1: np.ndarray,
         for tau in taus:
             opti.subject_to(opti.bounded(-1, tau, 1))
     # static holding torque at both rest poses (a fixed payload was checked above)
-    if objective == "dlcc":
+    if objective == "dlcc" and arm.gravity > 0:
         z = np.zeros(m)
         for qq in (q0, q1):
             g = f_id(qq, z, z, mass, inertia) / tmax
@@ -321,10 +336,11 @@ def solve_transcription(arm: Arm, task: Task, q0: np.ndarray, q1: np.ndarray,
         jb = ca.repmat(ca.DM(settings.jerk / ka), 1, N + 1) * h   # J h in units of k_a
         padded = ca.horzcat(ca.DM.zeros(m, 1), Ah, ca.DM.zeros(m, 1))
         d = padded[:, 1:] - padded[:, :-1]
-        opti.subject_to(opti.bounded(-jb, d, jb))
+        opti.subject_to(ca.vec(d - jb) <= 0)
+        opti.subject_to(ca.vec(d + jb) >= 0)
     # objective
     if objective == "dlcc":
-        opti.minimize(-mass / max(m_static, 1e-3))
+        opti.minimize(-mass / max(m_cap, 1e-3))
     elif objective == "min-time":
         opti.minimize(T / T_kin)
     else:
@@ -335,13 +351,16 @@ def solve_transcription(arm: Arm, task: Task, q0: np.ndarray, q1: np.ndarray,
     p = 10 * tt**3 - 15 * tt**4 + 6 * tt**5
     dp = (30 * tt**2 - 60 * tt**3 + 30 * tt**4) / T0
     dqg = np.outer(dp, q1 - q0)
-    opti.set_initial(Q, (q0 + np.outer(p, q1 - q0)).T)
+    qg = q0 + np.outer(p, q1 - q0)
+    opti.set_initial(Q, qg.T)
     opti.set_initial(V, dqg.T)
     opti.set_initial(Ah, (np.diff(dqg, axis=0) / (T0 / N) / ka).T)
     if objective == "min-time":
         opti.set_initial(T, T0)
     if objective == "dlcc":
-        opti.set_initial(mass, 0.5 * m_static)
+        ddqg = (30 * (2 * tt - 6 * tt**2 + 4 * tt**3) / T0**2)[:, None] * (q1 - q0)
+        opti.set_initial(mass, _affine_mass(arm, qg, dqg,
+                                            ddqg, inertia, m_cap))
     if objective == "min-effort":
         opti.set_initial(s, 1.0)
     opts = {"expand": True, "print_time": False}
