@@ -21,8 +21,9 @@ def write_bound(stage, result, fmt: str = "png", plots: bool = True) -> None:
 
     ``result.json``, ``summary.txt``, ``config.toml``, ``timeseries.csv`` (the dense
     re-check grid, same columns as ``plan``), ``nodes.csv`` (the transcription's nodes:
-    t, q1..qm, dq1..dqm and the interval accelerations a1..am, the last row repeating the
-    last interval's) and the figures ``joints``, ``torques``, ``tip_path``.
+    t, q1..qm, dq1..dqm, and a0_1..a0_m, a1_1..a1_m, the acceleration at the start and at
+    the end of the interval that starts at the node; nan on the last row) and the figures
+    ``joints``, ``torques``, ``tip_path``.
     """
     from flexarm import config as cfg
     from flexarm import io
@@ -34,10 +35,12 @@ def write_bound(stage, result, fmt: str = "png", plots: bool = True) -> None:
     cols, data = timeseries_table(result.response)
     io.write_csv(stage / "timeseries.csv", cols, data)
     m = result.nodes_q.shape[1]
-    a = np.vstack([result.controls_a, result.controls_a[-1:]])
+    pad = np.full((1, m), np.nan)
+    a0 = np.vstack([result.controls_a0, pad])
+    a1 = np.vstack([result.controls_a1, pad])
     io.write_csv(stage / "nodes.csv",
-                 ["t"] + [f"{n}{j + 1}" for n in ("q", "dq", "a") for j in range(m)],
-                 np.column_stack([result.nodes_t, result.nodes_q, result.nodes_dq, a]))
+                 ["t"] + [f"{n}{j + 1}" for n in ("q", "dq", "a0_", "a1_") for j in range(m)],
+                 np.column_stack([result.nodes_t, result.nodes_q, result.nodes_dq, a0, a1]))
     if plots:
         from flexarm.report import plots as p
 

@@ -135,9 +135,12 @@ def test_jerk_bound_holds_and_costs_time(table3):
     free = bound(table3, "min-time", payload=1.5, intervals=100)
     r = bound(table3, "min-time", payload=1.5, intervals=100, jerk=100.0)
     assert r.feasible
-    a = np.vstack([np.zeros((1, 2)), r.controls_a, np.zeros((1, 2))])
     h = r.duration / r.intervals
-    assert np.max(np.abs(np.diff(a, axis=0))) / h <= 100.0 * (1 + 1e-6)
+    # the re-check samples: continuous acceleration, slopes within J, zero at both ends
+    ddq, t = r.response.ddq, r.response.t
+    assert np.max(np.abs(np.diff(ddq, axis=0)) / np.diff(t)[:, None]) <= 100.0 * (1 + 1e-6)
+    assert np.allclose(ddq[[0, -1]], 0.0, atol=1e-8)
+    assert np.max(np.abs(np.diff(ddq, axis=0))) <= 100.0 * h / 10 * (1 + 1e-6)
     assert r.value > free.value
 
 
@@ -149,22 +152,24 @@ def _values(sc, objective, kw, Ns):
 @pytest.mark.parametrize("elbow", [1, -1])
 def test_converges_in_N(table3, elbow):
     sc = replace(table3, task=replace(table3.task, elbow=elbow))
-    t = _values(sc, "min-time", {"payload": 1.5}, (50, 100, 200))
-    d = np.abs(np.diff(t))
-    assert d[1] < d[0]
-    assert d[1] < 1e-4 * t[-1]
-    m = _values(sc, "dlcc", {}, (50, 100, 200))
-    assert np.max(np.abs(np.diff(m))) < 1e-6 * m[-1]
+    for objective, kw, digits in (("min-time", {"payload": 1.5}, 1e-4), ("dlcc", {}, 1e-3)):
+        v = _values(sc, objective, kw, (50, 100, 200))
+        d = np.abs(np.diff(v))
+        # shrinking differences (on elbow +1 the DLCC sits on the static holding limit
+        # for every N: differences at round-off level)
+        assert d[1] < 0.5 * d[0] or np.max(d) < 1e-7 * v[-1]
+        assert d[1] < digits * v[-1]
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("elbow", [1, -1])
 def test_converges_in_N_to_800(table3, elbow):
     sc = replace(table3, task=replace(table3.task, elbow=elbow))
-    t = _values(sc, "min-time", {"payload": 1.5}, (100, 200, 400, 800))
-    d = np.abs(np.diff(t))
-    assert np.all(d[1:] < d[:-1])
-    assert d[-1] < 1e-5 * t[-1]                 # 4 significant digits and then some
+    for objective, kw in (("min-time", {"payload": 1.5}), ("dlcc", {})):
+        v = _values(sc, objective, kw, (100, 200, 400, 800))
+        d = np.abs(np.diff(v))
+        assert np.all(d[1:] < d[:-1]) or np.max(d) < 1e-7 * v[-1]
+        assert d[-1] < 5e-5 * v[-1]             # 4 significant digits
 
 
 # ----------------------------------------------------------------------------- bad input

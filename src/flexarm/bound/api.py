@@ -24,14 +24,14 @@ UNITS = {"dlcc": "kg", "min-time": "s", "min-effort": "1"}
 def dense_trajectory(sol: Solution, refine: int = 10) -> Trajectory:
     """The transcription's own piecewise polynomials on a grid ``refine`` times finer.
 
-    q is quadratic, q_dot linear and q_ddot constant on each interval; the sample at
-    a node carries the acceleration of the interval that starts there (the last one
-    that of the last interval).
+    On interval k, with u in [0, h): q_ddot = a0 + (a1 - a0) u / h (linear), q_dot
+    quadratic and q cubic. The sample at a node carries the acceleration of the interval
+    that starts there; the last sample carries a1 of the last interval.
 
     Parameters
     ----------
     sol : Solution
-        N intervals, node arrays (N + 1, m), controls (N, m).
+        N intervals, node arrays (N + 1, m), controls a0, a1 (N, m).
     refine : int
         Sub-samples per interval (>= 1).
 
@@ -40,19 +40,21 @@ def dense_trajectory(sol: Solution, refine: int = 10) -> Trajectory:
     Trajectory
         ``refine * N + 1`` samples over [0, T].
     """
-    N = sol.a.shape[0]
+    N, m = sol.a0.shape
     h = sol.T / N
-    tau = np.arange(refine) * (h / refine)                  # (r,)
-    q = sol.q[:-1, None, :] + sol.dq[:-1, None, :] * tau[None, :, None] \
-        + 0.5 * sol.a[:, None, :] * tau[None, :, None] ** 2
-    dq = sol.dq[:-1, None, :] + sol.a[:, None, :] * tau[None, :, None]
-    ddq = np.broadcast_to(sol.a[:, None, :], q.shape)
-    m = sol.q.shape[1]
-    t = (np.arange(N)[:, None] * h + tau[None, :]).reshape(-1)
+    u = (np.arange(refine) * (h / refine))[None, :, None]  # (1, r, 1)
+    a0 = sol.a0[:, None, :]
+    jk = (sol.a1 - sol.a0)[:, None, :] / h                  # slope of the acceleration
+    q0 = sol.q[:-1, None, :]
+    v0 = sol.dq[:-1, None, :]
+    q = q0 + v0 * u + a0 * u**2 / 2 + jk * u**3 / 6
+    dq = v0 + a0 * u + jk * u**2 / 2
+    ddq = a0 + jk * u
+    t = (np.arange(N)[:, None] * h + u[0, :, 0][None, :]).reshape(-1)
     return Trajectory(t=np.append(t, sol.T),
                       q=np.vstack([q.reshape(-1, m), sol.q[-1]]),
                       dq=np.vstack([dq.reshape(-1, m), sol.dq[-1]]),
-                      ddq=np.vstack([ddq.reshape(-1, m), sol.a[-1]]))
+                      ddq=np.vstack([ddq.reshape(-1, m), sol.a1[-1]]))
 
 
 def bound(scenario: Scenario, objective: str, *, duration: float | None = None,
@@ -146,5 +148,5 @@ def bound(scenario: Scenario, objective: str, *, duration: float | None = None,
         status=sol.status, iterations=sol.iterations, solve_s=sol.solve_s, margins=margins,
         max_violation=float(max_violation), recheck_samples=int(traj.t.size),
         nodes_t=np.linspace(0.0, sol.T, settings.intervals + 1), nodes_q=sol.q,
-        nodes_dq=sol.dq, controls_a=sol.a, response=resp, scenario=scenario,
+        nodes_dq=sol.dq, controls_a0=sol.a0, controls_a1=sol.a1, response=resp, scenario=scenario,
         wall_s=time.perf_counter() - t0, info=info)

@@ -54,8 +54,9 @@ class BoundResult:
         Samples of the dense re-check grid.
     nodes_t : array, shape (N + 1,)
     nodes_q, nodes_dq : arrays, shape (N + 1, m)
-    controls_a : array, shape (N, m)
-        The transcription's piecewise-constant accelerations.
+    controls_a0, controls_a1 : arrays, shape (N, m)
+        The transcription's accelerations at the start and end of each interval (linear
+        in between).
     response : Response
         Rigid model response on the dense grid.
     scenario : Scenario
@@ -82,7 +83,8 @@ class BoundResult:
     nodes_t: np.ndarray
     nodes_q: np.ndarray
     nodes_dq: np.ndarray
-    controls_a: np.ndarray
+    controls_a0: np.ndarray
+    controls_a1: np.ndarray
     response: Response
     scenario: Scenario
     wall_s: float

@@ -1,23 +1,28 @@
 """Direct transcription of the rigid rest-to-rest optimal control problem for IPOPT.
 
 The motion is cut into N uniform intervals of length h = T/N. The joint acceleration is
-the control, piecewise constant (``a_k`` on interval k), so the joint rates are piecewise
-linear and the joint angles piecewise quadratic, *exactly*:
+the control, linear on each interval from ``a0_k`` to ``a1_k`` (discontinuous at the nodes
+unless a jerk bound is given), so the joint rates are piecewise quadratic and the angles
+piecewise cubic, *exactly*:
 
 .. math::
 
-    q_{k+1} = q_k + h \\dot q_k + \\tfrac{h^2}{2} a_k, \\qquad
-    \\dot q_{k+1} = \\dot q_k + h a_k, \\qquad k = 0, \\dots, N-1 .
+    \\dot q_{k+1} = \\dot q_k + \\tfrac{h}{2} (a0_k + a1_k), \\qquad
+    q_{k+1} = q_k + h \\dot q_k + h^2 (\\tfrac{a0_k}{3} + \\tfrac{a1_k}{6}) .
 
-There is no integration error; the only discretization is where the path constraints
-are imposed. The velocity (linear in t) and acceleration (constant) bounds hold
-everywhere once they hold at the nodes; the torque of eq. (3.1),
-``tau = M(q) a + C(q, qdot) + Q(q)``, is imposed at both ends and the midpoint of every
-interval (with the interval's own acceleration, so both one-sided limits at a node);
-joint ranges and the singularity margin are box bounds on the nodal angles. Between
-those points a constraint can be exceeded by O(h^2): the solution is therefore
-re-checked on a 10x finer grid by the planning layer's margin code
-(:mod:`flexarm.bound.api`).
+There is no integration error; the only discretization is where the path constraints are
+imposed. The acceleration bound (linear in t) holds everywhere once it holds at both ends
+of every interval; the velocity bound holds everywhere once it holds for the three
+Bernstein coefficients of the quadratic rate on every interval (convex hull property);
+the torque of eq. (3.1), ``tau = M(q) a + C(q, qdot) + Q(q)``, is imposed at
+``torque_points`` (default 5) equally spaced points of every interval, ends included
+(one-sided limits at the nodes); joint ranges and the singularity margin are bounds on the
+nodal angles. A linear rather than constant control lets the torque follow a
+torque-limited arc to O(h^2) (piecewise-constant accelerations converged only as O(h) on
+the elbow -1 branch of paper-table3, see docs/bound.md). Between the torque points the
+torque can exceed its limit by O(h^2), and the angles can leave their box between nodes:
+the solution is therefore re-checked on a 10x finer grid by the planning layer's margin
+code (:mod:`flexarm.bound.api`).
 
 Objectives (eq. 3.2, eq. 3.6, ERRATA item 9):
 
@@ -28,9 +33,9 @@ Objectives (eq. 3.2, eq. 3.6, ERRATA item 9):
 Constraints shared by all: ``q_0 = q_start``, ``q_N = q_goal``, ``qdot_0 = qdot_N = 0``,
 |qdot| <= k_v, |a| <= k_a, |tau| <= tau_max, joint ranges, theta_2..theta_m inside the
 open interval (k pi, (k+1) pi) of the start pose shrunk by the singularity margin, and the
-static holding torque |Q(q)| <= tau_max at both rest poses. The optional jerk bound is
-|a_{k+1} - a_k| <= J h, with a_{-1} = a_N = 0 (the arm starts and ends at rest with zero
-acceleration).
+static holding torque |Q(q)| <= tau_max at both rest poses. The optional jerk bound J makes
+the acceleration continuous (``a0_{k+1} = a1_k``), zero at both ends (the arm starts and
+ends at rest with zero acceleration) and bounds its slope, ``|a1_k - a0_k| <= J h``.
 """
 
 from __future__ import annotations
@@ -77,6 +82,8 @@ class TranscriptionSettings:
         IPOPT convergence tolerance.
     verbose : bool
         Show IPOPT's output.
+    torque_points : int
+        Points per interval (ends included) where the torque bound is imposed, >= 2.
     """
 
     intervals: int = 200
@@ -84,6 +91,7 @@ class TranscriptionSettings:
     max_iter: int = 3000
     tol: float = 1e-9
     verbose: bool = False
+    torque_points: int = 5
 
     def __post_init__(self) -> None:
         n = self.intervals
@@ -99,6 +107,9 @@ class TranscriptionSettings:
         if isinstance(self.max_iter, bool) or not isinstance(self.max_iter, int) \
                 or self.max_iter < 1:
             raise ConfigError("max_iter", self.max_iter, "must be a positive integer")
+        tp = self.torque_points
+        if isinstance(tp, bool) or not isinstance(tp, int) or not 2 <= tp <= 50:
+            raise ConfigError("torque_points", tp, "must be an integer in [2, 50]")
         if not (isinstance(self.tol, (int, float)) and 0 < self.tol < 1e-2):
             raise ConfigError("tol", self.tol, "must be in (0, 1e-2)")
 
@@ -117,8 +128,8 @@ class Solution:
         Peak |tau_i| / tau_max,i at the constraint points (the min-effort epigraph s).
     q, dq : arrays, shape (N + 1, m)
         Node angles and rates.
-    a : array, shape (N, m)
-        Piecewise-constant accelerations.
+    a0, a1 : arrays, shape (N, m)
+        Acceleration at the start and at the end of each interval (linear in between).
     success : bool
         IPOPT reported convergence.
     status : str
@@ -133,7 +144,8 @@ class Solution:
     effort: float
     q: np.ndarray
     dq: np.ndarray
-    a: np.ndarray
+    a0: np.ndarray
+    a1: np.ndarray
     success: bool
     status: str
     iterations: int
@@ -280,8 +292,11 @@ def solve_transcription(arm: Arm, task: Task, q0: np.ndarray, q1: np.ndarray,
     opti = ca.Opti()
     Q = opti.variable(m, N + 1)
     V = opti.variable(m, N + 1)
-    Ah = opti.variable(m, N)                    # a / k_a, in [-1, 1]
-    A = ca.repmat(ca.DM(ka), 1, N) * Ah
+    A0h = opti.variable(m, N)                   # a / k_a at the start of each interval
+    A1h = opti.variable(m, N)                   # ... and at its end, in [-1, 1]
+    kam = ca.repmat(ca.DM(ka), 1, N)
+    A0 = kam * A0h
+    A1 = kam * A1h
     if objective == "min-time":
         T = opti.variable()
         opti.subject_to(opti.bounded(1e-3 * T_kin, T, 1e3 * max(T_kin, 1.0)))
@@ -294,29 +309,35 @@ def solve_transcription(arm: Arm, task: Task, q0: np.ndarray, q1: np.ndarray,
         opti.subject_to(opti.bounded(0.0, mass, m_cap))
     else:
         mass = float(payload)
-    # exact integration of the piecewise-constant acceleration
-    opti.subject_to(Q[:, 1:] == Q[:, :-1] + h * V[:, :-1] + 0.5 * h**2 * A)
-    opti.subject_to(V[:, 1:] == V[:, :-1] + h * A)
+    # exact integration of the piecewise-linear acceleration
+    opti.subject_to(Q[:, 1:] == Q[:, :-1] + h * V[:, :-1] + h**2 * (A0 / 3 + A1 / 6))
+    opti.subject_to(V[:, 1:] == V[:, :-1] + 0.5 * h * (A0 + A1))
     opti.subject_to(Q[:, 0] == q0)
     opti.subject_to(Q[:, N] == q1)
     opti.subject_to(V[:, 0] == 0)
     opti.subject_to(V[:, N] == 0)
+    # |qdot| <= k_v everywhere: the rate is quadratic on each interval, with Bernstein
+    # coefficients (v_k, v_k + h a0_k / 2, v_{k+1}); bounding them bounds it (convex hull)
     kvm = ca.repmat(ca.DM(kv), 1, N + 1)
     opti.subject_to(opti.bounded(-kvm, V, kvm))
-    opti.subject_to(opti.bounded(-1, Ah, 1))
+    opti.subject_to(opti.bounded(-kvm[:, :N], V[:, :-1] + 0.5 * h * A0, kvm[:, :N]))
+    opti.subject_to(opti.bounded(-1, A0h, 1))
+    opti.subject_to(opti.bounded(-1, A1h, 1))
     for j in range(m):
         if math.isfinite(lo[j]):
             opti.subject_to(Q[j, :] >= lo[j])
         if math.isfinite(hi[j]):
             opti.subject_to(Q[j, :] <= hi[j])
-    # torques at the start, midpoint and end of every interval, with its acceleration
+    # torques at P equally spaced points of every interval, both ends included (one-sided
+    # limits at the nodes): the state at the fraction sigma of interval k
     fmap = f_id.map(N)
-    Qm = Q[:, :-1] + 0.5 * h * V[:, :-1] + 0.125 * h**2 * A
-    Vm = V[:, :-1] + 0.5 * h * A
     scale = ca.repmat(ca.DM(1.0 / tmax), 1, N)
-    taus = [scale * fmap(Q[:, :-1], V[:, :-1], A, mass, inertia),
-            scale * fmap(Qm, Vm, A, mass, inertia),
-            scale * fmap(Q[:, 1:], V[:, 1:], A, mass, inertia)]
+    dA = A1 - A0
+    taus = []
+    for sg in np.linspace(0.0, 1.0, settings.torque_points):
+        Qs = Q[:, :-1] + sg * h * V[:, :-1] + h**2 * (A0 * sg**2 / 2 + dA * sg**3 / 6)
+        Vs = V[:, :-1] + h * (A0 * sg + dA * sg**2 / 2)
+        taus.append(scale * fmap(Qs, Vs, A0 + sg * dA, mass, inertia))
     if objective == "min-effort":
         s = opti.variable()
         for tau in taus:
@@ -333,11 +354,13 @@ def solve_transcription(arm: Arm, task: Task, q0: np.ndarray, q1: np.ndarray,
             g = f_id(qq, z, z, mass, inertia) / tmax
             opti.subject_to(opti.bounded(-1, g, 1))
     if settings.jerk is not None:
-        jb = ca.repmat(ca.DM(settings.jerk / ka), 1, N + 1) * h   # J h in units of k_a
-        padded = ca.horzcat(ca.DM.zeros(m, 1), Ah, ca.DM.zeros(m, 1))
-        d = padded[:, 1:] - padded[:, :-1]
-        opti.subject_to(ca.vec(d - jb) <= 0)
-        opti.subject_to(ca.vec(d + jb) >= 0)
+        # continuous acceleration, zero at both ends, slope |a1 - a0| / h <= J
+        jb = ca.repmat(ca.DM(settings.jerk / ka), 1, N) * h   # J h in units of k_a
+        opti.subject_to(A0h[:, 1:] == A1h[:, :-1])
+        opti.subject_to(A0h[:, 0] == 0)
+        opti.subject_to(A1h[:, N - 1] == 0)
+        opti.subject_to(ca.vec(A1h - A0h - jb) <= 0)
+        opti.subject_to(ca.vec(A1h - A0h + jb) >= 0)
     # objective
     if objective == "dlcc":
         opti.minimize(-mass / max(m_cap, 1e-3))
@@ -354,11 +377,12 @@ def solve_transcription(arm: Arm, task: Task, q0: np.ndarray, q1: np.ndarray,
     qg = q0 + np.outer(p, q1 - q0)
     opti.set_initial(Q, qg.T)
     opti.set_initial(V, dqg.T)
-    opti.set_initial(Ah, (np.diff(dqg, axis=0) / (T0 / N) / ka).T)
+    ddqg = (30 * (2 * tt - 6 * tt**2 + 4 * tt**3) / T0**2)[:, None] * (q1 - q0)
+    opti.set_initial(A0h, (ddqg[:-1] / ka).T)
+    opti.set_initial(A1h, (ddqg[1:] / ka).T)
     if objective == "min-time":
         opti.set_initial(T, T0)
     if objective == "dlcc":
-        ddqg = (30 * (2 * tt - 6 * tt**2 + 4 * tt**3) / T0**2)[:, None] * (q1 - q0)
         opti.set_initial(mass, _affine_mass(arm, qg, dqg,
                                             ddqg, inertia, m_cap))
     if objective == "min-effort":
@@ -380,9 +404,10 @@ def solve_transcription(arm: Arm, task: Task, q0: np.ndarray, q1: np.ndarray,
     Tv = float(val(T)) if objective == "min-time" else float(T)
     mv = float(val(mass)) if objective == "dlcc" else float(mass)
     effort = float(max(np.max(np.abs(np.asarray(val(t)))) for t in taus))
-    a = (np.asarray(val(Ah)).reshape(m, N) * ka[:, None]).T
+    a0 = (np.asarray(val(A0h)).reshape(m, N) * ka[:, None]).T
+    a1 = (np.asarray(val(A1h)).reshape(m, N) * ka[:, None]).T
     return Solution(T=Tv, mass=mv, effort=effort,
                     q=np.asarray(val(Q)).reshape(m, N + 1).T,
-                    dq=np.asarray(val(V)).reshape(m, N + 1).T, a=a,
+                    dq=np.asarray(val(V)).reshape(m, N + 1).T, a0=a0, a1=a1,
                     success=status in _SUCCESS, status=status,
                     iterations=int(stats.get("iter_count", -1)), solve_s=solve_s)
