@@ -387,7 +387,8 @@ def solve_transcription(arm: Arm, task: Task, q0: np.ndarray, q1: np.ndarray,
                                             ddqg, inertia, m_cap))
     if objective == "min-effort":
         opti.set_initial(s, 1.0)
-    opts = {"expand": True, "print_time": False}
+    # no expand: the mapped SX dynamics keep the MX graph small (4x faster to set up)
+    opts = {"expand": False, "print_time": False}
     ipopt = {"max_iter": settings.max_iter, "tol": settings.tol, "sb": "yes",
              "bound_relax_factor": 0.0,
              "print_level": 5 if settings.verbose else 0}
@@ -400,6 +401,8 @@ def solve_transcription(arm: Arm, task: Task, q0: np.ndarray, q1: np.ndarray,
         val = opti.debug.value
     solve_s = time.perf_counter() - started
     stats = opti.stats()
+    if settings.verbose:
+        print({k: v for k, v in stats.items() if k.startswith("t_wall")})
     status = str(stats.get("return_status", "unknown"))
     Tv = float(val(T)) if objective == "min-time" else float(T)
     mv = float(val(mass)) if objective == "dlcc" else float(mass)
