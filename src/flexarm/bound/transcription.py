@@ -40,6 +40,7 @@ ends at rest with zero acceleration) and bounds its slope, ``|a1_k - a0_k| <= J 
 
 from __future__ import annotations
 
+import logging
 import math
 import time
 from dataclasses import dataclass
@@ -56,6 +57,8 @@ from .dynamics import inverse_dynamics_function
 
 __all__ = ["OBJECTIVES", "Solution", "TranscriptionSettings", "joint_boxes",
            "static_mass_limit", "solve_transcription"]
+
+log = logging.getLogger(__name__)
 
 Objective = Literal["dlcc", "min-time", "min-effort"]
 OBJECTIVES: tuple[str, ...] = ("dlcc", "min-time", "min-effort")
@@ -401,8 +404,7 @@ def solve_transcription(arm: Arm, task: Task, q0: np.ndarray, q1: np.ndarray,
         val = opti.debug.value
     solve_s = time.perf_counter() - started
     stats = opti.stats()
-    if settings.verbose:
-        print({k: v for k, v in stats.items() if k.startswith("t_wall")})
+    log.debug("IPOPT timings %s", {k: v for k, v in stats.items() if k.startswith("t_wall")})
     status = str(stats.get("return_status", "unknown"))
     Tv = float(val(T)) if objective == "min-time" else float(T)
     mv = float(val(mass)) if objective == "dlcc" else float(mass)
