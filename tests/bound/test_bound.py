@@ -122,6 +122,21 @@ def test_min_time_bound_is_below_every_profile_optimum(table3):
         assert r.value <= min(value, cand.value)
 
 
+@pytest.mark.parametrize("objective,kw", [("dlcc", {}), ("min-time", {"payload": 1.5})])
+def test_bound_beats_planned_profiles_on_elbow_minus_1(table3, objective, kw):
+    """No verified optima on this branch: a short DE plan of each family is a feasible
+    profile motion, so the bound must be at least as good."""
+    from flexarm.planning.api import plan
+
+    sc = replace(table3, task=replace(table3.task, elbow=-1))
+    r = bound(sc, objective, intervals=100, **kw)
+    assert r.feasible
+    for profile in ("trapezoid", "spline"):
+        p = plan(sc, objective, profile, optimizer="de", budget=400, seed=0, **kw)
+        assert p.feasible
+        assert (r.value >= p.value) if objective == "dlcc" else (r.value <= p.value)
+
+
 def test_min_effort_recheck_matches_epigraph(table3):
     r = bound(table3, "min-effort", payload=1.5, intervals=100)
     assert r.feasible
