@@ -8,6 +8,7 @@ import time
 import numpy as np
 
 from flexarm.arm import Scenario
+from flexarm.dynamics import rigid
 from flexarm.errors import ConfigError
 from flexarm.models import Trajectory, get_model
 from flexarm.planning.constraints import response_batch_margins
@@ -138,6 +139,12 @@ def bound(scenario: Scenario, objective: str, *, duration: float | None = None,
         info = {"recheck_effort": peak, "effort_excess": peak / sol.effort - 1.0}
     else:
         info = {}
+    # the static holding torque at both rest poses (not a margin of the motion itself)
+    z = np.zeros((2, q0.size))
+    hold = rigid.inverse_dynamics(arm, np.stack([q0, q1]), z, z)
+    hold_margin = float(1.0 - np.max(np.abs(hold) / np.asarray(arm.limits.torque)))
+    info["holding_margin"] = hold_margin
+    worst = min(worst, hold_margin)
     max_violation = max(0.0, -worst)
     feasible = sol.success and max_violation <= VIOLATION_TOL
     info.update({"refine": refine, "tol": tol, "max_iter": max_iter})

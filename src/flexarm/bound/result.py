@@ -151,6 +151,9 @@ class BoundResult:
         for name, v in self.violations().items():
             lines.append(f"    VIOLATED {name}: {v:.3g} of the limit")
         lines.append("  margins (>= 0 satisfied):")
+        if "holding_margin" in self.info:
+            lines.append(f"    {'holding':13s} {self.info['holding_margin']:+.4f}  static torque "
+                         "at the rest poses")
         for mg in self.margins:
             if not math.isfinite(mg.value):
                 continue
