@@ -264,3 +264,22 @@ def test_cli_solver_failure_writes_honest_result(tmp_path, capsys):
     assert rc == 0
     assert "no feasible motion" in err
     assert json.loads((out / "result.json").read_text())["feasible"] is False
+
+
+def test_three_link_arm_with_joint_ranges():
+    """m = 3, joint ranges and per-joint torque limits: feasible, and better than a short
+    DE plan of the trapezoid family under the same constraints."""
+    from flexarm.planning.api import plan
+
+    links = tuple(Link(length=L, area=2e-3, density=2700.0, second_moment=1e-7,
+                       youngs_modulus=7e10, shear_modulus=2.6e10) for L in (0.7, 0.5, 0.3))
+    lim = Limits(velocity=(3.0,) * 3, acceleration=(10.0,) * 3, torque=(150.0, 100.0, 50.0),
+                 position=((-3.0, 3.0), (-2.5, 2.5), (-2.5, 2.5)))
+    arm = Arm(links=links, limits=lim, payload=Payload(0.0, 0.01), name="three-link")
+    sc = Scenario(arm=arm, task=Task(start=(1.2, 0.2), goal=(0.4, 0.9), duration=1.5))
+    for objective, kw in (("dlcc", {}), ("min-time", {"payload": 1.0})):
+        r = bound(sc, objective, intervals=60, **kw)
+        assert r.feasible and r.max_violation <= VIOLATION_TOL
+        p = plan(sc, objective, "trapezoid", optimizer="de", budget=300, seed=0, **kw)
+        assert p.feasible
+        assert (r.value >= p.value) if objective == "dlcc" else (r.value <= p.value)
