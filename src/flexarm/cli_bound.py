@@ -79,7 +79,11 @@ def bound(preset, config_file, sets, objective, model, payload, duration, interv
     from flexarm import io
     from flexarm.bound import bound as run_bound
 
-    sc = _load_scenario(preset, config_file, sets, _common_overrides(model, None, None, None))
+    # the fixed quantities go into the scenario too, so that config.toml is the run's
+    fixed_payload = payload if objective != "dlcc" else None
+    fixed_duration = duration if objective != "min-time" else None
+    sc = _load_scenario(preset, config_file, sets,
+                        _common_overrides(model, fixed_duration, fixed_payload, None))
     result = run_bound(sc, objective, duration=duration, payload=payload, intervals=intervals,
                        jerk=jerk, max_iter=max_iter, verbose=verbose)
     with io.output_dir(out) as stage:
