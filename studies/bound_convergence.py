@@ -1,7 +1,7 @@
 """Convergence of the rigid bound in N for paper-table3 (docs/bound.md table).
 
 Prints one row per (elbow, objective, N): value, IPOPT status, iterations, solve time, the
-dense re-check's max violation. Run: PYTHONPATH=src python bench/bound_convergence.py [N ...]
+dense re-check's max violation. Run: PYTHONPATH=src python studies/bound_convergence.py [N ...]
 """
 
 import sys
