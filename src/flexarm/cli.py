@@ -400,8 +400,6 @@ def _simple_margins(sc: Scenario, resp, x: np.ndarray | None) -> dict[str, Any]:
 
 
 from flexarm.cli_bound import bound as _bound; cli.add_command(_bound)  # noqa: E402,E702,I001
-
-
 # ----------------------------------------------------------------------------- entry point
 def main(argv: list[str] | None = None) -> int:
     """Console entry point; returns the exit code."""

@@ -283,3 +283,8 @@ def test_three_link_arm_with_joint_ranges():
         p = plan(sc, objective, "trapezoid", optimizer="de", budget=300, seed=0, **kw)
         assert p.feasible
         assert (r.value >= p.value) if objective == "dlcc" else (r.value <= p.value)
+
+
+def test_cli_lists_bound(capsys):
+    assert main(["--help"]) == 0
+    assert "bound" in capsys.readouterr().out

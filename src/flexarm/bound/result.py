@@ -139,7 +139,8 @@ class BoundResult:
                  "min-effort": "lowest peak |tau|/tau_max"}
         lines = [f"flexarm bound: {names[self.objective]} of any rigid rest-to-rest motion "
                  f"({self.scenario.arm.name})"]
-        val = f"{self.value:.6g} {self.unit}" if math.isfinite(self.value) else "none"
+        unit = "" if self.unit == "1" else f" {self.unit}"
+        val = f"{self.value:.6g}{unit}" if math.isfinite(self.value) else "none"
         lines.append(f"  value     {val}   ({'feasible' if self.feasible else 'NOT feasible'})")
         lines.append(f"  T = {self.duration:.6g} s, m_tip = {self.payload:.6g} kg, "
                      f"N = {self.intervals} intervals"
