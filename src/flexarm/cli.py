@@ -573,6 +573,7 @@ class _InterruptGuard:
             self._old = None
 
 
+from flexarm.cli_bound import bound as _bound; cli.add_command(_bound)  # noqa: E402,E702,I001
 # ----------------------------------------------------------------------------- entry point
 def main(argv: list[str] | None = None) -> int:
     """Console entry point; returns the exit code.
