@@ -79,6 +79,7 @@ def bound(preset, config_file, sets, objective, model, payload, duration, interv
     from flexarm import io
     from flexarm.bound import bound as run_bound
 
+    io.check_output_dir(out)  # before any computation
     # the fixed quantities go into the scenario too, so that config.toml is the run's
     fixed_payload = payload if objective != "dlcc" else None
     fixed_duration = duration if objective != "min-time" else None

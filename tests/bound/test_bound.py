@@ -256,6 +256,17 @@ def test_cli_bad_input_exit_2_nothing_written(tmp_path, capsys, args, needle):
     assert not any(p.name.startswith(".b.partial") for p in tmp_path.iterdir())
 
 
+def test_cli_out_checked_before_solving(tmp_path, capsys, monkeypatch):
+    import flexarm.bound as fb
+
+    monkeypatch.setattr(fb, "bound", lambda *a, **k: pytest.fail("solved before --out check"))
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    rc = main(["bound", "--preset", "paper-table3", "--objective", "min-time", "--payload",
+               "1.5", "--no-plots", "--out", str(blocker / "sub")])
+    assert rc == 2 and "--out" in capsys.readouterr().err
+
+
 def test_cli_solver_failure_writes_honest_result(tmp_path, capsys):
     out = tmp_path / "b"
     rc = main(["bound", "--preset", "paper-table3", "--objective", "min-time", "--payload",
