@@ -25,11 +25,16 @@ def test_margins_match_direct_computation(table3):
     for b in range(len(X)):
         traj = pb.trajectory(X[b], T)
         tau = rigid.inverse_dynamics(table3.arm.with_payload(m), traj.q, traj.dq, traj.ddq)
+        # exact kinematic peaks of eq. (4.1): |q'| = 2c|D|, |q''| = 3c|D| / min(za, 1 - zb)
+        za, zb = X[b, 0::2], X[b, 1::2]
+        c = 1 / (1 + zb - za)
+        D = np.abs(pb.q1 - pb.q0)
         ref = {
-            "velocity": 1 - max(np.abs(traj.dq[:, i]).max() / lim.velocity[i] for i in range(2)),
-            "acceleration": 1 - max(np.abs(traj.ddq[:, i]).max() / lim.acceleration[i]
-                                    for i in range(2)),
+            "velocity": 1 - max(2 * c * D / T / lim.velocity),
+            "acceleration": 1 - max(3 * c * D / np.minimum(za, 1 - zb) / T**2
+                                    / lim.acceleration),
             "torque": 1 - max(np.abs(tau[:, i]).max() / lim.torque[i] for i in range(2)),
+            # (the rest poses' holding torque is below the motion's peak for these designs)
         }
         for k, v in ref.items():
             assert bm.value[k][b] == pytest.approx(v, abs=1e-12)
@@ -59,7 +64,7 @@ def test_position_and_order_margins():
     hi = np.array([0.0, 2.0])
     ref = np.min(np.minimum(traj.q - lo, hi - traj.q) / ((hi - lo) / 2))
     assert bm.value["position"][0] == pytest.approx(ref, abs=1e-12)
-    om = order_margin(np.array([[0.2, 0.8, 0.5, 0.4]]), 4)["order"]
+    om = order_margin(np.array([[0.2, 0.8, 0.5, 0.4]]), pb.profile)["order"]
     assert om[0][0] == pytest.approx(-0.1) and om[2][0] == 1
 
 

@@ -37,14 +37,30 @@ def test_interval_set_operations():
     assert s.to_list()[-1] == [5, None]
 
 
-def _feasible_rigid(pb, x, T):
-    """Direct check of eq. (3.6) at one T: velocity, acceleration and torque."""
+def _kinematic_peaks(pb, x):
+    """Peak |q'| and |q''| per joint: closed form for the trapezoid (eq. 4.1), else a
+    1e6-sample brute force of the profile's own evaluate (upper bounds to ~1e-5)."""
+    if pb.profile.__class__.__name__ == "Trapezoid":
+        za, zb = x[0::2], x[1::2]
+        c = 1 / (1 + zb - za)
+        D = np.abs(pb.q1 - pb.q0)
+        return 2 * c * D, 3 * c * D / np.minimum(za, 1 - zb)
+    _, dq, ddq = pb.profile.evaluate(x, np.linspace(0, 1, 1_000_001), pb.q0, pb.q1)
+    return np.abs(dq[0]).max(0), np.abs(ddq[0]).max(0)
+
+
+def _feasible_rigid(pb, x, T, peaks=None):
+    """Direct check of eq. (3.6) at one T: velocity, acceleration (exact peaks), torque on
+    the motion's samples and at the two rest poses (static holding torque)."""
     traj = pb.trajectory(x, T)
     lim = pb.scenario.arm.limits
-    tau = rigid.inverse_dynamics(pb.arm_with(pb.payload), traj.q, traj.dq, traj.ddq)
-    return bool(np.all(np.abs(traj.dq) <= lim.velocity) and
-                np.all(np.abs(traj.ddq) <= lim.acceleration) and
-                np.all(np.abs(tau) <= lim.torque))
+    arm = pb.arm_with(pb.payload)
+    tau = rigid.inverse_dynamics(arm, traj.q, traj.dq, traj.ddq)
+    hold = rigid.gravity(arm, np.stack([pb.q0, pb.q1]))
+    pv, pa = _kinematic_peaks(pb, x) if peaks is None else peaks
+    return bool(np.all(pv / T <= lim.velocity) and
+                np.all(pa / T**2 <= lim.acceleration) and
+                np.all(np.abs(tau) <= lim.torque) and np.all(np.abs(hold) <= lim.torque))
 
 
 @pytest.mark.parametrize("profile", ["trapezoid", "spline"])
@@ -57,7 +73,8 @@ def test_band_minimum_time_matches_bisection(profile, mass):
     tb = pb.bands(X)
     Tgrid = np.geomspace(0.2, 20.0, 121)
     for b, x in enumerate(X):
-        feas = np.array([_feasible_rigid(pb, x, T) for T in Tgrid])
+        peaks = _kinematic_peaks(pb, x)
+        feas = np.array([_feasible_rigid(pb, x, T, peaks) for T in Tgrid])
         if not feas.any():
             assert not tb.feasible[b] or tb.T_min[b] > 20.0 or tb.T_upper[b] < 0.2
             continue
@@ -67,8 +84,10 @@ def test_band_minimum_time_matches_bisection(profile, mass):
         if k > 0:
             for _ in range(60):                 # bisection on the direct predicate
                 mid = 0.5 * (lo + hi)
-                lo, hi = (lo, mid) if _feasible_rigid(pb, x, mid) else (mid, hi)
-            assert tb.T_min[b] == pytest.approx(hi, rel=1e-9)
+                lo, hi = (lo, mid) if _feasible_rigid(pb, x, mid, peaks) else (mid, hi)
+            # brute-force peaks of the spline are low by <= 2e-5 (T_A by <= 1e-5)
+            tol = 1e-9 if profile == "trapezoid" else 2e-5
+            assert tb.T_min[b] == pytest.approx(hi, rel=tol)
         # the band set agrees with the direct predicate on the whole grid
         inside = np.array([tb.sets()[b].contains(T) for T in Tgrid])
         assert np.array_equal(inside, feas)

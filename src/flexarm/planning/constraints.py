@@ -21,13 +21,44 @@ name                      margin                                          tighte
 ========================  ==============================================  ============
 
 A margin that cannot bind (no joint range given, a one-link arm, a profile
-without (za, zb) pairs) is ``+inf``.
+without an ordering constraint) is ``+inf``.
 
-Constraints are checked on a dense uniform grid in normalized time: the model's
-``grid`` refined by an integer factor to at least :data:`MIN_SAMPLES` samples
-(:func:`constraint_grid`), dense enough that refining it further changes no
-margin by more than 0.1 % of the limit (or of the quantity, where it exceeds
-the limit); ``tests/planning`` checks it for the presets.
+How the margins are computed (issue 9, item 1)
+----------------------------------------------
+*Kinematic margins are exact* when the motion comes from a profile family
+(:func:`exact_kinematic_margins`): every family gives its motion as piecewise
+polynomials (:meth:`flexarm.profiles.Profile.pieces`), and the extrema of q,
+q' and q'' on each piece are at the piece ends or at real roots of the next
+derivative inside the piece. No blend, however narrow, can hide between
+samples. (Only for a motion known by samples, e.g. an open-loop replay, are
+they taken on the samples: :func:`kinematic_margins`.)
+
+*Torque and the other sampled margins* use a grid adapted to the profile
+(:func:`flexarm.profiles.adapted_grid` with :data:`PER_PIECE` samples between
+consecutive break points of any joint), so every blend gets its own dense
+samples whatever its width. ``tests/planning/test_grid_refinement.py`` checks
+that refining it 32x changes no margin by more than 0.1 % of the limit (or of
+the quantity, where it exceeds the limit) for random designs over the whole
+box and for tiny blends (za = 3e-4, 1 - zb = 3e-4, za = zb), both presets,
+trapezoid and spline, DLCC and min-time margins.
+
+*The arm rests before and after the motion*: the static holding torque
+(gravity and payload, zero rate and acceleration) at the start and goal poses
+is part of the torque constraint, as two extra samples at t = 0 and t = T
+(:func:`with_rest_samples`). For the rigid model this is the gravity vector;
+a profile whose acceleration does not vanish at the ends (the spline) makes
+it differ from the first and last motion samples.
+
+*Flexible models* integrate on a time grid (:mod:`flexarm.dynamics.integrate`
+steps to every output sample, sub-stepping by ``model.time_step`` and
+interpolating the joint motion between samples). They are simulated on the
+sorted union of the uniform constraint grid (:func:`constraint_grid`, the
+model's grid refined to >= :data:`MIN_SAMPLES`) and the adapted samples
+(:func:`simulation_grid`): the integrator then sees each blend through its own
+samples, and the torque, sampled on that union, is checked on the adapted
+points as for the rigid model. The kinematic margins do not depend on the
+integration and are taken exactly from the trajectory's pieces. The rigid
+model needs no integration and uses the adapted grid alone.
 """
 
 from __future__ import annotations
@@ -42,6 +73,12 @@ from flexarm.arm import Limits, Task
 
 __all__ = [
     "CONSTRAINTS",
+    "PER_PIECE",
+    "exact_kinematic_margins",
+    "motion_margins",
+    "profile_trajectory",
+    "simulation_grid",
+    "with_rest_samples",
     "response_batch_margins",
     "response_margins",
     "MIN_SAMPLES",
@@ -59,7 +96,13 @@ CONSTRAINTS = ("position", "velocity", "acceleration", "torque", "endpoint", "si
 """Names of the margins, in the order of the optimizer's constraint vector."""
 
 MIN_SAMPLES = 2001
-"""Minimum number of samples of the constraint grid over [0, T]."""
+"""Minimum number of samples of the uniform constraint grid over [0, T]."""
+
+PER_PIECE = 64
+"""Samples between consecutive break points of the adapted grid
+(:func:`flexarm.profiles.adapted_grid`). Chosen by
+``tests/planning/test_grid_refinement.py``: a 32x finer adapted grid changes no
+margin by more than 0.1 % for every design in the box (see the module docstring)."""
 
 _UNITS = {"position": "rad", "velocity": "rad/s", "acceleration": "rad/s^2", "torque": "N m",
           "endpoint": "m", "singularity": "rad", "order": "1"}
@@ -321,42 +364,273 @@ def endpoint_margin(tip_final: np.ndarray, goal: np.ndarray, tolerance: float,
                          np.full(B, -1), err, np.full(B, float(tolerance)))}
 
 
-def order_margin(x: np.ndarray, n_params: int) -> dict:
-    """Ordering margin min_j (zb_j - za_j) of (za, zb)-pair design vectors.
+def order_margin(x: np.ndarray, profile) -> dict:
+    """Ordering margin of design vectors, as the profile family defines it.
 
     Parameters
     ----------
     x : array, shape (B, n_params)
-    n_params : int
-        0 for a profile without design variables (margin +inf).
+    profile : Profile
+        Its :meth:`~flexarm.profiles.Profile.order_margin` (+inf if the family
+        has no ordering constraint).
 
     Returns
     -------
     dict
         ``{"order": (value, time, joint, quantity, limit)}``.
     """
-    x = np.atleast_2d(np.asarray(x, dtype=float))
-    B = x.shape[0]
+    return profile.order_margin(np.atleast_2d(np.asarray(x, dtype=float)))
+
+
+def _peak_margin(pp, scale: float, limit: np.ndarray, T) -> tuple:
+    """Margin 1 - max_j peak|p_j| scale / limit_j of a PiecewisePoly, exact."""
+    peak, z = pp.peak_abs()                                 # (B, m)
+    ratio = peak * scale / limit
+    j = np.argmax(ratio, axis=1)
+    B = ratio.shape[0]
+    r = np.arange(B)
+    return (1.0 - ratio[r, j], z[r, j] * T, j, peak[r, j] * scale, limit[j])
+
+
+def exact_kinematic_margins(pp, T, limits: Limits, task: Task) -> dict:
+    """Joint-range, velocity, acceleration and singularity margins, exact (eq. 3.2).
+
+    The extrema of q, q' = dq/dzeta and q'' on each piece of ``pp`` are found
+    from the piece ends and the real roots of the next derivative inside the
+    piece (:meth:`flexarm.profiles.PiecewisePoly.extrema`); time derivatives are
+    q' / T and q'' / T^2 (eq. 3.3).
+
+    Parameters
+    ----------
+    pp : PiecewisePoly
+        The profile of B candidates, breaks (B, m, P + 1).
+    T : float or array, shape (B,)
+        Transfer times, s.
+    limits : Limits
+    task : Task
+
+    Returns
+    -------
+    dict
+        ``{name: (value, time, joint, quantity, limit)}``, arrays shape (B,), for
+        "position", "velocity", "acceleration" and "singularity".
+    """
+    B, m = pp.breaks.shape[:2]
+    T = np.broadcast_to(np.asarray(T, dtype=float), (B,))
+    r = np.arange(B)
+    d1 = pp.derivative()
+    d2 = d1.derivative()
+    kv = np.asarray(limits.velocity, dtype=float)
+    ka = np.asarray(limits.acceleration, dtype=float)
+    peak_v, zv = d1.peak_abs()
+    peak_a, za = d2.peak_abs()
+    rv = peak_v / T[:, None] / kv
+    ra = peak_a / T[:, None] ** 2 / ka
+    jv, ja = np.argmax(rv, 1), np.argmax(ra, 1)
+    out = {
+        "velocity": (1.0 - rv[r, jv], zv[r, jv] * T, jv, peak_v[r, jv] / T, kv[jv]),
+        "acceleration": (1.0 - ra[r, ja], za[r, ja] * T, ja, peak_a[r, ja] / T**2, ka[ja]),
+    }
     nan = np.full(B, np.nan)
-    if n_params == 0 or x.shape[1] == 0:
-        return {"order": (np.full(B, np.inf), nan, np.full(B, -1), nan, nan)}
-    gap = x[:, 1::2] - x[:, 0::2]
-    j = np.argmin(gap, axis=1)
-    g = gap[np.arange(B), j]
-    return {"order": (g, nan, j, g, np.zeros(B))}
+    none = np.full(B, -1)
+    lo, hi, zlo, zhi = pp.extrema()                         # (B, m, P)
+    if limits.position is None:
+        out["position"] = (np.full(B, np.inf), nan, none, nan, nan)
+    else:
+        plo, phi_ = np.array(limits.position, dtype=float).T
+        half = 0.5 * (phi_ - plo)
+        dlo = (lo - plo[None, :, None]) / half[None, :, None]     # distance of the minimum
+        dhi = (phi_[None, :, None] - hi) / half[None, :, None]
+        use_hi = dhi < dlo
+        dist = np.where(use_hi, dhi, dlo).reshape(B, -1)
+        k = np.argmin(dist, axis=1)
+        j, _ = np.divmod(k, lo.shape[2])
+        zz = np.where(use_hi, zhi, zlo).reshape(B, -1)[r, k]
+        qq = np.where(use_hi, hi, lo).reshape(B, -1)[r, k]
+        near = np.where(use_hi.reshape(B, -1)[r, k], phi_[j], plo[j])
+        out["position"] = (dist[r, k], zz * T, j, qq, near)
+    if m < 2:
+        out["singularity"] = (np.full(B, np.inf), nan, none, nan, nan)
+    else:
+        s = float(task.singularity_margin)
+        scale = s if s > 0 else 0.5 * np.pi
+        ilo, ihi = lo[:, 1:], hi[:, 1:]                      # inner joints (B, m-1, P)
+        # distance of an angle from {k pi} (kinematics.singularity_distance, one joint)
+        dlo_, dhi_ = (np.minimum(np.mod(a, np.pi), np.pi - np.mod(a, np.pi)) for a in (ilo, ihi))
+        dist_end = np.minimum(dlo_, dhi_)
+        z_end = np.where(dlo_ <= dhi_, zlo[:, 1:], zhi[:, 1:])
+        kpi = np.ceil(ilo / np.pi) * np.pi
+        cross = kpi <= ihi                                   # q_j passes a multiple of pi
+        d = np.where(cross, 0.0, dist_end)
+        zc = np.where(cross, _first_crossing(pp, kpi), z_end)
+        flat = d.reshape(B, -1)
+        k = np.argmin(flat, axis=1)
+        j, _ = np.divmod(k, ilo.shape[2])
+        dd = flat[r, k]
+        out["singularity"] = ((dd - s) / scale, zc.reshape(B, -1)[r, k] * T, j + 1, dd,
+                              np.full(B, s))
+    return out
+
+
+def _first_crossing(pp, level: np.ndarray) -> np.ndarray:
+    """Normalized time of the first crossing of ``level`` (B, m-1, P) by q_j, j >= 1."""
+    from flexarm.profiles import real_roots_in
+
+    c = pp.coef[:, 1:].copy()
+    c[..., 0] -= level
+    w = pp.widths[:, 1:]
+    roots = real_roots_in(c, w)
+    at0 = np.abs(c[..., 0]) <= 1e-15
+    first = np.where(at0, 0.0, np.nanmin(np.where(np.isfinite(roots), roots, np.inf), -1))
+    first = np.where(np.isfinite(first), first, w)          # the crossing is at the end
+    return pp.breaks[:, 1:, :-1] + first
+
+
+def with_rest_samples(zeta: np.ndarray, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray,
+                      q0: np.ndarray, q1: np.ndarray):
+    """Append the rest poses before and after the motion as two samples.
+
+    The arm holds the start pose before t = 0 and the goal pose after t = T
+    with zero rate and acceleration; their static holding torque belongs to the
+    torque constraint.
+
+    Parameters
+    ----------
+    zeta : array, shape (B, N)
+    q, dq, ddq : arrays, shape (B, N, m)
+    q0, q1 : arrays, shape (m,)
+
+    Returns
+    -------
+    zeta, q, dq, ddq
+        Shapes (B, N + 2) and (B, N + 2, m); the last two samples are the start
+        (zeta = 0) and goal (zeta = 1) at rest.
+    """
+    B = q.shape[0]
+    rest = np.broadcast_to(np.stack([q0, q1])[None], (B, 2, q.shape[2]))
+    z = np.zeros((B, 2, q.shape[2]))
+    zeta = np.concatenate([np.broadcast_to(zeta, (B, zeta.shape[-1])),
+                           np.broadcast_to([0.0, 1.0], (B, 2))], axis=1)
+    return (zeta, np.concatenate([q, rest], 1), np.concatenate([dq, z], 1),
+            np.concatenate([ddq, z], 1))
+
+
+def simulation_grid(pp, b: int = 0, uniform: np.ndarray | None = None,
+                    per_piece: int = PER_PIECE) -> np.ndarray:
+    """Strictly increasing normalized times to simulate candidate b on.
+
+    The adapted grid of candidate b (duplicates removed), joined with the
+    uniform grid ``uniform`` if given (the flexible models' integration grid,
+    see the module docstring).
+
+    Returns
+    -------
+    array, shape (N,)
+    """
+    from flexarm.profiles import PiecewisePoly, adapted_grid
+
+    one = PiecewisePoly(pp.breaks[b:b + 1], pp.coef[b:b + 1])
+    z = adapted_grid(one, per_piece)[0]
+    if uniform is not None:
+        z = np.concatenate([z, np.asarray(uniform, dtype=float)])
+    z = np.unique(z)
+    # merge points closer than 1e-12 (rounding of equal break points)
+    keep = np.concatenate([[True], np.diff(z) > 1e-12])
+    keep[-1] = True
+    z = z[keep]
+    if z.size > 1 and z[-2] >= 1.0 - 1e-12:
+        z = np.delete(z, -2)
+    return z
+
+
+def profile_trajectory(profile, x: np.ndarray, q0: np.ndarray, q1: np.ndarray,
+                       duration: float, samples: int | None = None,
+                       per_piece: int = PER_PIECE):
+    """Trajectory of one design vector on the uniform grid plus the adapted samples.
+
+    Parameters
+    ----------
+    profile : Profile
+    x : array, shape (n_params,)
+    q0, q1 : arrays, shape (m,)
+    duration : float
+        T, s.
+    samples : int, optional
+        Size of the uniform grid over [0, T] whose samples are all kept (None:
+        the adapted grid alone).
+
+    Returns
+    -------
+    Trajectory
+        On :func:`simulation_grid` times, so that every blend is sampled.
+    """
+    from flexarm.models import Trajectory
+
+    pp = profile.pieces(np.atleast_2d(x), q0, q1)
+    uniform = None if samples is None else np.linspace(0.0, 1.0, int(samples))
+    z = simulation_grid(pp, 0, uniform, per_piece)
+    q, dq, ddq = pp.evaluate(z[None])
+    T = float(duration)
+    return Trajectory(t=z * T, q=q[0], dq=dq[0] / T, ddq=ddq[0] / T**2)
+
+
+def motion_margins(scenario, profile, x: np.ndarray, resp, duration: float | None = None,
+                   holding: np.ndarray | None = None) -> BatchMargins:
+    """Every margin of one simulated profile motion, with exact kinematic margins.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    profile : Profile
+    x : array, shape (n_params,)
+        The design vector that produced the motion.
+    resp : Response
+        The model's response to :func:`profile_trajectory` (torques and tip).
+    duration : float, optional
+        T (default the last sample time).
+    holding : array, shape (2, m), optional
+        Static holding torques at the start and goal poses (default: the rigid
+        gravity torques of ``scenario.arm`` with its payload).
+
+    Returns
+    -------
+    BatchMargins
+        B = 1; kinematic margins exact from the pieces, torque on the response's
+        samples plus the two rest poses, end point from the deformed tip.
+    """
+    from flexarm.dynamics import rigid
+    from flexarm.planning.problems import joint_endpoints
+
+    arm, task = scenario.arm, scenario.task
+    q0, q1 = joint_endpoints(scenario)
+    xx = np.atleast_2d(np.asarray(x, dtype=float))
+    pp = profile.pieces(xx, q0, q1)
+    T = float(resp.t[-1]) if duration is None else float(duration)
+    if holding is None:
+        holding = rigid.gravity(arm, np.stack([q0, q1]))
+    tau = np.concatenate([np.asarray(resp.tau, float), np.asarray(holding, float)])[None]
+    t = np.concatenate([np.asarray(resp.t, float), [0.0, T]])[None]
+    parts = (exact_kinematic_margins(pp, T, arm.limits, task),
+             order_margin(xx, profile),
+             torque_margin(t, tau, arm.limits),
+             endpoint_margin(np.asarray(resp.tip, float)[None, -1], np.asarray(task.goal),
+                             task.tolerance, T))
+    return BatchMargins.merge(*parts)
 
 
 def response_batch_margins(scenario, resp, x: np.ndarray | None = None,
                            duration: float | None = None) -> BatchMargins:
-    """Every margin of one simulated motion, as a batch of one.
+    """Every margin of a motion known only by its samples, as a batch of one.
+
+    For a profile motion use :func:`motion_margins` (exact kinematic margins).
 
     Parameters
     ----------
     scenario : Scenario
     resp : Response
         A model response with arrays of shape (N, m).
-    x : array, shape (n_params,), optional
-        The design vector, for the (za, zb) ordering margin.
+    x : array, optional
+        Ignored (kept for compatibility); the ordering margin is +inf here.
     duration : float, optional
         T reported with the end-point margin (default the last sample time).
 
@@ -370,9 +644,9 @@ def response_batch_margins(scenario, resp, x: np.ndarray | None = None,
                                                             resp.tau))
     t = np.asarray(resp.t, float)[None]
     T = float(resp.t[-1]) if duration is None else float(duration)
-    xx = np.zeros((1, 0)) if x is None else np.atleast_2d(np.asarray(x, float))
+    nan = np.full(1, np.nan)
     parts = (kinematic_margins(t, q, dq, ddq, arm.limits, task),
-             order_margin(xx, xx.shape[1]),
+             {"order": (np.full(1, np.inf), nan, np.full(1, -1), nan, nan)},
              torque_margin(t, tau, arm.limits),
              endpoint_margin(np.asarray(resp.tip, float)[None, -1], np.asarray(task.goal),
                              task.tolerance, T))

@@ -47,7 +47,7 @@ from __future__ import annotations
 
 import logging
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, ClassVar, Literal
 
 import numpy as np
@@ -59,20 +59,23 @@ from flexarm.arm import Arm, Scenario
 from flexarm.dynamics import rigid
 from flexarm.errors import ConfigError, SimulationError
 from flexarm.models import Response, Trajectory, get_model
-from flexarm.profiles import Profile
+from flexarm.profiles import Profile, adapted_grid
 
 from .constraints import (
     CONSTRAINTS,
+    PER_PIECE,
     BatchMargins,
     Margin,
     constraint_grid,
     endpoint_margin,
-    kinematic_margins,
+    exact_kinematic_margins,
+    motion_margins,
     order_margin,
-    response_batch_margins,
+    simulation_grid,
     torque_margin,
+    with_rest_samples,
 )
-from .timescale import TimeBands, rigid_time_terms, time_bands
+from .timescale import TimeBands, kinematic_times, rigid_time_terms, time_bands
 
 __all__ = [
     "Candidate",
@@ -168,7 +171,18 @@ class PlanningProblem:
         Tip inertia as a function of the mass (default: the arm's constant
         inertia).
     min_samples : int
-        Minimum size of the constraint grid (:func:`constraint_grid`).
+        Minimum size of the uniform grid the flexible models integrate on
+        (:func:`constraint_grid`).
+    per_piece : int
+        Samples between consecutive break points of the adapted grid of the
+        sampled margins (:data:`~.constraints.PER_PIECE`).
+
+    Notes
+    -----
+    Kinematic margins are exact (from the profile's pieces); torques are
+    sampled on the adapted grid (rigid model) or on the union of the uniform
+    grid and the adapted grid (flexible models), plus the two rest poses
+    (:mod:`flexarm.planning.constraints`).
     """
 
     objective: ClassVar[str] = ""
@@ -176,7 +190,7 @@ class PlanningProblem:
 
     def __init__(self, scenario: Scenario, profile: Profile, *, duration: float | None = None,
                  payload: float | None = None, tip_inertia: TipInertia | None = None,
-                 min_samples: int = 2001) -> None:
+                 min_samples: int = 2001, per_piece: int = PER_PIECE) -> None:
         if profile.n_joints != scenario.arm.n_links:
             raise ConfigError("profile", profile.n_joints,
                               f"needs {scenario.arm.n_links} joints")
@@ -192,6 +206,10 @@ class PlanningProblem:
                             if tip_inertia is None else tip_inertia)
         self.q0, self.q1 = joint_endpoints(scenario)
         self.zeta = constraint_grid(scenario.model.grid, min_samples)
+        if isinstance(per_piece, bool) or not isinstance(per_piece, (int, np.integer)) \
+                or per_piece < 1:
+            raise ConfigError("per_piece", per_piece, "must be an integer >= 1")
+        self.per_piece = int(per_piece)
         self.kind = scenario.model.kind
         #: Use the rigid closed forms (bands, affine payload); False forces the
         #: simulation-based searches of the flexible models (also on "rigid").
@@ -229,21 +247,72 @@ class PlanningProblem:
     rigid_chunk: ClassVar[int] = 4
 
     def repair(self, X: np.ndarray) -> np.ndarray:
-        """Sort each (za, zb) pair (the ordering constraint za <= zb)."""
-        return self.profile.repair(np.clip(np.atleast_2d(X), self.xl, self.xu))
+        """The profile's repair (e.g. clip to the bounds and sort (za, zb) pairs)."""
+        return self.profile.repair(np.atleast_2d(X))
 
-    def path(self, X: np.ndarray):
-        """Profile on the constraint grid: q, q', q'' each (B, N, m)."""
-        return self.profile.evaluate(np.atleast_2d(X), self.zeta, self.q0, self.q1)
+    def pieces(self, X: np.ndarray):
+        """The profile of a batch as a PiecewisePoly, breaks (B, m, P + 1)."""
+        return self.profile.pieces(np.atleast_2d(X), self.q0, self.q1)
+
+    def path(self, X: np.ndarray, pp=None):
+        """Profile on the adapted grid.
+
+        Returns
+        -------
+        zeta : array, shape (B, N)
+        q, dq, ddq : arrays, shape (B, N, m)
+            q and its zeta-derivatives.
+        """
+        pp = self.pieces(X) if pp is None else pp
+        zeta = adapted_grid(pp, self.per_piece)
+        return (zeta, *pp.evaluate(zeta))
+
+    def sim_zeta(self, x: np.ndarray) -> np.ndarray:
+        """Normalized times one candidate is simulated on, shape (N,), increasing.
+
+        The adapted grid for the rigid model, its union with the uniform grid
+        :attr:`zeta` for the flexible models (integration grid).
+        """
+        pp = self.pieces(x)
+        return simulation_grid(pp, 0, None if self.kind == "rigid" else self.zeta,
+                               self.per_piece)
+
+    def holding_torques(self, mass: float) -> np.ndarray:
+        """Static holding torques at the start and goal poses, shape (2, m), N m.
+
+        Rigid model: the gravity vector with the payload. Flexible models: the
+        joint torque of the arm held at rest in static equilibrium (a short
+        rest simulation per pose, cached per mass).
+        """
+        mass = float(mass)
+        cache = self.__dict__.setdefault("_holding", {})
+        if mass not in cache:
+            arm = self.arm_with(mass)
+            poses = np.stack([self.q0, self.q1])
+            if self.kind == "rigid":
+                cache[mass] = rigid.gravity(arm, poses)
+            else:
+                rows = []
+                dt = self.scenario.model.time_step
+                for q in poses:
+                    qq = np.broadcast_to(q, (3, q.size)).copy()
+                    z = np.zeros_like(qq)
+                    resp = self.model.prescribed(arm, Trajectory(t=np.arange(3) * dt, q=qq,
+                                                                 dq=z, ddq=z))
+                    self.n_sim += 1
+                    rows.append(np.asarray(resp.tau[0], float))
+                cache[mass] = np.stack(rows)
+        return cache[mass]
 
     def arm_with(self, mass: float) -> Arm:
         """The arm carrying tip mass ``mass`` (inertia from :attr:`tip_inertia`)."""
         return self.scenario.arm.with_payload(float(mass), float(self.tip_inertia(mass)))
 
     def trajectory(self, x: np.ndarray, T: float) -> Trajectory:
-        """One candidate's trajectory on the constraint grid over [0, T]."""
-        q, dq, ddq = self.path(x)
-        return Trajectory(t=self.zeta * T, q=q[0], dq=dq[0] / T, ddq=ddq[0] / T**2)
+        """One candidate's trajectory over [0, T] on :meth:`sim_zeta`."""
+        z = self.sim_zeta(x)
+        q, dq, ddq = self.pieces(x).evaluate(z[None])
+        return Trajectory(t=z * T, q=q[0], dq=dq[0] / T, ddq=ddq[0] / T**2)
 
     def simulate(self, x: np.ndarray, T: float, mass: float) -> Response:
         """Model response of one candidate (raises SimulationError)."""
@@ -251,13 +320,10 @@ class PlanningProblem:
         return self.model.prescribed(self.arm_with(mass), self.trajectory(x, T))
 
     # -- margins -------------------------------------------------------------------
-    def _static_margins(self, X, q, dq, ddq, T) -> dict:
-        """Kinematic and ordering margins at time scale T (B,) for a batch."""
-        T = np.asarray(T, dtype=float).reshape(-1, 1, 1)
-        t = self.zeta[None, :] * T[:, :, 0]
-        parts = kinematic_margins(t, q, dq / T, ddq / T**2, self.scenario.arm.limits,
-                                  self.scenario.task)
-        parts.update(order_margin(X, self.n_var))
+    def _static_margins(self, X, pp, T) -> dict:
+        """Exact kinematic and ordering margins at time scale T (B,) for a batch."""
+        parts = exact_kinematic_margins(pp, T, self.scenario.arm.limits, self.scenario.task)
+        parts.update(order_margin(X, self.profile))
         return parts
 
     def rigid_margins(self, X: np.ndarray, T, mass) -> BatchMargins:
@@ -266,22 +332,30 @@ class PlanningProblem:
         B = X.shape[0]
         T = np.broadcast_to(np.asarray(T, float), (B,))
         mass = np.broadcast_to(np.asarray(mass, float), (B,))
-        q, dq, ddq = self.path(X)
-        parts = self._static_margins(X, q, dq, ddq, T)
+        pp = self.pieces(X)
+        parts = self._static_margins(X, pp, T)
+        zeta, q, dq, ddq = with_rest_samples(*self.path(X, pp), self.q0, self.q1)
         Tb = T[:, None, None]
         tau = rigid.inverse_dynamics(self.scenario.arm, q, dq / Tb, ddq / Tb**2,
                                      payload_mass=mass[:, None],
                                      payload_inertia=self.tip_inertia(mass)[:, None])
-        t = self.zeta[None, :] * T[:, None]
+        t = zeta * T[:, None]
         parts.update(torque_margin(t, tau, self.scenario.arm.limits))
-        tip = kinematics.forward(self.scenario.arm.lengths, q[:, -1])
+        tip = kinematics.forward(self.scenario.arm.lengths, pp.value(np.ones((B, 1)))[:, 0])
         parts.update(endpoint_margin(tip, self.scenario.task.goal, self.scenario.task.tolerance,
                                      T))
         return BatchMargins.merge(parts)
 
-    def response_margins(self, x: np.ndarray, resp: Response, T: float) -> BatchMargins:
-        """All margins of one candidate from a model response (any model)."""
-        return response_batch_margins(self.scenario, resp, x, T)
+    def response_margins(self, x: np.ndarray, resp: Response, T: float,
+                         mass: float | None = None) -> BatchMargins:
+        """All margins of one candidate from a model response (any model).
+
+        Kinematic margins exact, torque on the response's samples and the two
+        rest poses (:meth:`holding_torques` at ``mass``).
+        """
+        mass = self.payload if mass is None else mass
+        return motion_margins(self.scenario, self.profile, x, resp, T,
+                              holding=self.holding_torques(mass))
 
     def phi(self, x: np.ndarray, T: float, mass: float) -> float:
         """min(torque margin, end-point margin) of one candidate (one simulation).
@@ -293,7 +367,7 @@ class PlanningProblem:
         except SimulationError as exc:
             log.info("simulation failed (x=%s, T=%g, m=%g): %s", x, T, mass, exc)
             return -1.0
-        bm = self.response_margins(x, resp, T)
+        bm = self.response_margins(x, resp, T, mass)
         return float(min(bm.value["torque"][0], bm.value["endpoint"][0]))
 
     # -- evaluation ------------------------------------------------------------------
@@ -337,7 +411,7 @@ class PlanningProblem:
         try:
             resp = self.model.prescribed(self.arm_with(mass), traj)
             self.n_sim += 1
-            bm = self.response_margins(x, resp, T)
+            bm = self.response_margins(x, resp, T, mass)
         except SimulationError as exc:
             resp = None
             info["simulation_error"] = str(exc)
@@ -393,7 +467,7 @@ class DLCCProblem(PlanningProblem):
         """
         X = np.atleast_2d(X)
         T = self.duration
-        q, dq, ddq = self.path(X)
+        zeta, q, dq, ddq = with_rest_samples(*self.path(X), self.q0, self.q1)
         arm = self.scenario.arm
         i0 = float(self.tip_inertia(0.0))
         i1 = float(self.tip_inertia(1.0)) - i0
@@ -416,7 +490,7 @@ class DLCCProblem(PlanningProblem):
         m_hi = np.minimum(flat[np.arange(B), k], self.mass_max)
         m_lo = lo.reshape(B, -1).max(axis=1)
         it, j = np.divmod(k, m)
-        return {"m_lo": m_lo, "m_hi": m_hi, "t_hi": self.zeta[it] * T, "j_hi": j}
+        return {"m_lo": m_lo, "m_hi": m_hi, "t_hi": zeta[np.arange(B), it] * T, "j_hi": j}
 
     def _evaluate_rigid(self, X):
         mb = self.rigid_mass_bounds(X)
@@ -475,8 +549,7 @@ class DLCCProblem(PlanningProblem):
     def _evaluate_flexible(self, x):
         T = self.duration
         X = x[None]
-        q, dq, ddq = self.path(X)
-        parts = self._static_margins(X, q, dq, ddq, np.array([T]))
+        parts = self._static_margins(X, self.pieces(X), np.array([T]))
         static_names = ("position", "velocity", "acceleration", "singularity", "order")
         g = np.array([-parts[k][0][0] if k in parts else 0.0 for k in self.con_names])
         g = np.where(np.isposinf(-g), -1.0, g)
@@ -531,12 +604,16 @@ class MinTimeProblem(PlanningProblem):
 
     def bands(self, X: np.ndarray) -> TimeBands:
         """Rigid time bands of a batch (eqs. 3.3-3.5) at the problem's tip mass."""
-        q, dq, ddq = self.path(np.atleast_2d(X))
+        pp = self.pieces(X)
+        _, q, dq, ddq = with_rest_samples(*self.path(X, pp), self.q0, self.q1)
         mass = self.payload
         h, Q = rigid_time_terms(self.scenario.arm, q, dq, ddq, payload_mass=mass,
                                 payload_inertia=float(self.tip_inertia(mass)))
         lim = self.scenario.arm.limits
-        return time_bands(dq, ddq, h, Q, lim.velocity, lim.acceleration, lim.torque)
+        tb = time_bands(dq, ddq, h, Q, lim.velocity, lim.acceleration, lim.torque)
+        # the kinematic bounds exactly, from the pieces' peaks (eq. 3.3)
+        T_v, T_A = kinematic_times(pp, lim.velocity, lim.acceleration)
+        return replace(tb, T_v=T_v, T_A=T_A)
 
     def _evaluate_rigid(self, X):
         tb = self.bands(X)
@@ -614,8 +691,7 @@ class MinTimeProblem(PlanningProblem):
         X = x[None]
         tb = self.bands(X)
         Tk = float(max(tb.T_v[0], tb.T_A[0]))
-        q, dq, ddq = self.path(X)
-        parts = self._static_margins(X, q, dq, ddq, np.array([Tk]))
+        parts = self._static_margins(X, self.pieces(X), np.array([Tk]))
         g = np.zeros(self.n_con)
         for i, k in enumerate(self.con_names):
             if k in parts:
@@ -665,20 +741,28 @@ class MinEffortProblem(PlanningProblem):
         super().__init__(scenario, profile, **kw)
 
     def _effort(self, t: np.ndarray, tau: np.ndarray) -> np.ndarray:
-        """Effort of a batch: tau (B, N, m), t (N,) -> (B,)."""
+        """Effort of a batch: tau (B, N, m), t (N,) or (B, N) increasing -> (B,)."""
         r = tau / np.asarray(self.scenario.arm.limits.torque, float)
         if self.effort == "peak":
             return np.max(np.abs(r), axis=(1, 2))
-        return trapezoid((r**2).sum(-1), t, axis=-1) / (t[-1] - t[0])
+        t = np.broadcast_to(t, r.shape[:2])
+        return trapezoid((r**2).sum(-1), t, axis=-1) / (t[:, -1] - t[:, 0])
 
     def _evaluate_rigid(self, X):
         T = self.duration
-        q, dq, ddq = self.path(X)
+        pp = self.pieces(X)
+        # the effort on the uniform grid joined with the adapted one (sorted, for the
+        # quadrature of "integral"); the margins on the adapted grid
+        B = pp.breaks.shape[0]
+        zeta = np.sort(np.concatenate([adapted_grid(pp, self.per_piece),
+                                       np.broadcast_to(self.zeta, (B, self.zeta.size))],
+                                      axis=1), axis=1)
+        q, dq, ddq = pp.evaluate(zeta)
         mass = self.payload
         tau = rigid.inverse_dynamics(self.scenario.arm, q, dq / T, ddq / T**2,
                                      payload_mass=mass,
                                      payload_inertia=float(self.tip_inertia(mass)))
-        F = self._effort(self.zeta * T, tau)
+        F = self._effort(zeta * T, tau)
         G = self.rigid_margins(X, T, mass).G(self.con_names)
         return F, G
 

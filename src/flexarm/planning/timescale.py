@@ -48,6 +48,7 @@ __all__ = [
     "IntervalSet",
     "TimeBands",
     "acceleration_time",
+    "kinematic_times",
     "rigid_time_terms",
     "time_bands",
     "torque_bands",
@@ -152,6 +153,30 @@ def acceleration_time(ddq_zeta: np.ndarray, k_a: np.ndarray) -> np.ndarray:
     array, shape (B,)
     """
     return np.sqrt(np.max(np.abs(ddq_zeta) / np.asarray(k_a, float), axis=(1, 2)))
+
+
+def kinematic_times(pp, k_v, k_a) -> tuple[np.ndarray, np.ndarray]:
+    """T_v and T_A of eq. (3.3) exactly, from a profile's pieces.
+
+    ``T_v = max_j peak|q'_j| / k_v,j`` and ``T_A = sqrt(max_j peak|q''_j| / k_a,j)``,
+    the peaks found exactly on every polynomial piece
+    (:meth:`flexarm.profiles.PiecewisePoly.peak_abs`).
+
+    Parameters
+    ----------
+    pp : PiecewisePoly
+        breaks (B, m, P + 1).
+    k_v, k_a : arrays, shape (m,)
+
+    Returns
+    -------
+    T_v, T_A : arrays, shape (B,)
+    """
+    d1 = pp.derivative()
+    v, _ = d1.peak_abs()
+    a, _ = d1.derivative().peak_abs()
+    return (np.max(v / np.asarray(k_v, float), axis=1),
+            np.sqrt(np.max(a / np.asarray(k_a, float), axis=1)))
 
 
 def rigid_time_terms(arm: Arm, q: np.ndarray, dq_zeta: np.ndarray, ddq_zeta: np.ndarray,
