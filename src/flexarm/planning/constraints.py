@@ -98,7 +98,7 @@ CONSTRAINTS = ("position", "velocity", "acceleration", "torque", "endpoint", "si
 MIN_SAMPLES = 2001
 """Minimum number of samples of the uniform constraint grid over [0, T]."""
 
-PER_PIECE = 64
+PER_PIECE = 128
 """Samples between consecutive break points of the adapted grid
 (:func:`flexarm.profiles.adapted_grid`). Chosen by
 ``tests/planning/test_grid_refinement.py``: a 32x finer adapted grid changes no

@@ -111,9 +111,16 @@ class PiecewisePoly:
         q, dq, ddq : arrays, shape (B, N, m)
         """
         k, u = self._local(zeta)
-        d1 = self.derivative()
-        d2 = d1.derivative()
-        return tuple(np.swapaxes(p._horner(k, u), 1, 2) for p in (self, d1, d2))
+        c = np.take_along_axis(self.coef, k[..., None], axis=2)   # (B, m, N, D + 1)
+        D = c.shape[-1] - 1
+        q = c[..., D].copy()
+        dq = np.zeros_like(q)
+        ddq = np.zeros_like(q)
+        for d in range(D - 1, -1, -1):          # Horner for p, p' and p'' together
+            ddq = ddq * u + 2.0 * dq
+            dq = dq * u + q
+            q = q * u + c[..., d]
+        return tuple(np.swapaxes(a, 1, 2) for a in (q, dq, ddq))
 
     def extrema(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Exact minimum and maximum of q on each piece.
