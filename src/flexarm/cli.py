@@ -117,7 +117,7 @@ def simulate(preset, config_file, sets, model, profile, params, duration, payloa
              torques_file, samples, fmt, no_plots, quiet, out) -> None:
     """Simulate one motion: prescribed joint profile, or open loop under torques."""
     from flexarm import io
-    from flexarm.models import Trajectory, get_model
+    from flexarm.models import get_model
     from flexarm.profiles import get_profile
 
     sc = _load_scenario(preset, config_file, sets,
@@ -133,6 +133,7 @@ def simulate(preset, config_file, sets, model, profile, params, duration, payloa
     n = samples or sc.model.grid
     if not 2 <= n <= 1_000_000:
         raise ConfigError("--samples", n, "must be in [2, 1000000]")
+    from flexarm.planning.constraints import motion_margins, profile_trajectory
     from flexarm.planning.problems import joint_endpoints
 
     q0, q1 = joint_endpoints(sc)
@@ -151,11 +152,14 @@ def simulate(preset, config_file, sets, model, profile, params, duration, payloa
         resp = mdl.open_loop(sc.arm, t, tau, q0, np.zeros(m))
         mode = "open-loop"
     else:
-        traj = Trajectory.from_profile(prof, x, q0, q1, sc.task.duration, n)
+        traj = profile_trajectory(prof, x, q0, q1, sc.task.duration, n)  # + blend samples
         resp = mdl.prescribed(sc.arm, traj)
         mode = "prescribed"
     wall = time.perf_counter() - started
-    margins = _simple_margins(sc, resp, x if torques_file is None and x.size else None)
+    if torques_file is None:   # exact kinematic margins from the profile's pieces
+        margins = {k.name: k.to_dict() for k in motion_margins(sc, prof, x, resp).record(0)}
+    else:
+        margins = _simple_margins(sc, resp, None)
     result = {
         "command": "simulate",
         "mode": mode,

@@ -50,7 +50,7 @@ def make(scenario: Scenario, objective: str, profile: str = "trapezoid", *,
          duration: float | None = None, payload: float | None = None,
          tip_inertia: TipInertia | None = None, effort: str = "peak",
          min_samples: int = 2001, problem_options: dict | None = None,
-         **profile_options: Any) -> PlanningProblem:
+         mass_max: float | None = None, **profile_options: Any) -> PlanningProblem:
     """Build the optimizer Problem of an objective (see :mod:`.problems`).
 
     Parameters
@@ -70,7 +70,10 @@ def make(scenario: Scenario, objective: str, profile: str = "trapezoid", *,
         Minimum size of the constraint grid.
     problem_options : dict, optional
         Extra options of the problem class (``mass_max``, ``mass_tol`` for
-        dlcc; ``time_tol``, ``time_max`` for min-time).
+        dlcc; ``time_tol``, ``time_max`` for min-time; ``per_piece`` for all).
+    mass_max : float, optional
+        Upper end of the DLCC search for m*, kg (default 1000); a result that
+        reaches it has status "unbounded".
     **profile_options
         Passed to :func:`flexarm.profiles.get_profile` (e.g. parameterization="via").
     """
@@ -79,6 +82,10 @@ def make(scenario: Scenario, objective: str, profile: str = "trapezoid", *,
     prof = get_profile(profile, scenario.arm.n_links, **profile_options)
     kw: dict[str, Any] = {"duration": duration, "tip_inertia": tip_inertia,
                           "min_samples": min_samples, **(problem_options or {})}
+    if mass_max is not None:
+        if objective != "dlcc":
+            raise ConfigError("--mass-max", mass_max, "applies to the dlcc objective only")
+        kw["mass_max"] = mass_max
     if objective == "dlcc":
         if payload is not None:
             log.warning("payload=%g is ignored by the dlcc objective (it finds the mass)",
@@ -99,7 +106,7 @@ def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", optimiz
          duration: float | None = None, tip_inertia: TipInertia | None = None,
          effort: str = "peak", optimizer_settings: dict | None = None,
          problem_options: dict | None = None, min_samples: int = 2001,
-         **profile_options: Any) -> PlanResult:
+         mass_max: float | None = None, **profile_options: Any) -> PlanResult:
     """Plan an optimal point-to-point motion.
 
     Parameters
@@ -132,6 +139,10 @@ def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", optimiz
         See :func:`make`.
     min_samples : int
         Minimum size of the constraint grid (:func:`~.constraints.constraint_grid`).
+    mass_max : float, optional
+        DLCC only: upper end of the search for m*, kg (default 1000). If the
+        optimum reaches it the result has ``status == "unbounded"`` and its
+        value is the cap (a lower bound of m*).
     **profile_options
         Options of the profile family.
 
@@ -145,7 +156,7 @@ def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", optimiz
     t0 = time.perf_counter()
     problem = make(scenario, objective, profile, duration=duration, payload=payload,
                    tip_inertia=tip_inertia, effort=effort, problem_options=problem_options,
-                   min_samples=min_samples, **profile_options)
+                   min_samples=min_samples, mass_max=mass_max, **profile_options)
     if budget is None:
         budget = default_budget(objective, scenario.model.kind)
     opt = get_optimizer(optimizer, **(optimizer_settings or {}))
@@ -167,7 +178,16 @@ def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", optimiz
     }
     if objective == "min-effort":
         settings["effort"] = effort
+    if objective == "dlcc":
+        settings["mass_max"] = float(problem.mass_max)
+    settings["per_piece"] = int(problem.per_piece)
     value = cand.value if cand.feasible else math.nan
+    if not cand.feasible:
+        status = "infeasible"
+    elif cand.info.get("unbounded"):
+        status = "unbounded"
+    else:
+        status = "optimal"
     return PlanResult(
         objective=objective, value=float(value), unit=problem.unit, x=cand.x,
         param_names=list(problem.profile.param_names), profile=profile,
@@ -177,7 +197,7 @@ def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", optimiz
         nfev=int(res.nfev), n_model_evals=int(n_model), history_nfev=res.history_nfev,
         history_best=hist, wall_s=float(wall), optimizer=res.optimizer, settings=settings,
         info={**cand.info, "optimizer_value": float(problem.value_of(res.fun)),
-              "optimizer_status": res.status.name}, message=res.message,
+              "optimizer_status": res.status.name}, message=res.message, status=status,
     )
 
 

@@ -436,7 +436,10 @@ class DLCCProblem(PlanningProblem):
     Extra parameters
     ----------------
     mass_max : float
-        Upper end of the search for m*, kg (m* is capped there).
+        Upper end of the search for m*, kg (default 1000). A candidate whose m*
+        reaches it is reported with ``info["unbounded"] = True`` and the result
+        status "unbounded" (the value is the cap, a lower bound of m*); raise
+        it to search further.
     mass_tol : float
         Absolute tolerance of the flexible root-find, kg.
     """
@@ -446,6 +449,10 @@ class DLCCProblem(PlanningProblem):
 
     def __init__(self, scenario: Scenario, profile: Profile, *, mass_max: float = 1e3,
                  mass_tol: float = 1e-4, **kw: Any) -> None:
+        for name, v in (("mass_max", mass_max), ("mass_tol", mass_tol)):
+            if isinstance(v, bool) or not isinstance(v, (int, float, np.floating)) \
+                    or not (math.isfinite(v) and v > 0):
+                raise ConfigError(name, v, "must be a finite number > 0 (kg)")
         self.mass_max = float(mass_max)
         self.mass_tol = float(mass_tol)
         super().__init__(scenario, profile, **kw)
@@ -577,6 +584,11 @@ class DLCCProblem(PlanningProblem):
         else:
             m, info = self.flexible_mass(x)
             info["feasible"] = bool(math.isfinite(m))
+        info["mass_max"] = self.mass_max
+        info["unbounded"] = bool(math.isfinite(m) and m >= self.mass_max)
+        if info["unbounded"]:
+            info.pop("binding_time", None)
+            info.pop("binding_joint", None)
         return m, self.duration, (m if math.isfinite(m) else 0.0), info
 
 
@@ -601,6 +613,10 @@ class MinTimeProblem(PlanningProblem):
         self.time_max = float(time_max)
         self._static_goal_error: float | None = None
         super().__init__(scenario, profile, **kw)
+        if np.allclose(self.q0, self.q1, rtol=0.0, atol=1e-12):
+            raise ConfigError("task.goal", list(scenario.task.goal),
+                              "equals task.start: a motion of zero length has no minimum "
+                              "transfer time (T* = 0); give a goal away from the start")
 
     def bands(self, X: np.ndarray) -> TimeBands:
         """Rigid time bands of a batch (eqs. 3.3-3.5) at the problem's tip mass."""

@@ -16,6 +16,11 @@ from .constraints import Margin
 __all__ = ["PlanResult"]
 
 
+def m_ok(v) -> bool:
+    """True for a finite number (not None)."""
+    return v is not None and math.isfinite(v)
+
+
 @dataclass(frozen=True)
 class PlanResult:
     """Outcome of :func:`flexarm.planning.plan`.
@@ -60,6 +65,10 @@ class PlanResult:
         Facts about the optimum (binding constraint, time bands...).
     message : str
         Optimizer status message.
+    status : {"optimal", "unbounded", "infeasible", ""}
+        "unbounded": the DLCC optimum reached ``mass_max`` (``value`` is the cap,
+        a lower bound of m*; raise ``mass_max``). "infeasible": no design
+        re-checked feasible (:attr:`reason` says why). "" when not set.
     """
 
     objective: str
@@ -85,6 +94,50 @@ class PlanResult:
     settings: dict = field(default_factory=dict)
     info: dict = field(default_factory=dict)
     message: str = ""
+    status: str = ""
+
+    def __post_init__(self) -> None:
+        if self.status not in ("", "optimal", "unbounded", "infeasible"):
+            raise ValueError(f"PlanResult.status {self.status!r} is not one of "
+                             "optimal, unbounded, infeasible")
+
+    @property
+    def reason(self) -> str:
+        """One line saying why the result is infeasible or unbounded ("" if optimal)."""
+        if self.status == "unbounded":
+            cap = self.info.get("mass_max", self.value)
+            return (f"no constraint limits the tip mass below mass_max = {cap:.6g} kg "
+                    "(raise mass_max / --mass-max to search further)")
+        if self.feasible:
+            return ""
+        info = self.info
+        if "simulation_error" in info:
+            return f"simulation failed: {info['simulation_error']}"
+        sag = info.get("static_goal_error")
+        tol = self.scenario.task.tolerance
+        if sag is not None and sag > tol:
+            return (f"static sag at the goal {sag:.4g} m exceeds epsilon = {tol:.4g} m "
+                    "(no transfer time can meet the end-point accuracy)")
+        bad = [m for m in self.margins if m.value < 0]
+        if bad:
+            worst = min(bad, key=lambda m: m.value)
+            where = []
+            if m_ok(worst.time):
+                where.append(f"t = {worst.time:.4g} s")
+            if worst.joint is not None:
+                where.append(f"joint {worst.joint}")
+            at = f" at {', '.join(where)}" if where else ""
+            if m_ok(worst.quantity) and m_ok(worst.limit):
+                return (f"{worst.name} limit violated by {-100 * worst.value:.3g} %: "
+                        f"{worst.quantity:.6g} vs {worst.limit:.6g} {worst.unit}{at}")
+            return f"{worst.name} margin {worst.value:+.4g} < 0{at}"
+        if info.get("feasible_set") == [] or info.get("T_lower") == math.inf:
+            return "the torque limit admits no transfer time (empty torque band)"
+        if "phi0" in info and info["phi0"] < 0:
+            return "infeasible even without payload (torque or end-point margin < 0 at m = 0)"
+        if "phi_at_time_max" in info:
+            return "no transfer time up to time_max meets the torque and end-point limits"
+        return "no feasible design found within the budget"
 
     @property
     def active(self) -> list[str]:
@@ -103,9 +156,14 @@ class PlanResult:
         label = {"dlcc": "DLCC (max tip mass)", "min-time": "minimum transfer time",
                  "min-effort": "minimum effort"}.get(self.objective, self.objective)
         xs = ", ".join(f"{n}={v:.6g}" for n, v in zip(self.param_names, self.x, strict=True))
+        if self.status == "unbounded":
+            head = f"{label}: >= {self.value:.6g} {self.unit}   (UNBOUNDED: {self.reason})"
+        elif self.feasible:
+            head = f"{label}: {self.value:.6g} {self.unit}   (feasible)"
+        else:
+            head = f"{label}: {self.value:.6g} {self.unit}   (INFEASIBLE: {self.reason})"
         lines = [
-            f"{label}: {self.value:.6g} {self.unit}   "
-            f"({'feasible' if self.feasible else 'INFEASIBLE'})",
+            head,
             f"model {self.scenario.model.kind}, profile {self.profile}, T = {self.duration:.6g} s,"
             f" m_tip = {self.payload:.6g} kg",
             f"x: {xs}",
@@ -129,7 +187,7 @@ class PlanResult:
     def to_dict(self) -> dict:
         """JSON-able dict for ``result.json``.
 
-        Keys: ``objective``, ``value``, ``unit``, ``x``, ``param_names``,
+        Keys: ``objective``, ``value``, ``unit``, ``status``, ``reason``, ``x``, ``param_names``,
         ``feasible``, ``margins`` ({name: {value, time, joint, quantity, limit,
         unit, satisfied, active}}), ``active``, ``duration``, ``payload``,
         ``nfev``, ``n_model_evals``, ``wall_s``, ``optimizer``, ``profile``,
@@ -142,6 +200,8 @@ class PlanResult:
             "objective": self.objective,
             "value": float(self.value),
             "unit": self.unit,
+            "status": self.status,
+            "reason": self.reason,
             "x": np.asarray(self.x, float),
             "param_names": list(self.param_names),
             "feasible": bool(self.feasible),
