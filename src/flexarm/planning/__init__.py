@@ -7,10 +7,12 @@ re-checks one design vector with every margin.
 from .api import DEFAULT_BUDGETS, default_budget, evaluate_candidate, make, plan
 from .constraints import CONSTRAINTS, BatchMargins, Margin, constraint_grid
 from .problems import (
+    OBJECTIVES,
     Candidate,
     DLCCProblem,
     MinEffortProblem,
     MinTimeProblem,
+    ObjectiveSpec,
     PlanningProblem,
     TipInertia,
     joint_endpoints,
@@ -20,6 +22,8 @@ from .timescale import IntervalSet, TimeBands, time_bands, torque_bands
 
 __all__ = [
     "CONSTRAINTS",
+    "OBJECTIVES",
+    "ObjectiveSpec",
     "DEFAULT_BUDGETS",
     "BatchMargins",
     "Candidate",

@@ -14,7 +14,7 @@ from flexarm.arm import Scenario
 from flexarm.errors import ConfigError
 from flexarm.profiles import get_profile
 
-from .problems import PROBLEMS, Candidate, PlanningProblem, TipInertia, make_problem
+from .problems import OBJECTIVES, Candidate, PlanningProblem, TipInertia, make_problem
 from .result import PlanResult
 
 __all__ = ["DEFAULT_BUDGETS", "default_budget", "evaluate_candidate", "make", "plan"]
@@ -22,14 +22,9 @@ __all__ = ["DEFAULT_BUDGETS", "default_budget", "evaluate_candidate", "make", "p
 log = logging.getLogger(__name__)
 
 DEFAULT_BUDGETS: dict[tuple[str, str], int] = {
-    ("dlcc", "rigid"): 4000,
-    ("min-time", "rigid"): 4000,
-    ("min-effort", "rigid"): 4000,
-    ("dlcc", "flexible"): 600,
-    ("min-time", "flexible"): 600,
-    ("min-effort", "flexible"): 400,
-}
-"""Default optimizer budgets (design vectors evaluated) per objective and model class.
+    (name, kind): n for name, cls in OBJECTIVES.items() for kind, n in cls.spec.budgets}
+"""Default optimizer budgets (design vectors evaluated) per objective and model class,
+read from each objective's :class:`~.base.ObjectiveSpec`.
 
 The rigid values were chosen so that DE reaches the grid-verified optimum of the
 paper-table3 problems from every seed tried (docs/paper_reproduction.md, docs/optimizers.md).
@@ -43,7 +38,7 @@ of paper-table3.
 
 def default_budget(objective: str, kind: str) -> int:
     """Default budget for an objective ("dlcc", ...) and a model kind ("rigid", ...)."""
-    return DEFAULT_BUDGETS[(objective, "rigid" if kind == "rigid" else "flexible")]
+    return OBJECTIVES[objective].spec.budget(kind)
 
 
 def make(scenario: Scenario, objective: str, profile: str = "trapezoid", *,
@@ -77,24 +72,23 @@ def make(scenario: Scenario, objective: str, profile: str = "trapezoid", *,
     **profile_options
         Passed to :func:`flexarm.profiles.get_profile` (e.g. parameterization="via").
     """
-    if objective not in PROBLEMS:
-        raise ConfigError("--objective", objective, "must be one of " + ", ".join(PROBLEMS))
+    if objective not in OBJECTIVES:
+        raise ConfigError("--objective", objective, "must be one of " + ", ".join(OBJECTIVES))
+    spec = OBJECTIVES[objective].spec
     prof = get_profile(profile, scenario.arm.n_links, **profile_options)
-    kw: dict[str, Any] = {"duration": duration, "tip_inertia": tip_inertia,
-                          "min_samples": min_samples, **(problem_options or {})}
+    kw: dict[str, Any] = {"tip_inertia": tip_inertia, "min_samples": min_samples,
+                          **(problem_options or {})}
     if mass_max is not None:
-        if objective != "dlcc":
+        if "mass_max" not in spec.option_names:
             raise ConfigError("--mass-max", mass_max, "applies to the dlcc objective only")
         kw["mass_max"] = mass_max
-    if objective == "dlcc":
-        if payload is not None:
-            log.warning("payload=%g is ignored by the dlcc objective (it finds the mass)",
-                        payload)
-    else:
-        kw["payload"] = payload
-    if objective == "min-time" and duration is not None:
-        log.warning("duration is ignored by the min-time objective")
-    if objective == "min-effort":
+    for name, value in (("duration", duration), ("payload", payload)):
+        if name in spec.fixes:
+            kw[name] = value
+        elif value is not None:
+            log.warning("%s=%g is ignored by the %s objective (it finds or ignores it)",
+                        name, value, objective)
+    if "effort" in spec.option_names:
         kw["effort"] = effort
     return make_problem(scenario, objective, prof, **kw)
 
@@ -176,10 +170,8 @@ def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", optimiz
         "model_options": _model_dict(scenario), "tip_inertia": {
             "constant": problem.tip_inertia.constant, "radius": problem.tip_inertia.radius},
     }
-    if objective == "min-effort":
-        settings["effort"] = effort
-    if objective == "dlcc":
-        settings["mass_max"] = float(problem.mass_max)
+    for opt in problem.spec.options:      # the objective's extra options as used
+        settings[opt.name] = getattr(problem, opt.name)
     settings["per_piece"] = int(problem.per_piece)
     value = cand.value if cand.feasible else math.nan
     if not cand.feasible:

@@ -1,0 +1,518 @@
+"""Common machinery of the planning problems: the problem base class, the
+objective declaration (:class:`ObjectiveSpec`) and the evaluation strategies.
+
+Each problem maps a batch ``X`` of design vectors (shape (B, n_var), the
+profile family's design vector) to ``F`` (B,), minimized, and ``G`` (B, n_con),
+feasible iff ``G <= 0``; ``G`` holds the negated margins of
+:mod:`flexarm.planning.constraints` (listed in ``con_names``).
+
+An objective is one module (:mod:`.dlcc`, :mod:`.min_time`, :mod:`.min_effort`)
+with a problem class that declares its :class:`ObjectiveSpec` and its two
+evaluation strategies, "closed-form" (rigid closed forms, batched) and
+"search" (simulation-based, any model), plus one line in
+:data:`flexarm.planning.problems.OBJECTIVES`. The strategy is an object chosen
+by :attr:`PlanningProblem.closed_form` (True on the rigid model), not
+``if rigid`` branches.
+
+All problems are picklable (the model is created lazily in each process).
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import dataclass, field
+from typing import ClassVar, Literal
+
+import numpy as np
+
+from flexarm import kinematics
+from flexarm.arm import Arm, Scenario
+from flexarm.dynamics import rigid
+from flexarm.errors import ConfigError, SimulationError
+from flexarm.models import Response, Trajectory, get_model
+from flexarm.profiles import Profile, adapted_grid
+
+from .constraints import (
+    CONSTRAINTS,
+    PER_PIECE,
+    BatchMargins,
+    Margin,
+    constraint_grid,
+    endpoint_margin,
+    exact_kinematic_margins,
+    motion_margins,
+    order_margin,
+    simulation_grid,
+    torque_margin,
+    with_rest_samples,
+)
+
+__all__ = [
+    "Candidate",
+    "ClosedForm",
+    "EvaluationStrategy",
+    "ObjectiveOption",
+    "ObjectiveSpec",
+    "PlanningProblem",
+    "Search",
+    "TipInertia",
+    "joint_endpoints",
+]
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class TipInertia:
+    """Tip rotary inertia as an affine function of the tip mass (eq. 2.3).
+
+    ``I_tip(m) = constant + radius**2 * m`` (a payload of radius of gyration
+    ``radius`` plus a fixed gripper inertia ``constant``). Affine, so the rigid
+    DLCC stays closed-form.
+    """
+
+    constant: float = 0.0
+    radius: float = 0.0
+
+    def __post_init__(self) -> None:
+        for name in ("constant", "radius"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
+                raise ConfigError(f"tip_inertia.{name}", v, "must be a number >= 0")
+
+    def __call__(self, mass):
+        return self.constant + self.radius**2 * np.asarray(mass, dtype=float)
+
+
+def joint_endpoints(scenario: Scenario) -> tuple[np.ndarray, np.ndarray]:
+    """Start and goal joint angles from the task's points and elbow branch."""
+    lengths = scenario.arm.lengths
+    q0 = kinematics.inverse(lengths, scenario.task.start, scenario.task.elbow)
+    q1 = kinematics.inverse(lengths, scenario.task.goal, scenario.task.elbow, seed=None
+                            if len(lengths) == 2 else q0)
+    return np.asarray(q0, float), np.asarray(q1, float)
+
+
+@dataclass(frozen=True)
+class Candidate:
+    """Full evaluation of one design vector (used for the optimum and re-checks).
+
+    Attributes
+    ----------
+    x : array, shape (n_var,)
+    value : float
+        Objective in its natural sign and unit (kg, s or 1); nan if infeasible.
+    feasible : bool
+    duration : float
+        T used, s.
+    payload : float
+        Tip mass used, kg.
+    margins : tuple of Margin
+        Every margin at (T, payload), :data:`CONSTRAINTS` order.
+    trajectory : Trajectory
+    response : Response or None
+        None if the simulation failed.
+    info : dict
+        Extra facts: binding constraint, time bands, number of simulations...
+    """
+
+    x: np.ndarray
+    value: float
+    feasible: bool
+    duration: float
+    payload: float
+    margins: tuple[Margin, ...]
+    trajectory: Trajectory
+    response: Response | None
+    info: dict = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class ObjectiveOption:
+    """One extra option of an objective (read by the CLI, the plan API and compare).
+
+    Attributes
+    ----------
+    name : str
+        Keyword of the problem class (and ``--name-with-dashes`` on the CLI).
+    default : float or str
+    help : str
+    choices : tuple of str, optional
+        Allowed values of a string option.
+    """
+
+    name: str
+    default: float | str
+    help: str
+    choices: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True)
+class ObjectiveSpec:
+    """Declaration of an objective: what it fixes, its budgets and its extra options.
+
+    Attributes
+    ----------
+    name : str
+        Registry name ("dlcc", ...).
+    label : str
+        Human-readable name of the value.
+    unit : str
+        Unit of the value.
+    sense : {"max", "min"}
+        Whether the natural value is maximized or minimized.
+    fixes : tuple of {"duration", "payload"}
+        Inputs the objective holds fixed (the user may set them); the others it
+        finds or ignores.
+    budgets : tuple of (str, int)
+        Default optimizer budgets per model class, ``(("rigid", n), ("flexible", n))``.
+    options : tuple of ObjectiveOption
+        Extra keyword options of the problem class.
+    """
+
+    name: str
+    label: str
+    unit: str
+    sense: Literal["max", "min"]
+    fixes: tuple[str, ...]
+    budgets: tuple[tuple[str, int], ...]
+    options: tuple[ObjectiveOption, ...] = ()
+
+    def __post_init__(self) -> None:
+        if self.sense not in ("max", "min"):
+            raise ValueError(f"ObjectiveSpec.sense {self.sense!r} must be 'max' or 'min'")
+        bad = set(self.fixes) - {"duration", "payload"}
+        if bad:
+            raise ValueError(f"ObjectiveSpec.fixes {sorted(bad)} not in duration, payload")
+        if {k for k, _ in self.budgets} != {"rigid", "flexible"}:
+            raise ValueError("ObjectiveSpec.budgets needs 'rigid' and 'flexible'")
+
+    def budget(self, kind: str) -> int:
+        """Default budget for a model kind ("rigid", "small", "large")."""
+        return dict(self.budgets)["rigid" if kind == "rigid" else "flexible"]
+
+    @property
+    def option_names(self) -> tuple[str, ...]:
+        """Names of the extra options."""
+        return tuple(o.name for o in self.options)
+
+
+class EvaluationStrategy:
+    """How a problem evaluates design vectors: one object per evaluation path.
+
+    ``evaluate(X)`` gives (F (B,), G (B, n_con)) of repaired design vectors;
+    ``solve(x)`` gives (value, T, mass, info) of one candidate.
+    """
+
+    name: ClassVar[str] = ""
+
+    def __init__(self, problem: PlanningProblem) -> None:
+        self.problem = problem
+
+    def evaluate(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:  # pragma: no cover
+        raise NotImplementedError
+
+    def solve(self, x: np.ndarray) -> tuple[float, float, float, dict]:  # pragma: no cover
+        raise NotImplementedError
+
+
+class ClosedForm(EvaluationStrategy):
+    """Rigid closed forms, vectorized over the batch in chunks of :attr:`chunk` rows."""
+
+    name = "closed-form"
+    #: chunks of a few rows keep the (rows, N, m) temporaries in cache: a whole
+    #: population at once is slower than a few rows at a time
+    chunk: ClassVar[int] = 4
+
+    def rows(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:  # pragma: no cover
+        """(F, G) of a few rows."""
+        raise NotImplementedError
+
+    def evaluate(self, X):
+        parts = [self.rows(X[i:i + self.chunk]) for i in range(0, X.shape[0], self.chunk)]
+        return (np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts]))
+
+
+class Search(EvaluationStrategy):
+    """Simulation-based searches, one candidate at a time (any model)."""
+
+    name = "search"
+
+    def one(self, x: np.ndarray) -> tuple[float, np.ndarray]:  # pragma: no cover
+        """(F, G) of one design vector."""
+        raise NotImplementedError
+
+    def evaluate(self, X):
+        pb = self.problem
+        F = np.empty(X.shape[0])
+        G = np.empty((X.shape[0], pb.n_con))
+        for b in range(X.shape[0]):
+            F[b], G[b] = self.one(X[b])
+        return F, G
+
+
+class PlanningProblem:
+    """Common machinery: the path on the constraint grid, margins, simulations.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    profile : Profile
+    duration : float, optional
+        Transfer time T, s (default ``scenario.task.duration``; ignored by
+        :class:`MinTimeProblem`).
+    payload : float, optional
+        Tip mass, kg (default the arm's; ignored by :class:`DLCCProblem`).
+    tip_inertia : TipInertia, optional
+        Tip inertia as a function of the mass (default: the arm's constant
+        inertia).
+    min_samples : int
+        Minimum size of the uniform grid the flexible models integrate on
+        (:func:`constraint_grid`).
+    per_piece : int
+        Samples between consecutive break points of the adapted grid of the
+        sampled margins (:data:`~.constraints.PER_PIECE`).
+
+    Notes
+    -----
+    Kinematic margins are exact (from the profile's pieces); torques are
+    sampled on the adapted grid (rigid model) or on the union of the uniform
+    grid and the adapted grid (flexible models), plus the two rest poses
+    (:mod:`flexarm.planning.constraints`).
+    """
+
+    spec: ClassVar[ObjectiveSpec]
+    objective: ClassVar[str] = ""
+    unit: ClassVar[str] = ""
+
+    def __init__(self, scenario: Scenario, profile: Profile, *, duration: float | None = None,
+                 payload: float | None = None, tip_inertia: TipInertia | None = None,
+                 min_samples: int = 2001, per_piece: int = PER_PIECE) -> None:
+        if profile.n_joints != scenario.arm.n_links:
+            raise ConfigError("profile", profile.n_joints,
+                              f"needs {scenario.arm.n_links} joints")
+        self.scenario = scenario
+        self.profile = profile
+        self.duration = float(scenario.task.duration if duration is None else duration)
+        if not self.duration > 0:
+            raise ConfigError("duration", duration, "must be > 0")
+        self.payload = float(scenario.arm.payload.mass if payload is None else payload)
+        if not self.payload >= 0:
+            raise ConfigError("payload", payload, "must be >= 0")
+        self.tip_inertia = (TipInertia(constant=scenario.arm.payload.inertia)
+                            if tip_inertia is None else tip_inertia)
+        self.q0, self.q1 = joint_endpoints(scenario)
+        self.zeta = constraint_grid(scenario.model.grid, min_samples)
+        if isinstance(per_piece, bool) or not isinstance(per_piece, (int, np.integer)) \
+                or per_piece < 1:
+            raise ConfigError("per_piece", per_piece, "must be an integer >= 1")
+        self.per_piece = int(per_piece)
+        self.kind = scenario.model.kind
+        #: Use the rigid closed forms (bands, affine payload); False forces the
+        #: simulation-based searches of the flexible models (also on "rigid").
+        self.closed_form = self.kind == "rigid"
+        xl, xu = profile.bounds()
+        if profile.n_params == 0:
+            raise ConfigError("profile", type(profile).__name__,
+                              "has no design variables to optimize")
+        self.xl = np.asarray(xl, dtype=float)
+        self.xu = np.asarray(xu, dtype=float)
+        self.n_var = int(profile.n_params)
+        self.n_con = len(self.con_names)
+        self.n_sim = 0
+        self._model = None
+
+    # -- pickling: the model is rebuilt lazily -------------------------------------
+    def __getstate__(self) -> dict:
+        state = dict(self.__dict__)
+        state["_model"] = None
+        return state
+
+    @property
+    def model(self):
+        """The dynamics model of ``scenario.model`` (created on first use)."""
+        if self._model is None:
+            self._model = get_model(self.scenario.model)
+        return self._model
+
+    @property
+    def rigid(self) -> bool:
+        """True if the rigid closed forms are used (vectorized over the batch)."""
+        return self.closed_form
+
+    con_names: ClassVar[tuple[str, ...]] = CONSTRAINTS
+
+    def repair(self, X: np.ndarray) -> np.ndarray:
+        """The profile's repair (e.g. clip to the bounds and sort (za, zb) pairs)."""
+        return self.profile.repair(np.atleast_2d(X))
+
+    def pieces(self, X: np.ndarray):
+        """The profile of a batch as a PiecewisePoly, breaks (B, m, P + 1)."""
+        return self.profile.pieces(np.atleast_2d(X), self.q0, self.q1)
+
+    def path(self, X: np.ndarray, pp=None):
+        """Profile on the adapted grid.
+
+        Returns
+        -------
+        zeta : array, shape (B, N)
+        q, dq, ddq : arrays, shape (B, N, m)
+            q and its zeta-derivatives.
+        """
+        pp = self.pieces(X) if pp is None else pp
+        zeta = adapted_grid(pp, self.per_piece)
+        return (zeta, *pp.evaluate(zeta))
+
+    def sim_zeta(self, x: np.ndarray) -> np.ndarray:
+        """Normalized times one candidate is simulated on, shape (N,), increasing.
+
+        The adapted grid for the rigid model, its union with the uniform grid
+        :attr:`zeta` for the flexible models (integration grid).
+        """
+        pp = self.pieces(x)
+        return simulation_grid(pp, 0, None if self.kind == "rigid" else self.zeta,
+                               self.per_piece)
+
+    def holding_torques(self, mass: float) -> np.ndarray:
+        """Static holding torques at the start and goal poses, shape (2, m), N m.
+
+        Rigid model: the gravity vector with the payload. Flexible models: the
+        joint torque of the arm held at rest in static equilibrium (a short
+        rest simulation per pose, cached per mass).
+        """
+        mass = float(mass)
+        cache = self.__dict__.setdefault("_holding", {})
+        if mass not in cache:
+            arm = self.arm_with(mass)
+            poses = np.stack([self.q0, self.q1])
+            if self.kind == "rigid":
+                cache[mass] = rigid.gravity(arm, poses)
+            else:
+                rows = []
+                dt = self.scenario.model.time_step
+                for q in poses:
+                    qq = np.broadcast_to(q, (3, q.size)).copy()
+                    z = np.zeros_like(qq)
+                    resp = self.model.prescribed(arm, Trajectory(t=np.arange(3) * dt, q=qq,
+                                                                 dq=z, ddq=z))
+                    self.n_sim += 1
+                    rows.append(np.asarray(resp.tau[0], float))
+                cache[mass] = np.stack(rows)
+        return cache[mass]
+
+    def arm_with(self, mass: float) -> Arm:
+        """The arm carrying tip mass ``mass`` (inertia from :attr:`tip_inertia`)."""
+        return self.scenario.arm.with_payload(float(mass), float(self.tip_inertia(mass)))
+
+    def trajectory(self, x: np.ndarray, T: float) -> Trajectory:
+        """One candidate's trajectory over [0, T] on :meth:`sim_zeta`."""
+        z = self.sim_zeta(x)
+        q, dq, ddq = self.pieces(x).evaluate(z[None])
+        return Trajectory(t=z * T, q=q[0], dq=dq[0] / T, ddq=ddq[0] / T**2)
+
+    def simulate(self, x: np.ndarray, T: float, mass: float) -> Response:
+        """Model response of one candidate (raises SimulationError)."""
+        self.n_sim += 1
+        return self.model.prescribed(self.arm_with(mass), self.trajectory(x, T))
+
+    # -- margins -------------------------------------------------------------------
+    def _static_margins(self, X, pp, T) -> dict:
+        """Exact kinematic and ordering margins at time scale T (B,) for a batch."""
+        parts = exact_kinematic_margins(pp, T, self.scenario.arm.limits, self.scenario.task)
+        parts.update(order_margin(X, self.profile))
+        return parts
+
+    def rigid_margins(self, X: np.ndarray, T, mass) -> BatchMargins:
+        """All margins of a batch on the rigid model at times T and masses (B,)."""
+        X = np.atleast_2d(X)
+        B = X.shape[0]
+        T = np.broadcast_to(np.asarray(T, float), (B,))
+        mass = np.broadcast_to(np.asarray(mass, float), (B,))
+        pp = self.pieces(X)
+        parts = self._static_margins(X, pp, T)
+        zeta, q, dq, ddq = with_rest_samples(*self.path(X, pp), self.q0, self.q1)
+        Tb = T[:, None, None]
+        tau = rigid.inverse_dynamics(self.scenario.arm, q, dq / Tb, ddq / Tb**2,
+                                     payload_mass=mass[:, None],
+                                     payload_inertia=self.tip_inertia(mass)[:, None])
+        t = zeta * T[:, None]
+        parts.update(torque_margin(t, tau, self.scenario.arm.limits))
+        tip = kinematics.forward(self.scenario.arm.lengths, pp.value(np.ones((B, 1)))[:, 0])
+        parts.update(endpoint_margin(tip, self.scenario.task.goal, self.scenario.task.tolerance,
+                                     T))
+        return BatchMargins.merge(parts)
+
+    def response_margins(self, x: np.ndarray, resp: Response, T: float,
+                         mass: float | None = None) -> BatchMargins:
+        """All margins of one candidate from a model response (any model).
+
+        Kinematic margins exact, torque on the response's samples and the two
+        rest poses (:meth:`holding_torques` at ``mass``).
+        """
+        mass = self.payload if mass is None else mass
+        return motion_margins(self.scenario, self.profile, x, resp, T,
+                              holding=self.holding_torques(mass))
+
+    def phi(self, x: np.ndarray, T: float, mass: float) -> float:
+        """min(torque margin, end-point margin) of one candidate (one simulation).
+
+        A failed simulation counts as violated (-1).
+        """
+        try:
+            resp = self.simulate(x, T, mass)
+        except SimulationError as exc:
+            log.info("simulation failed (x=%s, T=%g, m=%g): %s", x, T, mass, exc)
+            return -1.0
+        bm = self.response_margins(x, resp, T, mass)
+        return float(min(bm.value["torque"][0], bm.value["endpoint"][0]))
+
+    # -- evaluation ------------------------------------------------------------------
+    #: Evaluation strategies of the objective, by name: "closed-form" (rigid closed
+    #: forms, batched) and "search" (simulation-based searches, any model).
+    strategies: ClassVar[dict[str, type[EvaluationStrategy]]] = {}
+
+    @property
+    def strategy(self) -> EvaluationStrategy:
+        """The evaluation strategy in use: closed form if :attr:`closed_form`, else search."""
+        return self.strategies["closed-form" if self.closed_form else "search"](self)
+
+    def evaluate(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Objective F (B,) to minimize and constraints G (B, n_con)."""
+        return self.strategy.evaluate(self.repair(X))
+
+    def solve(self, x: np.ndarray) -> tuple[float, float, float, dict]:
+        """(value, T, mass, info) of one candidate: the objective's natural value."""
+        return self.strategy.solve(np.asarray(x, dtype=float))
+
+    def value_of(self, F: np.ndarray) -> np.ndarray:
+        """Objective in natural sign from the minimized F."""
+        return np.asarray(F, dtype=float)
+
+    def candidate(self, x: np.ndarray) -> Candidate:
+        """Evaluate one design vector fully: value, every margin and the response."""
+        x = self.repair(np.asarray(x, float))[0]
+        value, T, mass, info = self.solve(x)
+        if not (math.isfinite(T) and T > 0):
+            T = self.duration
+        traj = self.trajectory(x, T)
+        try:
+            resp = self.model.prescribed(self.arm_with(mass), traj)
+            self.n_sim += 1
+            bm = self.response_margins(x, resp, T, mass)
+        except SimulationError as exc:
+            resp = None
+            info["simulation_error"] = str(exc)
+            bm = None
+        if bm is None:
+            margins: tuple[Margin, ...] = ()
+            feasible = False
+        else:
+            margins = bm.record(0)
+            feasible = bool(all(mg.value >= -self._feas_tol for mg in margins))
+        feasible = feasible and bool(info.get("feasible", True)) and math.isfinite(value)
+        return Candidate(x=x, value=float(value), feasible=feasible,
+                         duration=float(T), payload=float(mass), margins=margins,
+                         trajectory=traj, response=resp, info=info)
+
+    _feas_tol: ClassVar[float] = 1e-9

@@ -1,0 +1,227 @@
+"""DLCC objective: maximum tip mass at fixed T.
+
+DLCC (eq. 3.2)
+    ``F = -m*`` where m* is the largest tip mass for which the candidate meets
+    every constraint at the fixed transfer time T.
+
+    *Rigid model*: the torque is affine in the tip mass,
+    ``tau(m) = tau_0 + m tau_1`` (also with a tip inertia affine in m, see
+    :class:`TipInertia`), so each sample and joint bounds m on one side and the
+    maximum is closed-form over the grid.
+
+    *Flexible models*: the response is not affine in m (the payload changes the
+    vibration) and the end-point accuracy can bind, so m* is the root of
+    ``phi(m) = min(torque margin, end-point margin)`` found by a bracketed
+    Brent search started from the rigid closed form (one simulation per
+    function value).
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from typing import Any
+
+import numpy as np
+from scipy.optimize import brentq
+
+from flexarm.arm import Scenario
+from flexarm.dynamics import rigid
+from flexarm.errors import ConfigError
+from flexarm.profiles import Profile
+
+from .base import ClosedForm, ObjectiveOption, ObjectiveSpec, PlanningProblem, Search
+from .constraints import with_rest_samples
+
+__all__ = ["DLCCProblem"]
+
+log = logging.getLogger(__name__)
+
+
+class DLCCProblem(PlanningProblem):
+    """Maximum dynamic load carrying capacity at fixed T (eq. 3.2).
+
+    Extra parameters
+    ----------------
+    mass_max : float
+        Upper end of the search for m*, kg (default 1000). A candidate whose m*
+        reaches it is reported with ``info["unbounded"] = True`` and the result
+        status "unbounded" (the value is the cap, a lower bound of m*); raise
+        it to search further.
+    mass_tol : float
+        Absolute tolerance of the flexible root-find, kg.
+    """
+
+    spec = ObjectiveSpec(
+        name="dlcc", label="DLCC (max tip mass)", unit="kg", sense="max", fixes=("duration",),
+        budgets=(("rigid", 4000), ("flexible", 600)),
+        options=(ObjectiveOption("mass_max", 1e3, "upper end of the search for m*, kg"),
+                 ObjectiveOption("mass_tol", 1e-4, "tolerance of the flexible root-find, kg")))
+    objective = spec.name
+    unit = spec.unit
+
+    def __init__(self, scenario: Scenario, profile: Profile, *, mass_max: float = 1e3,
+                 mass_tol: float = 1e-4, **kw: Any) -> None:
+        for name, v in (("mass_max", mass_max), ("mass_tol", mass_tol)):
+            if isinstance(v, bool) or not isinstance(v, (int, float, np.floating)) \
+                    or not (math.isfinite(v) and v > 0):
+                raise ConfigError(name, v, "must be a finite number > 0 (kg)")
+        self.mass_max = float(mass_max)
+        self.mass_tol = float(mass_tol)
+        super().__init__(scenario, profile, **kw)
+
+    def value_of(self, F):
+        return -np.asarray(F, dtype=float)
+
+    def rigid_mass_bounds(self, X: np.ndarray) -> dict[str, np.ndarray]:
+        """Closed-form tip-mass interval of the torque limit, rigid model.
+
+        With ``tau = tau_0 + m tau_1`` every sample and joint gives
+        ``-tau_max <= tau_0 + m tau_1 <= tau_max``, a bound on m of either sign.
+
+        Returns
+        -------
+        dict
+            ``m_lo``, ``m_hi`` (B,): the interval (m_hi capped at ``mass_max``);
+            ``t_hi`` (B,), ``j_hi`` (B,): sample time and joint of the bound m_hi.
+        """
+        X = np.atleast_2d(X)
+        T = self.duration
+        zeta, q, dq, ddq = with_rest_samples(*self.path(X), self.q0, self.q1)
+        arm = self.scenario.arm
+        i0 = float(self.tip_inertia(0.0))
+        i1 = float(self.tip_inertia(1.0)) - i0
+        tau0 = rigid.inverse_dynamics(arm, q, dq / T, ddq / T**2, payload_mass=0.0,
+                                      payload_inertia=i0)
+        tau1 = rigid.inverse_dynamics(arm, q, dq / T, ddq / T**2, payload_mass=1.0,
+                                      payload_inertia=i0 + i1) - tau0
+        tmax = np.asarray(arm.limits.torque, float)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            up = np.where(tau1 > 0, (tmax - tau0) / tau1,
+                          np.where(tau1 < 0, (-tmax - tau0) / tau1, np.inf))
+            lo = np.where(tau1 > 0, (-tmax - tau0) / tau1,
+                          np.where(tau1 < 0, (tmax - tau0) / tau1, -np.inf))
+        bad = (tau1 == 0) & (np.abs(tau0) > tmax)
+        up = np.where(bad, -np.inf, up)
+        lo = np.where(bad, np.inf, lo)
+        B, N, m = up.shape
+        flat = up.reshape(B, -1)
+        k = np.argmin(flat, axis=1)
+        m_hi = np.minimum(flat[np.arange(B), k], self.mass_max)
+        m_lo = lo.reshape(B, -1).max(axis=1)
+        it, j = np.divmod(k, m)
+        return {"m_lo": m_lo, "m_hi": m_hi, "t_hi": zeta[np.arange(B), it] * T, "j_hi": j}
+
+    def flexible_mass(self, x: np.ndarray) -> tuple[float, dict]:
+        """m* of one candidate on a flexible model by a bracketed Brent search.
+
+        Returns
+        -------
+        m_star : float
+            Largest tip mass with phi(m) >= 0 on the bracket found (nan if
+            phi(0) < 0).
+        info : dict
+            ``phi0``, ``bracket``, ``n_sim``.
+        """
+        n0 = self.n_sim
+        T = self.duration
+        phi0 = self.phi(x, T, 0.0)
+        if phi0 < 0:
+            return math.nan, {"phi0": phi0, "n_sim": self.n_sim - n0}
+        guess = float(self.rigid_mass_bounds(x)["m_hi"][0])
+        guess = min(max(guess, 0.1), self.mass_max)
+        lo, flo = 0.0, phi0
+        hi, fhi = guess, self.phi(x, T, guess)
+        while fhi >= 0 and hi < self.mass_max:
+            lo, flo = hi, fhi
+            hi = min(self.mass_max, max(1.5 * hi, hi + 0.5))
+            fhi = self.phi(x, T, hi)
+        if fhi >= 0:
+            return self.mass_max, {"phi0": phi0, "n_sim": self.n_sim - n0,
+                                   "bracket": [lo, hi]}
+        if lo == 0.0 and guess > 0.2:
+            # tighten the lower end with a secant-free shrink towards the root
+            mid = 0.7 * hi
+            fmid = self.phi(x, T, mid)
+            if fmid >= 0:
+                lo, flo = mid, fmid
+            else:
+                hi, fhi = mid, fmid
+        if flo == 0.0:
+            return lo, {"phi0": phi0, "n_sim": self.n_sim - n0, "bracket": [lo, hi]}
+        root = brentq(lambda mm: self.phi(x, T, mm), lo, hi, xtol=self.mass_tol,
+                      rtol=1e-10, maxiter=60)
+        # brentq's root may sit on the infeasible side by < xtol: step back inside.
+        m_star = float(root)
+        for _ in range(3):
+            if self.phi(x, T, m_star) >= 0:
+                break
+            m_star = max(lo, m_star - self.mass_tol)
+        return m_star, {"phi0": phi0, "n_sim": self.n_sim - n0, "bracket": [lo, hi]}
+
+
+
+class DLCCClosedForm(ClosedForm):
+    """Rigid closed form of :class:`DLCCProblem`."""
+
+    def rows(self, X):
+        pb = self.problem
+        mb = pb.rigid_mass_bounds(X)
+        m_star = np.maximum(mb["m_hi"], 0.0)
+        bm = pb.rigid_margins(X, pb.duration, m_star)
+        G = bm.G(pb.con_names)
+        return -np.where(mb["m_hi"] >= np.maximum(mb["m_lo"], 0.0), mb["m_hi"], 0.0), G
+
+    def solve(self, x):
+        pb = self.problem
+        mb = pb.rigid_mass_bounds(x)
+        ok = mb["m_hi"][0] >= max(mb["m_lo"][0], 0.0)
+        m = float(mb["m_hi"][0]) if ok else math.nan
+        info = {"binding_time": float(mb["t_hi"][0]), "binding_joint": int(mb["j_hi"][0]) + 1,
+                "mass_interval": [float(mb["m_lo"][0]), float(mb["m_hi"][0])],
+                "feasible": bool(ok)}
+        return _finish(pb, m, info)
+
+
+class DLCCSearch(Search):
+    """Simulation-based search of :class:`DLCCProblem` (any model)."""
+
+    def one(self, x):
+        pb = self.problem
+        T = pb.duration
+        X = x[None]
+        parts = pb._static_margins(X, pb.pieces(X), np.array([T]))
+        static_names = ("position", "velocity", "acceleration", "singularity", "order")
+        g = np.array([-parts[k][0][0] if k in parts else 0.0 for k in pb.con_names])
+        g = np.where(np.isposinf(-g), -1.0, g)
+        if np.any(g[[pb.con_names.index(k) for k in static_names]] > 0):
+            g[pb.con_names.index("torque")] = 0.0
+            g[pb.con_names.index("endpoint")] = 0.0
+            return 0.0, g
+        m_star, info = pb.flexible_mass(x)
+        if not math.isfinite(m_star):
+            g[pb.con_names.index("torque")] = -info["phi0"]
+            g[pb.con_names.index("endpoint")] = 0.0
+            return 0.0, g
+        g[pb.con_names.index("torque")] = 0.0
+        g[pb.con_names.index("endpoint")] = 0.0
+        return -m_star, g
+
+    def solve(self, x):
+        pb = self.problem
+        m, info = pb.flexible_mass(x)
+        info["feasible"] = bool(math.isfinite(m))
+        return _finish(pb, m, info)
+
+
+def _finish(pb: DLCCProblem, m: float, info: dict) -> tuple[float, float, float, dict]:
+    """(value, T, mass, info) with the unbounded flag (m* reached mass_max)."""
+    info["mass_max"] = pb.mass_max
+    info["unbounded"] = bool(math.isfinite(m) and m >= pb.mass_max)
+    if info["unbounded"]:
+        info.pop("binding_time", None)
+        info.pop("binding_joint", None)
+    return m, pb.duration, (m if math.isfinite(m) else 0.0), info
+
+
+DLCCProblem.strategies = {"closed-form": DLCCClosedForm, "search": DLCCSearch}

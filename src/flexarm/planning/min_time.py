@@ -1,0 +1,208 @@
+"""Minimum-time objective at a fixed tip mass.
+
+Minimum time (eq. 3.6)
+    ``F = T*``, the smallest feasible transfer time at a fixed tip mass.
+
+    *Rigid model*: T* = max(T_v, T_A, T_lower) from the bands of
+    :mod:`flexarm.planning.timescale`, feasible iff T* <= T_upper.
+
+    *Flexible models*: flexible dynamics do **not** scale with 1/T^2 (the
+    vibration excited by the motion depends on T relative to the natural
+    periods, and the deformed-tip accuracy at T is a property of the whole
+    history), so T* is found by a bracketed search on T with one simulation
+    per trial: start at the rigid T*, expand geometrically until feasible,
+    then Brent on ``phi(T) = min(torque margin, end-point margin)``. The
+    kinematic bound max(T_v, T_A) is exact for every model and is checked
+    first. The feasible set in T need not be an interval for flexible links;
+    the search returns the lower end of the first feasible region found above
+    the kinematic bound.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import replace
+from typing import Any
+
+import numpy as np
+from scipy.optimize import brentq
+
+from flexarm.arm import Scenario
+from flexarm.errors import ConfigError
+from flexarm.models import Trajectory
+from flexarm.profiles import Profile
+
+from .base import ClosedForm, ObjectiveOption, ObjectiveSpec, PlanningProblem, Search
+from .constraints import with_rest_samples
+from .timescale import TimeBands, kinematic_times, rigid_time_terms, time_bands
+
+__all__ = ["MinTimeProblem"]
+
+log = logging.getLogger(__name__)
+
+
+class MinTimeProblem(PlanningProblem):
+    """Minimum transfer time at a fixed tip mass (eq. 3.6).
+
+    Extra parameters
+    ----------------
+    time_tol : float
+        Absolute tolerance of the flexible search on T, s.
+    time_max : float
+        Largest T tried by the flexible search, s.
+    """
+
+    spec = ObjectiveSpec(
+        name="min-time", label="minimum transfer time", unit="s", sense="min",
+        fixes=("payload",), budgets=(("rigid", 4000), ("flexible", 600)),
+        options=(ObjectiveOption("time_tol", 1e-5, "tolerance of the flexible search on T, s"),
+                 ObjectiveOption("time_max", 60.0, "largest T tried by the flexible search, s")))
+    objective = spec.name
+    unit = spec.unit
+    con_names = ("position", "singularity", "order", "endpoint", "torque")
+
+    def __init__(self, scenario: Scenario, profile: Profile, *, time_tol: float = 1e-5,
+                 time_max: float = 60.0, **kw: Any) -> None:
+        self.time_tol = float(time_tol)
+        self.time_max = float(time_max)
+        self._static_goal_error: float | None = None
+        super().__init__(scenario, profile, **kw)
+        if np.allclose(self.q0, self.q1, rtol=0.0, atol=1e-12):
+            raise ConfigError("task.goal", list(scenario.task.goal),
+                              "equals task.start: a motion of zero length has no minimum "
+                              "transfer time (T* = 0); give a goal away from the start")
+
+    def bands(self, X: np.ndarray) -> TimeBands:
+        """Rigid time bands of a batch (eqs. 3.3-3.5) at the problem's tip mass."""
+        pp = self.pieces(X)
+        _, q, dq, ddq = with_rest_samples(*self.path(X, pp), self.q0, self.q1)
+        mass = self.payload
+        h, Q = rigid_time_terms(self.scenario.arm, q, dq, ddq, payload_mass=mass,
+                                payload_inertia=float(self.tip_inertia(mass)))
+        lim = self.scenario.arm.limits
+        tb = time_bands(dq, ddq, h, Q, lim.velocity, lim.acceleration, lim.torque)
+        # the kinematic bounds exactly, from the pieces' peaks (eq. 3.3)
+        T_v, T_A = kinematic_times(pp, lim.velocity, lim.acceleration)
+        return replace(tb, T_v=T_v, T_A=T_A)
+
+    def static_goal_error(self) -> float:
+        """Tip error of the arm held at rest at the goal pose with the payload, m.
+
+        The flexible models start from static equilibrium, so a short hold gives the
+        static sag at the goal (0 for the rigid model). Computed once per problem.
+        """
+        if self._static_goal_error is None:
+            q = np.broadcast_to(self.q1, (3, self.q1.size)).copy()
+            z = np.zeros_like(q)
+            dt = self.scenario.model.time_step
+            traj = Trajectory(t=np.arange(3) * dt, q=q, dq=z, ddq=z)
+            resp = self.model.prescribed(self.arm_with(self.payload), traj)
+            self.n_sim += 1
+            self._static_goal_error = float(np.linalg.norm(
+                np.asarray(resp.tip[0]) - np.asarray(self.scenario.task.goal)))
+        return self._static_goal_error
+
+    def flexible_time(self, x: np.ndarray) -> tuple[float, dict]:
+        """T* of one candidate on a flexible model by a bracketed search on T."""
+        n0 = self.n_sim
+        sag = self.static_goal_error()
+        if sag > self.scenario.task.tolerance:
+            # the arm cannot even hold the goal within epsilon at rest: as T grows the
+            # motion becomes quasi-static and ends at this sag, so no T is accepted
+            # (without this check every such design costs a search up to time_max)
+            return math.nan, {"n_sim": self.n_sim - n0, "static_goal_error": sag}
+        tb = self.bands(x)
+        Tk = float(max(tb.T_v[0], tb.T_A[0]))
+        Tr = float(tb.T_min[0]) if bool(tb.feasible[0]) else Tk
+        T0 = max(Tk, Tr)
+        mass = self.payload
+        f0 = self.phi(x, T0, mass)
+        if f0 >= 0:
+            if T0 <= Tk * (1 + 1e-12):
+                return Tk, {"n_sim": self.n_sim - n0, "binding": "kinematic"}
+            fk = self.phi(x, Tk, mass)
+            if fk >= 0:
+                return Tk, {"n_sim": self.n_sim - n0, "binding": "kinematic"}
+            lo, hi = Tk, T0
+        else:
+            lo, hi, fhi = T0, T0, f0
+            while fhi < 0:
+                lo = hi
+                hi = hi * 1.25
+                if hi > self.time_max:
+                    return math.nan, {"n_sim": self.n_sim - n0, "phi_at_time_max": fhi}
+                fhi = self.phi(x, hi, mass)
+        root = brentq(lambda T: self.phi(x, T, mass), lo, hi, xtol=self.time_tol,
+                      rtol=1e-10, maxiter=80)
+        T_star = float(root)
+        for _ in range(3):
+            if self.phi(x, T_star, mass) >= 0:
+                break
+            T_star = min(hi, T_star + self.time_tol)
+        return T_star, {"n_sim": self.n_sim - n0, "bracket": [lo, hi], "binding": "dynamic"}
+
+
+
+class MinTimeClosedForm(ClosedForm):
+    """Rigid closed form of :class:`MinTimeProblem`."""
+
+    def rows(self, X):
+        pb = self.problem
+        tb = pb.bands(X)
+        Tmin = tb.T_min
+        Tk = np.maximum(tb.T_v, tb.T_A)
+        finite = np.isfinite(Tmin)
+        T_eval = np.where(finite, Tmin, Tk)
+        bm = pb.rigid_margins(X, T_eval, pb.payload)
+        G = bm.G(pb.con_names)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            g_t = np.where(finite, (Tmin - tb.T_upper) / Tmin, 1.0 - bm.value["torque"])
+        # clamp the feasible side at -1: an unbounded torque band gives g_t = -inf, which
+        # breaks finite-difference gradients (SLSQP) although Deb's rules do not mind
+        G[:, pb.con_names.index("torque")] = np.where(
+            finite & (g_t <= 0), np.maximum(np.minimum(g_t, 0), -1.0), np.maximum(g_t, 1e-12))
+        return T_eval, G
+
+    def solve(self, x):
+        pb = self.problem
+        tb = pb.bands(x)
+        ok = bool(tb.feasible[0])
+        T = float(tb.T_min[0]) if ok else math.nan
+        info = {"T_v": float(tb.T_v[0]), "T_A": float(tb.T_A[0]),
+                "T_lower": float(tb.T_lower[0]), "T_upper": float(tb.T_upper[0]),
+                "binding": tb.binding()[0], "feasible": ok,
+                "feasible_set": tb.sets()[0].to_list()}
+        return T, T, pb.payload, info
+
+
+class MinTimeSearch(Search):
+    """Simulation-based search of :class:`MinTimeProblem` (any model)."""
+
+    def one(self, x):
+        pb = self.problem
+        X = x[None]
+        tb = pb.bands(X)
+        Tk = float(max(tb.T_v[0], tb.T_A[0]))
+        parts = pb._static_margins(X, pb.pieces(X), np.array([Tk]))
+        g = np.zeros(pb.n_con)
+        for i, k in enumerate(pb.con_names):
+            if k in parts:
+                v = parts[k][0][0]
+                g[i] = -1.0 if np.isposinf(v) else -v
+        if np.any(g > 0):
+            return Tk, g
+        T_star, info = pb.flexible_time(x)
+        if not math.isfinite(T_star):
+            g[pb.con_names.index("torque")] = 1.0
+            return pb.time_max, g
+        return T_star, g
+
+    def solve(self, x):
+        pb = self.problem
+        T, info = pb.flexible_time(x)
+        info["feasible"] = bool(math.isfinite(T))
+        return T, T, pb.payload, info
+
+
+MinTimeProblem.strategies = {"closed-form": MinTimeClosedForm, "search": MinTimeSearch}
