@@ -65,3 +65,26 @@ def test_infeasible_summary_names_the_static_sag():
     r = plan(sc, "min-time", "trapezoid", optimizer="random", budget=2, payload=1.5)
     assert not r.feasible
     assert "static sag at the goal" in r.summary().splitlines()[0]
+
+
+def test_static_holding_torque_bounds_spline_dlcc_and_min_time():
+    """Issue 9 item 1: the arm rests before and after the motion. Moving down from the
+    stretched start, the spline's q''(0) < 0 lowers |tau(0+)| below the holding torque;
+    without the rest poses 15 of these 400 designs claimed m* up to 8.63 kg, above the
+    static limit (230 - Q0) / Q1 = 8.419 kg (closed form below)."""
+    from flexarm.dynamics import rigid
+    from planning_helpers import random_designs
+
+    sc = preset(**{"task.goal": "[1.2, -1.2]"})
+    pb = make(sc, "dlcc", "spline")
+    Q0 = rigid.gravity(sc.arm, np.stack([pb.q0, pb.q1]), payload_mass=0.0)
+    Q1 = rigid.gravity(sc.arm, np.stack([pb.q0, pb.q1]), payload_mass=1.0) - Q0
+    static = float(np.min((230 - Q0) / Q1))
+    assert static == pytest.approx(8.41904, rel=1e-5)
+    X = random_designs(np.random.default_rng(0), 400, lo=0.001, hi=0.999)
+    m_hi = pb.rigid_mass_bounds(X)["m_hi"]
+    assert m_hi.max() <= static + 1e-9
+    assert m_hi.max() == pytest.approx(static, rel=1e-12)     # the rest pose binds
+    # min time: a payload the start pose cannot hold has no feasible T for any design
+    mt = make(sc, "min-time", "spline", payload=0.5 * (static + 8.6))
+    assert not mt.bands(X).feasible.any()
