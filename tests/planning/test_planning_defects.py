@@ -72,8 +72,9 @@ def test_static_holding_torque_bounds_spline_dlcc_and_min_time():
     stretched start, the spline's q''(0) < 0 lowers |tau(0+)| below the holding torque;
     without the rest poses 15 of these 400 designs claimed m* up to 8.63 kg, above the
     static limit (230 - Q0) / Q1 = 8.419 kg (closed form below)."""
-    from flexarm.dynamics import rigid
     from planning_helpers import random_designs
+
+    from flexarm.dynamics import rigid
 
     sc = preset(**{"task.goal": "[1.2, -1.2]"})
     pb = make(sc, "dlcc", "spline")
