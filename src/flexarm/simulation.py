@@ -300,8 +300,8 @@ def simulate(scenario: Scenario, profile: str = "trapezoid", params: Any = None,
     SimulationError
         The simulation diverged or overflowed (open loop: naming the table's row).
     """
-    from flexarm.models import Trajectory, get_model
-    from flexarm.planning.constraints import response_margins
+    from flexarm.models import get_model
+    from flexarm.planning.constraints import motion_margins, profile_trajectory, response_margins
     from flexarm.planning.problems import joint_endpoints
     from flexarm.profiles import get_profile
 
@@ -344,11 +344,13 @@ def simulate(scenario: Scenario, profile: str = "trapezoid", params: Any = None,
     n = _check_samples(samples, scenario.model.grid)
     started = time.perf_counter()
     with np.errstate(all="ignore"):
-        traj = Trajectory.from_profile(prof, x, q0, q1, scenario.task.duration, n)
+        # the uniform output grid plus dense samples in every blend (adapted grid)
+        traj = profile_trajectory(prof, x, q0, q1, scenario.task.duration, n)
         resp = mdl.prescribed(scenario.arm, traj)
         _finite_response(resp, f"{scenario.model.kind} simulation")
         wall = time.perf_counter() - started
-        margins = response_margins(scenario, resp, x if x.size else None)
+        # kinematic margins exact from the profile's pieces; torque incl. the rest poses
+        margins = motion_margins(scenario, prof, x, resp).record(0)
     return SimulationResult(scenario=scenario, response=resp, mode="prescribed",
                             profile=profile, params=x, param_names=list(prof.param_names),
                             torques_source=None, q_start=q0, q_goal=q1,

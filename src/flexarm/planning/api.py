@@ -14,7 +14,7 @@ from flexarm.arm import Scenario
 from flexarm.errors import ConfigError
 from flexarm.profiles import get_profile
 
-from .problems import PROBLEMS, Candidate, PlanningProblem, TipInertia, make_problem
+from .problems import OBJECTIVES, Candidate, PlanningProblem, TipInertia, make_problem
 from .result import PlanResult
 
 __all__ = ["DEFAULT_BUDGETS", "default_budget", "evaluate_candidate", "make", "plan",
@@ -23,14 +23,9 @@ __all__ = ["DEFAULT_BUDGETS", "default_budget", "evaluate_candidate", "make", "p
 log = logging.getLogger(__name__)
 
 DEFAULT_BUDGETS: dict[tuple[str, str], int] = {
-    ("dlcc", "rigid"): 4000,
-    ("min-time", "rigid"): 4000,
-    ("min-effort", "rigid"): 4000,
-    ("dlcc", "flexible"): 600,
-    ("min-time", "flexible"): 600,
-    ("min-effort", "flexible"): 400,
-}
-"""Default optimizer budgets (design vectors evaluated) per objective and model class.
+    (name, kind): n for name, cls in OBJECTIVES.items() for kind, n in cls.spec.budgets}
+"""Default optimizer budgets (design vectors evaluated) per objective and model class,
+read from each objective's :class:`~.base.ObjectiveSpec`.
 
 The rigid values were chosen so that DE reaches the grid-verified optimum of the
 paper-table3 problems from every seed tried (docs/paper_reproduction.md, docs/optimizers.md).
@@ -44,14 +39,14 @@ of paper-table3.
 
 def default_budget(objective: str, kind: str) -> int:
     """Default budget for an objective ("dlcc", ...) and a model kind ("rigid", ...)."""
-    return DEFAULT_BUDGETS[(objective, "rigid" if kind == "rigid" else "flexible")]
+    return OBJECTIVES[objective].spec.budget(kind)
 
 
 def make(scenario: Scenario, objective: str, profile: str = "trapezoid", *,
          duration: float | None = None, payload: float | None = None,
          tip_inertia: TipInertia | None = None, effort: str = "peak",
          min_samples: int = 2001, problem_options: dict | None = None,
-         **profile_options: Any) -> PlanningProblem:
+         mass_max: float | None = None, **profile_options: Any) -> PlanningProblem:
     """Build the optimizer Problem of an objective (see :mod:`.problems`).
 
     Parameters
@@ -71,24 +66,30 @@ def make(scenario: Scenario, objective: str, profile: str = "trapezoid", *,
         Minimum size of the constraint grid.
     problem_options : dict, optional
         Extra options of the problem class (``mass_max``, ``mass_tol`` for
-        dlcc; ``time_tol``, ``time_max`` for min-time).
+        dlcc; ``time_tol``, ``time_max`` for min-time; ``per_piece`` for all).
+    mass_max : float, optional
+        Upper end of the DLCC search for m*, kg (default 1000); a result that
+        reaches it has status "unbounded".
     **profile_options
         Passed to :func:`flexarm.profiles.get_profile` (e.g. parameterization="via").
     """
-    if objective not in PROBLEMS:
-        raise ConfigError("--objective", objective, "must be one of " + ", ".join(PROBLEMS))
+    if objective not in OBJECTIVES:
+        raise ConfigError("--objective", objective, "must be one of " + ", ".join(OBJECTIVES))
+    spec = OBJECTIVES[objective].spec
     prof = get_profile(profile, scenario.arm.n_links, **profile_options)
-    kw: dict[str, Any] = {"duration": duration, "tip_inertia": tip_inertia,
-                          "min_samples": min_samples, **(problem_options or {})}
-    if objective == "dlcc":
-        if payload is not None:
-            log.warning("payload=%g is ignored by the dlcc objective (it finds the mass)",
-                        payload)
-    else:
-        kw["payload"] = payload
-    if objective == "min-time" and duration is not None:
-        log.warning("duration is ignored by the min-time objective")
-    if objective == "min-effort":
+    kw: dict[str, Any] = {"tip_inertia": tip_inertia, "min_samples": min_samples,
+                          **(problem_options or {})}
+    if mass_max is not None:
+        if "mass_max" not in spec.option_names:
+            raise ConfigError("--mass-max", mass_max, "applies to the dlcc objective only")
+        kw["mass_max"] = mass_max
+    for name, value in (("duration", duration), ("payload", payload)):
+        if name in spec.fixes:
+            kw[name] = value
+        elif value is not None:
+            log.warning("%s=%g is ignored by the %s objective (it finds or ignores it)",
+                        name, value, objective)
+    if "effort" in spec.option_names:
         kw["effort"] = effort
     return make_problem(scenario, objective, prof, **kw)
 
@@ -101,7 +102,7 @@ def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", optimiz
          effort: str = "peak", optimizer_settings: dict | None = None,
          problem_options: dict | None = None, min_samples: int = 2001,
          after_optimize: Callable[[], Any] | None = None,
-         **profile_options: Any) -> PlanResult:
+         mass_max: float | None = None, **profile_options: Any) -> PlanResult:
     """Plan an optimal point-to-point motion.
 
     Parameters
@@ -138,6 +139,10 @@ def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", optimiz
         Called with no argument when the optimizer has returned, before the
         optimum is re-simulated (the CLI defers Ctrl-C from then on so that
         the best point is written completely).
+    mass_max : float, optional
+        DLCC only: upper end of the search for m*, kg (default 1000). If the
+        optimum reaches it the result has ``status == "unbounded"`` and its
+        value is the cap (a lower bound of m*).
     **profile_options
         Options of the profile family.
 
@@ -157,7 +162,7 @@ def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", optimiz
     t0 = time.perf_counter()
     problem = make(scenario, objective, profile, duration=duration, payload=payload,
                    tip_inertia=tip_inertia, effort=effort, problem_options=problem_options,
-                   min_samples=min_samples, **profile_options)
+                   min_samples=min_samples, mass_max=mass_max, **profile_options)
     if budget is None:
         budget = default_budget(objective, scenario.model.kind)
     opt = get_optimizer(optimizer, **(optimizer_settings or {}))
@@ -186,9 +191,16 @@ def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", optimiz
         "model_options": _model_dict(scenario), "tip_inertia": {
             "constant": problem.tip_inertia.constant, "radius": problem.tip_inertia.radius},
     }
-    if objective == "min-effort":
-        settings["effort"] = effort
+    for opt in problem.spec.options:      # the objective's extra options as used
+        settings[opt.name] = getattr(problem, opt.name)
+    settings["per_piece"] = int(problem.per_piece)
     value = cand.value if cand.feasible else math.nan
+    if not cand.feasible:
+        status = "infeasible"
+    elif cand.info.get("unbounded"):
+        status = "unbounded"
+    else:
+        status = "optimal"
     return PlanResult(
         objective=objective, value=float(value), unit=problem.unit, x=cand.x,
         param_names=list(problem.profile.param_names), profile=profile,
@@ -198,7 +210,7 @@ def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", optimiz
         nfev=int(res.nfev), n_model_evals=int(n_model), history_nfev=res.history_nfev,
         history_best=hist, wall_s=float(wall), optimizer=res.optimizer, settings=settings,
         info={**cand.info, "optimizer_value": float(problem.value_of(res.fun)),
-              "optimizer_status": res.status.name}, message=res.message,
+              "optimizer_status": res.status.name}, message=res.message, status=status,
     )
 
 
