@@ -29,7 +29,8 @@ import numpy as np  # noqa: E402
 from flexarm.config import load_preset  # noqa: E402
 from flexarm.planning import _rigid_kernel as rk  # noqa: E402
 from flexarm.planning import make  # noqa: E402
-from flexarm.profiles import Spline, _clamped_spline_slopes  # noqa: E402
+from flexarm.profiles import Spline  # noqa: E402
+from flexarm.profiles.spline import _clamped_spline_slopes  # noqa: E402
 
 B = 64
 TARGET = 10_000.0

@@ -18,7 +18,8 @@ from flexarm.planning import TipInertia, make
 from flexarm.planning import _rigid_kernel as rk
 from flexarm.planning.constraints import torque_margin
 from flexarm.planning.timescale import rigid_time_terms, time_bands
-from flexarm.profiles import Spline, Trapezoid, _clamped_spline_slopes
+from flexarm.profiles import Spline, Trapezoid
+from flexarm.profiles.spline import _clamped_spline_slopes
 
 REL = 1e-9
 
