@@ -36,15 +36,20 @@ def test_a_registered_profile_is_offered_without_touching_the_cli(monkeypatch, t
     from flexarm import profiles
 
     class Cosine(profiles.Quintic):
-        """q = q0 + d (1 - cos(pi z)) / 2: peak rate pi |d| / (2 T) at z = 1/2."""
+        """A rest-to-rest cubic q = q0 + d (3 z^2 - 2 z^3), given only by its pieces (the
+        one method a family must provide besides its design vector): peak rate
+        3 |d| / (2 T) at z = 1/2."""
 
-        def evaluate(self, x, zeta, q0, q1):
-            z = np.asarray(zeta, dtype=float)[None, :, None]
-            d = np.asarray(q1, dtype=float) - np.asarray(q0, dtype=float)
-            shape = (1, z.shape[1], len(q0))
-            return (np.broadcast_to(q0 + d * (1 - np.cos(np.pi * z)) / 2, shape).copy(),
-                    np.broadcast_to(d * np.pi / 2 * np.sin(np.pi * z), shape).copy(),
-                    np.broadcast_to(d * np.pi**2 / 2 * np.cos(np.pi * z), shape).copy())
+        def pieces(self, X, q0, q1):
+            B = self.validate(X).shape[0]
+            q0 = np.asarray(q0, dtype=float)
+            d = np.asarray(q1, dtype=float) - q0
+            coef = np.zeros((B, q0.size, 1, 4))
+            coef[..., 0, 0] = q0
+            coef[..., 0, 2] = 3 * d
+            coef[..., 0, 3] = -2 * d
+            breaks = np.broadcast_to(np.array([0.0, 1.0]), (B, q0.size, 2)).copy()
+            return profiles.PiecewisePoly(breaks, coef)
 
     monkeypatch.setitem(profiles.PROFILES, "cosine", Cosine)
     assert "cosine" in _choices("simulate", "--profile")
@@ -60,4 +65,4 @@ def test_a_registered_profile_is_offered_without_touching_the_cli(monkeypatch, t
     q0, q1 = joint_endpoints(sc)
     res = json.loads((out / "result.json").read_text())
     np.testing.assert_allclose(res["peak_velocity"],
-                               np.pi * np.abs(q1 - q0) / (2 * sc.task.duration), rtol=1e-12)
+                               1.5 * np.abs(q1 - q0) / sc.task.duration, rtol=1e-12)

@@ -206,9 +206,21 @@ def test_too_many_steps_refused_up_front(tmp_path, capsys, monkeypatch):
     n = int(err.split("would need ")[1].split(" integration")[0].replace(",", ""))
     assert 10**9 <= n <= 10**9 + 2000
     assert f"{integrate.MAX_STEPS:,}" in err and not (tmp_path / "a").exists()
-    # the limit is a module constant: lowering it refuses an ordinary 2 s run (2000 steps)
-    monkeypatch.setattr(integrate, "MAX_STEPS", 1999)
+    # the limit is a module constant: lowering it refuses an ordinary 2 s run (2000 uniform
+    # steps plus one per extra adapted-grid interval shorter than the step)
+    from flexarm.config import load_preset
+    from flexarm.planning.constraints import profile_trajectory
+    from flexarm.planning.problems import joint_endpoints
+    from flexarm.profiles import get_profile
+
+    sc = load_preset("paper-table3")
+    q0, q1 = joint_endpoints(sc)
+    traj = profile_trajectory(get_profile("trapezoid", 2), [0.25, 0.75, 0.25, 0.75], q0, q1,
+                              sc.task.duration, sc.model.grid)
+    steps = integrate.count_steps(traj.t, sc.model.time_step)
+    assert 2000 <= steps <= 2000 + traj.t.size - sc.model.grid
+    monkeypatch.setattr(integrate, "MAX_STEPS", steps - 1)
     assert main(args + ["--out", str(tmp_path / "b")]) == 2
-    assert "would need 2,000 integration steps" in capsys.readouterr().err
-    monkeypatch.setattr(integrate, "MAX_STEPS", 2000)
+    assert f"would need {steps:,} integration steps" in capsys.readouterr().err
+    monkeypatch.setattr(integrate, "MAX_STEPS", steps)
     assert main(args + ["--out", str(tmp_path / "b")]) == 0

@@ -20,7 +20,10 @@ def test_quintic_peaks_match_the_closed_form(table3):
     d, T = np.abs(q1 - q0), table3.task.duration
     np.testing.assert_allclose(res.peak_velocity, 15 / 8 * d / T, rtol=1e-12)
     np.testing.assert_allclose(res.peak_acceleration, 10 / np.sqrt(3) * d / T**2, rtol=1e-7)
-    assert res.mode == "prescribed" and res.response.t.shape == (20001,)
+    # the output grid is the uniform one asked for plus dense samples in every piece
+    t = res.response.t
+    assert res.mode == "prescribed" and np.all(np.diff(t) > 0)
+    assert np.all(np.isin(np.linspace(0, T, 20001), t))
     assert res.tip_error_final == pytest.approx(0.0, abs=1e-9)
 
 

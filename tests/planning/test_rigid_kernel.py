@@ -299,49 +299,33 @@ def test_batches_on_random_arms_with_one_and_three_links(m, name):
 
 
 @pytest.mark.parametrize("name", ["trapezoid", "spline"])
-def test_uniform_grid_without_rest_equals_todays_problems(name):
-    """Tie to the current reference path: the plain 2001-sample grid, no rest samples."""
+def test_adapted_grid_with_rest_equals_the_problems(name):
+    """Tie to the planning problems' numpy path (adapted grid of H1 plus the two rest
+    poses): the same mass interval, binding sample, DLCC objective and min-time bands."""
     sc = preset("paper-table3")
     inertia = TipInertia(constant=0.01, radius=0.2)
     X = designs(np.random.default_rng(7), 2, 20)
     pd = make(sc, "dlcc", name, tip_inertia=inertia)
-    pt = make(sc, "min-time", name, payload=3.0, tip_inertia=inertia)
     br, cf = PP[name](X, pd.q0, pd.q1)
-    got = rk.dlcc_batch(sc.arm, br, cf, None, pd.duration, inertia.constant, inertia.radius,
-                        pd.mass_max, zeta=pd.zeta, rest=False)
+    got = rk.dlcc_batch(sc.arm, br, cf, pd.per_piece, pd.duration, inertia.constant,
+                        inertia.radius, pd.mass_max, rest=True)
     ref = pd.rigid_mass_bounds(X)
     for k in ("m_lo", "m_hi", "t_hi"):
         np.testing.assert_allclose(got[k], ref[k], rtol=REL, atol=REL)
     np.testing.assert_array_equal(got["j_hi"], ref["j_hi"])
-    # today's torque margin at m* = max(m_hi, 0), as DLCCProblem._evaluate_rigid forms it
-    bm = pd.rigid_margins(X, pd.duration, np.maximum(ref["m_hi"], 0.0))
-    for f, i in (("value", 0), ("time", 1), ("quantity", 3), ("limit", 4)):
-        np.testing.assert_allclose(got["torque"][i], getattr(bm, f)["torque"], rtol=REL,
-                                   atol=REL)
-    np.testing.assert_array_equal(got["torque"][2], bm.joint["torque"])
-    gm = rk.mintime_batch(sc.arm, br, cf, None, 3.0, float(inertia(3.0)), zeta=pt.zeta,
-                          rest=False)
+    F, _ = pd.evaluate(X)
+    ok = got["m_hi"] >= np.maximum(got["m_lo"], 0.0)
+    np.testing.assert_allclose(-F, np.where(ok, got["m_hi"], 0.0), rtol=REL, atol=REL)
+    pt = make(sc, "min-time", name, payload=3.0, tip_inertia=inertia)
     tb = pt.bands(X)
-    for k in ("T_upper", "T_v", "T_min"):
-        np.testing.assert_allclose(gm[k], getattr(tb, k), rtol=REL, atol=REL)
-    # T_lower = sqrt(|h| / (1 -+ Q)) and T_A = sqrt(max |q''| / k_a) are square roots of a
-    # round-off when q'' ~ 0: q'' at the far end of a tiny blend is a cancellation in the
-    # local power basis (~eps |D| / width). That happens here for za = 3e-4, zb = 1 - 3e-4,
-    # whose blends fall between the 2001 samples (issue 9's defect), leaving only z = 0, 1.
-    # Compare both where above 1e-6 s; below, both are round-off (T_min is unaffected).
-    for k in ("T_lower", "T_A"):
-        tl, rl = gm[k], getattr(tb, k)
-        big = np.maximum(tl, rl) > 1e-6
-        np.testing.assert_allclose(tl[big], rl[big], rtol=REL)
-        assert np.all(tl[~big] < 1e-6) and np.all(rl[~big] < 1e-6)
-        assert big.sum() >= len(X) - 1
+    gm = rk.mintime_batch(sc.arm, br, cf, pt.per_piece, 3.0, float(inertia(3.0)), rest=True,
+                          T_kin=np.maximum(tb.T_v, tb.T_A))
+    for k in ("T_lower", "T_upper", "T_min"):
+        a, b = gm[k], getattr(tb, k)
+        fin = np.isfinite(b)
+        np.testing.assert_array_equal(np.isfinite(a), fin)
+        np.testing.assert_allclose(a[fin], b[fin], rtol=REL, atol=REL)
     np.testing.assert_array_equal(gm["feasible"], tb.feasible)
-    # today's torque margin at the evaluation time
-    bm = pt.rigid_margins(X, gm["T_eval"], 3.0)
-    for f, i in (("value", 0), ("time", 1), ("quantity", 3), ("limit", 4)):
-        np.testing.assert_allclose(gm["torque"][i], getattr(bm, f)["torque"], rtol=REL,
-                                   atol=REL)
-    np.testing.assert_array_equal(gm["torque"][2], bm.joint["torque"])
 
 
 @pytest.mark.parametrize("name", ["trapezoid", "spline"])
