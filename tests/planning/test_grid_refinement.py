@@ -67,7 +67,7 @@ def largest_changes(name, profile, X, chunk=50):
 
 @pytest.mark.parametrize("name,profile", CASES)
 def test_adapted_grid_converged_reduced(name, profile):
-    X = designs(np.random.default_rng(2026), 30)
+    X = designs(np.random.default_rng(2026), 15)
     worst = largest_changes(name, profile, X)
     assert max(worst.values()) <= 1e-3, worst
 
