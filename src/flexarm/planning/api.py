@@ -168,8 +168,12 @@ def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", optimiz
     opt = get_optimizer(optimizer, **(optimizer_settings or {}))
     fingerprint = run_fingerprint(scenario, objective, profile, profile_options,
                                   duration=duration, payload=payload, tip_inertia=tip_inertia,
-                                  effort=effort, problem_options=problem_options,
-                                  min_samples=min_samples, grid_samples=int(problem.zeta.size))
+                                  effort=effort,
+                                  problem_options={**(problem_options or {}),
+                                                   **({} if mass_max is None
+                                                      else {"mass_max": mass_max})},
+                                  min_samples=min_samples, grid_samples=int(problem.zeta.size),
+                                  per_piece=int(problem.per_piece))
     res = minimize(problem, opt, budget=int(budget), seed=int(seed), workers=workers,
                    checkpoint_dir=checkpoint_dir, resume=resume, callback=callback,
                    fingerprint=fingerprint)
@@ -218,7 +222,8 @@ def run_fingerprint(scenario: Scenario, objective: str, profile: str,
                     profile_options: dict | None = None, *, duration: float | None = None,
                     payload: float | None = None, tip_inertia: TipInertia | None = None,
                     effort: str = "peak", problem_options: dict | None = None,
-                    min_samples: int = 2001, grid_samples: int | None = None) -> dict:
+                    min_samples: int = 2001, grid_samples: int | None = None,
+                    per_piece: int | None = None) -> dict:
     """Everything that defines a planning problem, as plain JSON values (for checkpoints).
 
     The optimizer, its settings and the seed are added by
@@ -242,6 +247,7 @@ def run_fingerprint(scenario: Scenario, objective: str, profile: str,
         "problem_options": dict(problem_options or {}),
         "min_samples": min_samples,
         "grid_samples": grid_samples,
+        "per_piece": per_piece,
         "scenario": scenario_to_dict(scenario),
     })
 
