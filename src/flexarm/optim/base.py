@@ -41,6 +41,7 @@ from typing import Any, ClassVar, Protocol, runtime_checkable
 import numpy as np
 
 from flexarm.errors import ConfigError
+from flexarm.executors import Executor
 
 from .constraints import best_index, better_one, sanitize
 from .parallel import make_mapper
@@ -787,7 +788,7 @@ def minimize(
     rng: np.random.Generator | None = None,
     *,
     seed: int | None = None,
-    workers: int = 1,
+    workers: int | str | Executor = 1,
     checkpoint_dir: str | os.PathLike | None = None,
     checkpoint_every: int = 500,
     resume: bool = False,
@@ -808,9 +809,11 @@ def minimize(
         may be given; with neither, a fresh seed is drawn and recorded.
     seed : int, optional
         Seed for ``numpy.random.default_rng``.
-    workers : int
-        Number of processes evaluating each batch (1: in this process).  The
-        result does not depend on ``workers``.
+    workers : int, str or Executor
+        Number of processes evaluating each batch (1: in this process), or
+        anything :func:`flexarm.executors.get_executor` accepts (``"dask"``,
+        ``"tcp://HOST:PORT"``, an executor).  The result does not depend on
+        ``workers``.
     checkpoint_dir : path, optional
         Directory for ``checkpoint.npz`` (written every ``checkpoint_every``
         evaluations and on Ctrl-C) and ``result.json`` (written at the end).
@@ -833,7 +836,8 @@ def minimize(
         raise ConfigError("optimizer", optimizer, "an Optimizer or a registry name")
     if not isinstance(budget, Budget):
         budget = Budget(max_nfev=budget)
-    check_range("workers", workers, 1, integer=True)
+    if not isinstance(workers, (str, Executor)):
+        check_range("workers", workers, 1, integer=True)
     check_range("checkpoint_every", checkpoint_every, 1, integer=True)
     if rng is not None and seed is not None:
         raise ConfigError("seed", seed, "not both rng and seed")
@@ -848,7 +852,7 @@ def minimize(
         raise ConfigError("resume", resume, "requires checkpoint_dir")
 
     ckpt_path = Path(checkpoint_dir) / CHECKPOINT_NAME if checkpoint_dir is not None else None
-    with make_mapper(problem, int(workers)) as mapper:
+    with make_mapper(problem, workers) as mapper:
         ctx = RunContext(problem, rng, budget, mapper, callback)
         meta_extra: dict[str, Any] = {"seed": seed}
         state = None

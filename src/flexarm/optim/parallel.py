@@ -1,45 +1,75 @@
-"""Process-pool evaluation of a batch, identical to the serial evaluation.
+"""Batch evaluation through an executor, identical to the serial evaluation.
 
-The batch ``X`` is split into at most ``workers`` contiguous chunks
-(``numpy.array_split``), each chunk is evaluated by ``problem.evaluate`` in a
-worker process, and the results are concatenated in order.  No random number
-is drawn in a worker, so as long as a problem's rows do not depend on each
-other the result is bitwise the same as ``problem.evaluate(X)``, whatever the
-number of workers.
+The batch ``X`` is split into at most ``executor.workers`` contiguous chunks
+(``numpy.array_split``), each chunk is evaluated by ``problem.evaluate`` on the
+executor (:mod:`flexarm.executors`: local processes, a Dask LocalCluster or an
+existing Dask scheduler), and the results are concatenated in order.  No
+random number is drawn in a worker, so as long as a problem's rows do not
+depend on each other the result is bitwise the same as ``problem.evaluate(X)``,
+whatever the executor and the number of workers.
 
-Workers ignore SIGINT, so Ctrl-C reaches only the parent, which then
-terminates the pool.  The problem is pickled once per worker (pool
-initializer), not once per batch.
+The problem travels with every chunk as a small pickled payload, but a worker
+unpickles it only once per run (:class:`SharedProblem`, keyed by a token), so
+its lazily built model and caches stay warm from batch to batch.
 """
 
 from __future__ import annotations
 
 import contextlib
-import multiprocessing as mp
-import signal
+import functools
+import pickle
+import uuid
+from collections import OrderedDict
 from collections.abc import Callable, Iterator
 from typing import Any
 
 import numpy as np
 
-__all__ = ["make_mapper", "chunk_rows", "DEFAULT_CONTEXT"]
+from flexarm.executors import Executor, executor_context
+
+__all__ = ["make_mapper", "chunk_rows", "DEFAULT_CONTEXT", "SharedProblem"]
 
 DEFAULT_CONTEXT = "spawn"
-"""Start method of the pool: "spawn" is safe with threaded libraries (numba, BLAS)."""
-
-_WORKER_PROBLEM: Any = None
+"""Start method of local pools: "spawn" is safe with threaded libraries (numba, BLAS)."""
 
 Mapper = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
 
-
-def _init_worker(problem: Any) -> None:
-    global _WORKER_PROBLEM
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    _WORKER_PROBLEM = problem
+_CACHE: OrderedDict[str, Any] = OrderedDict()
+_CACHE_SIZE = 4
 
 
-def _eval_chunk(X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    F, G = _WORKER_PROBLEM.evaluate(X)
+def _lookup(token: str, payload: bytes) -> Any:
+    problem = _CACHE.get(token)
+    if problem is None:
+        problem = pickle.loads(payload)
+        _CACHE[token] = problem
+        while len(_CACHE) > _CACHE_SIZE:
+            _CACHE.popitem(last=False)
+    return problem
+
+
+class SharedProblem:
+    """A problem pickled once, unpickled at most once per worker process.
+
+    Parameters
+    ----------
+    problem : Problem
+        Picklable problem.
+    """
+
+    def __init__(self, problem: Any) -> None:
+        self.problem = problem
+        self.token = uuid.uuid4().hex
+        self._payload: bytes | None = None
+
+    def __reduce__(self):
+        if self._payload is None:
+            self._payload = pickle.dumps(self.problem, protocol=pickle.HIGHEST_PROTOCOL)
+        return _lookup, (self.token, self._payload)
+
+
+def _eval_chunk(problem: Any, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    F, G = problem.evaluate(X)
     return np.asarray(F, dtype=float), np.asarray(G, dtype=float)
 
 
@@ -51,61 +81,55 @@ def chunk_rows(n_rows: int, workers: int) -> list[slice]:
 
 def _serial(problem: Any) -> Mapper:
     def evaluate(X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        F, G = problem.evaluate(X)
-        return np.asarray(F, dtype=float), np.asarray(G, dtype=float)
+        return _eval_chunk(problem, X)
 
     return evaluate
 
 
 @contextlib.contextmanager
-def make_mapper(problem: Any, workers: int = 1, context: str = DEFAULT_CONTEXT) -> Iterator[Mapper]:
-    """Context manager yielding ``evaluate(X) -> (F, G)`` over ``workers`` processes.
+def make_mapper(problem: Any, workers: int | str | Executor = 1,
+                context: str = DEFAULT_CONTEXT) -> Iterator[Mapper]:
+    """Context manager yielding ``evaluate(X) -> (F, G)`` over an executor.
 
     Parameters
     ----------
     problem : Problem
-        Picklable problem (only required to be picklable if ``workers > 1``).
-    workers : int
-        Number of processes; 1 evaluates in the calling process.
+        Picklable problem (only required to be picklable if the executor is
+        not serial).
+    workers : int, str or Executor
+        Anything :func:`flexarm.executors.get_executor` accepts: N local
+        processes (1: the calling process), ``"dask"``, ``"tcp://HOST:PORT"``,
+        or an executor (left open: its owner closes it).
     context : str
-        multiprocessing start method.
+        multiprocessing start method of a local pool made here.
 
     Yields
     ------
     callable
-        ``X (b, n_var) -> (F (b,), G (b, n_con))``; batches of one row are
-        evaluated in the calling process.
+        ``X (b, n_var) -> (F (b,), G (b, n_con))``; batches of one row, and
+        every batch of a one-worker executor, are evaluated in the calling
+        process.
     """
     serial = _serial(problem)
-    if workers <= 1:
+    if isinstance(workers, int) and not isinstance(workers, Executor) and workers <= 1:
         yield serial
         return
-    pool = mp.get_context(context).Pool(workers, initializer=_init_worker, initargs=(problem,))
-    terminated = False
-    try:
+    if isinstance(workers, int):
+        from flexarm.executors import ProcessExecutor
+
+        workers = ProcessExecutor(int(workers), context=context)
+    with executor_context(workers) as ex:
+        if ex.workers <= 1 and ex.name == "serial":
+            yield serial
+            return
+        fn = functools.partial(_eval_chunk, SharedProblem(problem))
 
         def evaluate(X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
             if X.shape[0] < 2:
                 return serial(X)
-            chunks = [X[s] for s in chunk_rows(X.shape[0], workers)]
-            # map_async + get keeps the parent responsive to KeyboardInterrupt
-            try:
-                parts = pool.map_async(_eval_chunk, chunks).get(timeout=None)
-            except KeyboardInterrupt:
-                nonlocal terminated
-                pool.terminate()  # do not wait for the workers' current chunks
-                terminated = True
-                raise
+            parts = ex.map(fn, [X[s] for s in chunk_rows(X.shape[0], ex.workers)])
             F = np.concatenate([p[0].reshape(-1) for p in parts])
             G = np.concatenate([p[1].reshape(p[0].size, -1) for p in parts])
             return F, G
 
         yield evaluate
-    except BaseException:
-        pool.terminate()
-        terminated = True
-        raise
-    finally:
-        if not terminated:
-            pool.close()
-        pool.join()

@@ -12,6 +12,7 @@ import numpy as np
 
 from flexarm.arm import Scenario
 from flexarm.errors import ConfigError
+from flexarm.executors import Executor
 from flexarm.profiles import get_profile
 
 from .problems import PROBLEMS, Candidate, PlanningProblem, TipInertia, make_problem
@@ -94,7 +95,7 @@ def make(scenario: Scenario, objective: str, profile: str = "trapezoid", *,
 
 def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", optimizer: str = "de",
          seed: int = 0, budget: int | None = None, payload: float | None = None,
-         workers: int = 1, checkpoint_dir=None, resume: bool = False,
+         workers: int | str | Executor = 1, checkpoint_dir=None, resume: bool = False,
          callback: Callable[[int, float], Any] | None = None, *,
          duration: float | None = None, tip_inertia: TipInertia | None = None,
          effort: str = "peak", optimizer_settings: dict | None = None,
@@ -118,8 +119,9 @@ def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", optimiz
         Design vectors to evaluate (default :func:`default_budget`).
     payload : float, optional
         Fixed tip mass, kg, for min-time / min-effort.
-    workers : int
-        Processes evaluating each batch.
+    workers : int, str or Executor
+        Processes evaluating each batch, or an executor spec
+        (:func:`flexarm.executors.get_executor`).
     checkpoint_dir, resume, callback
         Passed to :func:`flexarm.optim.minimize`.
     duration : float, optional
@@ -160,7 +162,8 @@ def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", optimiz
     n_model = problem.n_sim + (res.nfev if problem.rigid else 0)
     settings = {
         "optimizer": res.optimizer, "optimizer_settings": res.settings, "seed": seed,
-        "budget": int(budget), "workers": int(workers),
+        "budget": int(budget),
+        "workers": workers if isinstance(workers, int | str) else workers.describe(),
         "problem_options": dict(problem_options or {}), "grid_samples": int(problem.zeta.size),
         "model_options": _model_dict(scenario), "tip_inertia": {
             "constant": problem.tip_inertia.constant, "radius": problem.tip_inertia.radius},

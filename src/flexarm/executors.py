@@ -1,0 +1,382 @@
+"""One executor layer: evaluate many independent tasks serially, in local processes or on Dask.
+
+Everything that evaluates many independent things (the optimizer's batches,
+``compare``, ``reproduce``, ``flexarm sweep`` and ``flexarm pareto``) goes
+through :class:`Executor`::
+
+    with get_executor(workers) as ex:       # 1, 4, "dask", or an Executor
+        values = ex.map(fn, items)          # in the order of ``items``
+
+``workers`` may be
+
+- an ``int`` N: N local processes (``multiprocessing``, "spawn"); 1 runs in the
+  calling process;
+- ``"dask"`` (or ``"dask:N"``): a ``dask.distributed.LocalCluster`` of N
+  single-threaded worker processes on this machine (N defaults to the number
+  of CPUs);
+- a scheduler address ``"tcp://HOST:PORT"``: an existing Dask cluster (``dask
+  scheduler`` + ``dask worker``, or dask-jobqueue on SLURM/PBS).
+
+``map`` never draws a random number and returns the results in input order, so
+a computation whose items do not depend on each other gives bitwise the same
+result whatever the executor and the number of workers.  Dask is imported
+lazily (``pip install -e '.[dask]'``); a worker that dies is replaced by
+Dask's own retry of its tasks on the surviving workers.
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import os
+import re
+import signal
+from collections.abc import Callable, Iterable, Sequence
+from typing import Any
+
+from flexarm.errors import ConfigError
+
+__all__ = [
+    "CONNECT_TIMEOUT",
+    "DaskExecutor",
+    "Executor",
+    "ProcessExecutor",
+    "SerialExecutor",
+    "get_executor",
+    "parse_workers",
+]
+
+CONNECT_TIMEOUT = 5.0
+"""Seconds to wait for an existing Dask scheduler before giving up (start-up error)."""
+
+OnResult = Callable[[int, Any], None]
+"""``on_result(index, value)``: called in the calling process as each task finishes."""
+
+_ADDRESS = re.compile(r"^tcp://(?P<host>\[[0-9A-Fa-f:]+\]|[A-Za-z0-9_.\-]+):(?P<port>\d{1,5})$")
+
+
+class Executor:
+    """Base class: ``map(fn, items) -> list`` in input order, and context management.
+
+    Subclasses implement :meth:`_map`; :meth:`close` releases processes or
+    connections (called by ``__exit__``).
+
+    Attributes
+    ----------
+    workers : int
+        Number of tasks that may run at once (used to split a batch into chunks).
+    """
+
+    workers: int = 1
+    name: str = "executor"
+
+    def map(self, fn: Callable[[Any], Any], items: Iterable[Any],
+            on_result: OnResult | None = None) -> list[Any]:
+        """Apply ``fn`` to every item and return the results in the order of ``items``.
+
+        Parameters
+        ----------
+        fn : callable
+            Picklable top-level function (or ``functools.partial`` of one) for
+            the parallel executors.
+        items : iterable, length N
+            Picklable arguments.
+        on_result : callable, optional
+            ``on_result(i, value)`` in the calling process as soon as item ``i``
+            is done (completion order; used to write results incrementally).
+
+        Returns
+        -------
+        list, length N
+            ``[fn(item) for item in items]``.  An exception raised by ``fn``
+            propagates (the remaining tasks are cancelled).
+        """
+        items = list(items)
+        if not items:
+            return []
+        return self._map(fn, items, on_result)
+
+    def _map(self, fn, items: list[Any], on_result: OnResult | None) -> list[Any]:
+        raise NotImplementedError
+
+    def close(self) -> None:
+        """Release workers and connections (idempotent)."""
+
+    def describe(self) -> str:
+        """One-line description, e.g. ``"2 local processes"``."""
+        return self.name
+
+    def __enter__(self) -> Executor:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+class SerialExecutor(Executor):
+    """Every task in the calling process, in order."""
+
+    name = "serial"
+
+    def __init__(self) -> None:
+        self.workers = 1
+
+    def _map(self, fn, items, on_result):
+        out = []
+        for i, item in enumerate(items):
+            value = fn(item)
+            if on_result is not None:
+                on_result(i, value)
+            out.append(value)
+        return out
+
+    def describe(self) -> str:
+        return "serial (in process)"
+
+
+def _ignore_sigint() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _call(job: tuple[int, Callable, Any]) -> tuple[int, Any]:
+    i, fn, item = job
+    return i, fn(item)
+
+
+class ProcessExecutor(Executor):
+    """A pool of ``workers`` local processes ("spawn"; workers ignore SIGINT).
+
+    The pool is started on first use and kept until :meth:`close`, so a
+    sequence of ``map`` calls (an optimizer's batches) pays the start-up once.
+    On Ctrl-C the pool is terminated without waiting for running tasks.
+    """
+
+    name = "processes"
+
+    def __init__(self, workers: int, context: str = "spawn") -> None:
+        if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+            raise ConfigError("--workers", workers, "must be a positive integer or 'dask'")
+        self.workers = int(workers)
+        self.context = context
+        self._pool = None
+
+    def _get_pool(self):
+        if self._pool is None:
+            self._pool = mp.get_context(self.context).Pool(self.workers,
+                                                           initializer=_ignore_sigint)
+        return self._pool
+
+    def _map(self, fn, items, on_result):
+        pool = self._get_pool()
+        out: list[Any] = [None] * len(items)
+        try:
+            for i, value in pool.imap_unordered(_call, [(i, fn, it) for i, it in
+                                                        enumerate(items)]):
+                out[i] = value
+                if on_result is not None:
+                    on_result(i, value)
+        except BaseException:
+            self._terminate()
+            raise
+        return out
+
+    def _terminate(self) -> None:
+        if self._pool is not None:
+            self._pool.terminate()
+            self._pool.join()
+            self._pool = None
+
+    def close(self) -> None:
+        if self._pool is not None:
+            self._pool.close()
+            self._pool.join()
+            self._pool = None
+
+    def describe(self) -> str:
+        return f"{self.workers} local processes"
+
+
+class DaskExecutor(Executor):
+    """Tasks on a Dask cluster: a new ``LocalCluster`` or an existing scheduler.
+
+    Parameters
+    ----------
+    address : str, optional
+        ``tcp://HOST:PORT`` of a running scheduler; None starts a
+        ``LocalCluster(n_workers, threads_per_worker=1, processes=True)``.
+    n_workers : int, optional
+        Workers of the local cluster (default ``os.cpu_count()``).
+    connect_timeout : float
+        Seconds to wait for ``address`` (an unreachable scheduler is a
+        :class:`~flexarm.errors.ConfigError`).
+
+    Notes
+    -----
+    Tasks are submitted with ``pure=False`` (never merged) and gathered in
+    input order.  Dask reschedules the tasks of a worker that dies on the
+    others (up to ``distributed.scheduler.allowed-failures`` times).
+    """
+
+    name = "dask"
+
+    def __init__(self, address: str | None = None, n_workers: int | None = None,
+                 connect_timeout: float = CONNECT_TIMEOUT) -> None:
+        try:
+            import distributed
+        except ImportError:  # pragma: no cover - depends on the environment
+            raise ConfigError("--workers" if address is None else "--scheduler",
+                              address or "dask", "needs Dask: pip install -e '.[dask]'") \
+                from None
+        self.address = address
+        self._cluster = None
+        if address is None:
+            n = int(n_workers or os.cpu_count() or 1)
+            if n < 1:
+                raise ConfigError("--workers", f"dask:{n_workers}", "needs >= 1 worker")
+            self._cluster = distributed.LocalCluster(
+                n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
+                silence_logs=40)
+            self._client = distributed.Client(self._cluster, set_as_default=False)
+        else:
+            check_address(address)
+            try:
+                self._client = distributed.Client(address, timeout=connect_timeout,
+                                                  set_as_default=False)
+            except (OSError, TimeoutError) as exc:
+                raise ConfigError("--scheduler", address,
+                                  f"no Dask scheduler answered within {connect_timeout:g} s "
+                                  f"({exc.__class__.__name__}); start one with `dask "
+                                  "scheduler` and check HOST:PORT") from None
+        info = self._client.scheduler_info()
+        self.workers = max(1, sum(int(w.get("nthreads", 1)) for w in
+                                  info.get("workers", {}).values()))
+
+    def _map(self, fn, items, on_result):
+        import distributed
+
+        futures = self._client.map(fn, items, pure=False)
+        index = {f.key: i for i, f in enumerate(futures)}
+        out: list[Any] = [None] * len(items)
+        try:
+            for fut in distributed.as_completed(futures, loop=self._client.loop):
+                i = index[fut.key]
+                out[i] = fut.result()
+                if on_result is not None:
+                    on_result(i, out[i])
+        except BaseException:
+            self._client.cancel(futures)
+            raise
+        return out
+
+    def close(self) -> None:
+        if getattr(self, "_client", None) is not None:
+            self._client.close()
+            self._client = None
+        if self._cluster is not None:
+            self._cluster.close()
+            self._cluster = None
+
+    def describe(self) -> str:
+        where = self.address or "LocalCluster"
+        return f"dask ({where}, {self.workers} worker threads)"
+
+
+def check_address(address: str) -> str:
+    """Validate a scheduler address ``tcp://HOST:PORT``; returns it."""
+    m = _ADDRESS.match(address.strip()) if isinstance(address, str) else None
+    if m is None or not 0 < int(m["port"]) < 65536:
+        raise ConfigError("--scheduler", address, "must look like tcp://HOST:PORT, "
+                          "e.g. tcp://127.0.0.1:8786")
+    return address.strip()
+
+
+def parse_workers(text: str | int) -> int | str:
+    """Read ``--workers``: a positive integer, ``dask`` or ``dask:N``.
+
+    Returns
+    -------
+    int or str
+        The int, or the normalized string ``"dask"`` / ``"dask:N"``.
+    """
+    if isinstance(text, int) and not isinstance(text, bool):
+        value: int | str = text
+    else:
+        s = str(text).strip().lower()
+        if s == "dask" or re.fullmatch(r"dask:\d+", s):
+            if s != "dask" and int(s[5:]) < 1:
+                raise ConfigError("--workers", text, "dask:N needs N >= 1")
+            return s
+        try:
+            value = int(s)
+        except ValueError:
+            raise ConfigError("--workers", text, "must be a positive integer, 'dask' or "
+                              "'dask:N'") from None
+    if value < 1:
+        raise ConfigError("--workers", text, "must be a positive integer, 'dask' or 'dask:N'")
+    return value
+
+
+def get_executor(workers: int | str | Executor = 1, scheduler: str | None = None) -> Executor:
+    """The executor for a ``--workers`` / ``--scheduler`` pair.
+
+    Parameters
+    ----------
+    workers : int, str or Executor
+        N (local processes; 1 = serial), ``"dask"``/``"dask:N"`` (LocalCluster),
+        ``"tcp://HOST:PORT"`` (existing scheduler), or an :class:`Executor`
+        (returned as is).
+    scheduler : str, optional
+        ``tcp://HOST:PORT`` of an existing scheduler; excludes ``workers`` other
+        than 1.
+
+    Returns
+    -------
+    Executor
+        Use it as a context manager; an executor passed in is returned unchanged
+        (its owner closes it).
+    """
+    if isinstance(workers, Executor):
+        if scheduler is not None:
+            raise ConfigError("--scheduler", scheduler, "not together with an Executor")
+        return workers
+    if isinstance(workers, str) and workers.strip().startswith("tcp://"):
+        scheduler, workers = workers, 1
+    if scheduler is not None:
+        if workers not in (1, "1"):
+            raise ConfigError("--scheduler", scheduler, "give either --workers or "
+                              "--scheduler, not both")
+        return DaskExecutor(address=check_address(scheduler))
+    spec = parse_workers(workers)
+    if isinstance(spec, str):
+        return DaskExecutor(n_workers=int(spec[5:]) if ":" in spec else None)
+    return SerialExecutor() if spec == 1 else ProcessExecutor(spec)
+
+
+def borrowed(executor: Executor) -> _Borrowed:
+    """Context manager around an executor that someone else closes."""
+    return _Borrowed(executor)
+
+
+class _Borrowed:
+    def __init__(self, executor: Executor) -> None:
+        self.executor = executor
+
+    def __enter__(self) -> Executor:
+        return self.executor
+
+    def __exit__(self, *exc) -> None:
+        pass
+
+
+def executor_context(workers: int | str | Executor = 1, scheduler: str | None = None):
+    """``with executor_context(workers) as ex``: closes the executor only if it made it."""
+    if isinstance(workers, Executor):
+        return borrowed(workers)
+    return get_executor(workers, scheduler)
+
+
+def chunks_of(items: Sequence[Any], n: int) -> list[Sequence[Any]]:
+    """Split ``items`` into at most ``n`` contiguous, nearly equal, non-empty chunks."""
+    import numpy as np
+
+    bounds = np.linspace(0, len(items), min(n, max(len(items), 1)) + 1).round().astype(int)
+    return [items[a:b] for a, b in zip(bounds[:-1], bounds[1:], strict=True) if b > a]
