@@ -399,6 +399,8 @@ def _simple_margins(sc: Scenario, resp, x: np.ndarray | None) -> dict[str, Any]:
     return {m.name: m.to_dict() for m in response_margins(sc, resp, x)}
 
 
+from flexarm.cli_study import register as _register_study  # noqa: E402, I001
+_register_study(cli)
 # ----------------------------------------------------------------------------- entry point
 def main(argv: list[str] | None = None) -> int:
     """Console entry point; returns the exit code."""

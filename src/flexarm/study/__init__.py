@@ -1,0 +1,1 @@
+"""Design studies: parameter sweeps and payload-time Pareto fronts (issue 13)."""
