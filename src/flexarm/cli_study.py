@@ -197,7 +197,10 @@ def pareto(preset, config_file, sets, models, profile, payloads, tighten, optimi
             raise ConfigError("--model", models, "must be a comma list of rigid, small, large")
     if len(set(kinds)) != len(kinds):
         raise ConfigError("--model", models, "lists a model twice")
-    masses = parse_vary(f"payload={payloads}").values
+    try:
+        masses = parse_vary(f"payload={payloads}").values
+    except ConfigError as exc:
+        raise ConfigError("--payloads", payloads, exc.allowed.replace("KEY=", "")) from None
     if not all(isinstance(m, int | float) and not isinstance(m, bool) and m >= 0
                for m in masses):
         raise ConfigError("--payloads", payloads, "must be non-negative numbers (kg)")
