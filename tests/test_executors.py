@@ -127,3 +127,15 @@ def test_unreachable_scheduler_is_a_quick_config_error():
     with pytest.raises(ConfigError, match="no Dask scheduler answered"):
         DaskExecutor(address=f"tcp://127.0.0.1:{port}", connect_timeout=1.0)
     assert time.perf_counter() - t0 < 15
+
+
+def test_compare_accepts_an_executor(local_dask):
+    from flexarm.optim.compare import compare
+
+    a = compare(G06, ["de", "random"], [0, 1], 200, workers=1)
+    b = compare(G06, ["de", "random"], [0, 1], 200, workers=local_dask)
+    with ProcessExecutor(2) as ex:
+        c = compare(G06, ["de", "random"], [0, 1], 200, workers=ex)
+    for other in (b, c):
+        assert [(r.optimizer, r.seed, r.fun, r.nfev) for r in a.runs] == \
+            [(r.optimizer, r.seed, r.fun, r.nfev) for r in other.runs]

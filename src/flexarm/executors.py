@@ -42,6 +42,7 @@ __all__ = [
     "ProcessExecutor",
     "SerialExecutor",
     "get_executor",
+    "workers_label",
     "parse_workers",
 ]
 
@@ -380,3 +381,13 @@ def chunks_of(items: Sequence[Any], n: int) -> list[Sequence[Any]]:
 
     bounds = np.linspace(0, len(items), min(n, max(len(items), 1)) + 1).round().astype(int)
     return [items[a:b] for a, b in zip(bounds[:-1], bounds[1:], strict=True) if b > a]
+
+
+def workers_label(workers: int | str | Executor) -> int | str:
+    """What to record of a ``workers`` argument in result files (JSON): the int or string
+    given, the process count of a local executor, or the description of a Dask one."""
+    if isinstance(workers, int | str):
+        return workers
+    if isinstance(workers, SerialExecutor | ProcessExecutor):
+        return int(workers.workers)
+    return workers.describe()

@@ -26,6 +26,7 @@ from typing import Any
 import numpy as np
 
 from flexarm.errors import ConfigError
+from flexarm.executors import Executor, executor_context
 
 from .base import Budget, OptimizeResult, Problem, get_optimizer, minimize
 
@@ -147,7 +148,7 @@ def compare(
     reference: float | None = None,
     quality: float = 0.99,
     atol: float = 1e-8,
-    workers: int = 1,
+    workers: int | str | Executor = 1,
     callback: Callable[[str, int, OptimizeResult], Any] | None = None,
 ) -> CompareResult:
     """Run every optimizer with every seed and tabulate.
@@ -170,8 +171,9 @@ def compare(
         Target fraction in (0, 1], see the module docstring.
     atol : float
         Absolute target tolerance used when ``|f*|`` is tiny.
-    workers : int
-        Processes per evaluation batch (passed to ``minimize``).
+    workers : int, str or Executor
+        Executor of every run's evaluation batches
+        (:func:`flexarm.executors.get_executor`); made once for all runs.
     callback : callable, optional
         ``callback(name, seed, result)`` after each run (progress display).
 
@@ -187,13 +189,14 @@ def compare(
         raise ConfigError("quality", quality, "a number in (0, 1]")
     settings = dict(settings or {})
     results: list[tuple[str, int, OptimizeResult]] = []
-    for name in optimizers:
-        opt = get_optimizer(name, **dict(settings.get(name, {})))
-        for seed in seeds:
-            res = minimize(problem_factory(), opt, budget, seed=int(seed), workers=workers)
-            results.append((name, int(seed), res))
-            if callback is not None:
-                callback(name, int(seed), res)
+    with executor_context(workers) as ex:
+        for name in optimizers:
+            opt = get_optimizer(name, **dict(settings.get(name, {})))
+            for seed in seeds:
+                res = minimize(problem_factory(), opt, budget, seed=int(seed), workers=ex)
+                results.append((name, int(seed), res))
+                if callback is not None:
+                    callback(name, int(seed), res)
     finals = [r.fun for _, _, r in results if r.feasible]
     if reference is not None:
         f_best = float(reference)

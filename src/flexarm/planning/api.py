@@ -12,7 +12,7 @@ import numpy as np
 
 from flexarm.arm import Scenario
 from flexarm.errors import ConfigError
-from flexarm.executors import Executor
+from flexarm.executors import Executor, workers_label
 from flexarm.profiles import get_profile
 
 from .problems import PROBLEMS, Candidate, PlanningProblem, TipInertia, make_problem
@@ -163,7 +163,7 @@ def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", optimiz
     settings = {
         "optimizer": res.optimizer, "optimizer_settings": res.settings, "seed": seed,
         "budget": int(budget),
-        "workers": workers if isinstance(workers, int | str) else workers.describe(),
+        "workers": workers_label(workers),
         "problem_options": dict(problem_options or {}), "grid_samples": int(problem.zeta.size),
         "model_options": _model_dict(scenario), "tip_inertia": {
             "constant": problem.tip_inertia.constant, "radius": problem.tip_inertia.radius},

@@ -20,6 +20,7 @@ import numpy as np
 
 from flexarm import config as cfg
 from flexarm import io
+from flexarm.executors import Executor, get_executor, workers_label
 from flexarm.report.outputs import scenario_at
 from flexarm.report.progress import progress_bar
 
@@ -116,7 +117,8 @@ def _md_table(rows: list[dict], unit: str) -> str:
     return "\n".join(lines)
 
 
-def reproduce(out: Path, level: str = "quick", workers: int = 1, optimizer: str = "hs",
+def reproduce(out: Path, level: str = "quick", workers: int | str | Executor = 1,
+              optimizer: str = "hs",
               seed: int = 0, overrides: list[tuple[str, Any]] | None = None,
               fmt: str = "png", echo: Callable[[str], None] | None = None,
               progress: bool = False) -> dict[str, Any]:
@@ -128,8 +130,9 @@ def reproduce(out: Path, level: str = "quick", workers: int = 1, optimizer: str 
         Output directory (written atomically: complete or not at all).
     level : {"quick", "full"}
         Budget level, see :data:`BUDGETS`.
-    workers : int
-        Processes per evaluation batch.
+    workers : int, str or Executor
+        Executor of the evaluation batches (:func:`flexarm.executors.get_executor`),
+        made once for all cases.
     optimizer : str
         Optimizer of every case (the paper uses Harmony Search, "hs").
     seed : int
@@ -157,6 +160,7 @@ def reproduce(out: Path, level: str = "quick", workers: int = 1, optimizer: str 
     rows: dict[str, list[dict]] = {"table4": [], "table5": []}
     all_cases = cases()
     bar = progress_bar(len(all_cases) + 1, "reproduce", "case", enabled=progress)
+    ex = get_executor(workers)  # one executor (pool, cluster) for every case
     try:
         for case in all_cases:
             sc = dataclasses.replace(base, model=dataclasses.replace(base.model,
@@ -166,7 +170,7 @@ def reproduce(out: Path, level: str = "quick", workers: int = 1, optimizer: str 
             if case.objective == "min-time":
                 kw["payload"] = TABLE5_PAYLOAD
             res = plan(sc, case.objective, case.profile, optimizer=optimizer, seed=seed,
-                       budget=budget, workers=workers, **kw)
+                       budget=budget, workers=ex, **kw)
             results[case.key] = res
             row = _row(case, res, sc)
             rows[case.table].append(row)
@@ -176,13 +180,15 @@ def reproduce(out: Path, level: str = "quick", workers: int = 1, optimizer: str 
                      f"active {row['active']}, {row['wall_s']:.1f} s")
             if bar is not None:
                 bar.update(1)
-        validation = _validation(budgets["effort"], optimizer, seed, workers, overrides)
+        validation = _validation(budgets["effort"], optimizer, seed, ex, overrides)
         if echo is not None:
             echo(f"table2 validation: min-effort {validation['value']:.4f} "
                  f"(peak |tau|/tau_max), {validation['wall_s']:.1f} s")
         if bar is not None:
             bar.update(1)
     finally:
+        if ex is not workers:
+            ex.close()
         if bar is not None:
             bar.close()
     wall = time.perf_counter() - started
@@ -190,7 +196,8 @@ def reproduce(out: Path, level: str = "quick", workers: int = 1, optimizer: str 
         io.write_rows(stage / "table4.csv", rows["table4"], cell=_cell)
         io.write_rows(stage / "table5.csv", rows["table5"], cell=_cell)
         io.write_json(stage / "reproduce.json", {
-            "level": level, "optimizer": optimizer, "seed": seed, "workers": workers,
+            "level": level, "optimizer": optimizer, "seed": seed,
+            "workers": workers_label(workers),
             "budgets": budgets, "overrides": [list(o) for o in overrides or []],
             "table4": rows["table4"], "table5": rows["table5"],
             "validation": {k: v for k, v in validation.items() if not k.startswith("_")},
@@ -207,7 +214,7 @@ def reproduce(out: Path, level: str = "quick", workers: int = 1, optimizer: str 
             "wall_s": wall}
 
 
-def _validation(budget: int, optimizer: str, seed: int, workers: int,
+def _validation(budget: int, optimizer: str, seed: int, workers: int | Executor,
                 overrides) -> dict[str, Any]:
     """Table-2 case: min-effort plan on the rigid model, replayed on small and large.
 
