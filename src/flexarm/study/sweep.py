@@ -6,11 +6,12 @@ executor of :mod:`flexarm.executors`.  Its output directory holds
 
 - ``sweep.json``: the spec (checked again by ``--resume``);
 - ``points/NNNN/``: one directory per point, published atomically
-  (:func:`flexarm.io.output_dir`): ``point.json`` (the row below, plus the
+  (:func:`flexarm.io.output_dir`) by the worker that computed it: ``point.json`` (the row below, plus the
   error of a failed point), and for a successful point the files of ``flexarm
   plan`` / ``flexarm simulate`` (no figures);
-- ``sweep.csv``: one row per finished point, rewritten atomically after each
-  point, with the varied values, ``value``, ``unit``, ``feasible``,
+- ``sweep.csv``: one row per finished point, rewritten atomically every
+  :data:`CSV_EVERY` seconds while the sweep runs and when it ends (also on
+  Ctrl-C), with the varied values, ``value``, ``unit``, ``feasible``,
   ``active`` (margins <= 1e-3, joined by "+"), ``tightest`` (the smallest
   margin), ``wall_s``, ``status`` and ``error``;
 - figures of the value against the varied keys (:mod:`flexarm.study.plots`).
@@ -48,6 +49,7 @@ __all__ = [
     "Vary",
     "load_points",
     "parse_vary",
+    "evaluate_point",
     "run_point",
     "run_sweep",
     "split_values",
@@ -59,6 +61,8 @@ ALIASES = {"duration": "task.duration", "payload": "payload.mass"}
 SPEC_NAME = "sweep.json"
 CSV_NAME = "sweep.csv"
 POINTS_DIR = "points"
+CSV_EVERY = 2.0
+"""Seconds between rewrites of sweep.csv while a sweep runs (and once at the end)."""
 RESULT_COLUMNS = ["value", "unit", "feasible", "active", "tightest", "wall_s", "status", "error"]
 
 
@@ -290,7 +294,7 @@ class SweepSpec:
 
 @dataclasses.dataclass(frozen=True)
 class PointOutcome:
-    """What one point returns to the process that writes the sweep.
+    """One computed point, before it is written.
 
     Attributes
     ----------
@@ -310,14 +314,26 @@ class PointOutcome:
     traceback: str = ""
 
 
-def run_point(task: tuple[SweepSpec, int, dict, Scenario]) -> PointOutcome:
-    """Run one point (in a worker).  Errors are caught and recorded, never raised.
+def run_point(task: tuple[SweepSpec, int, dict, Scenario, str]) -> dict:
+    """Run one point and publish its directory (in a worker); returns its sweep.csv row.
+
+    The worker writes the point's files itself, so the process that drives the
+    sweep only collects rows; with a remote cluster the output directory must be
+    on a filesystem the workers share.
 
     Parameters
     ----------
-    task : (SweepSpec, index, point, Scenario)
+    task : (SweepSpec, index, point, Scenario, out)
+        ``point`` is ``{label: value}``; ``out`` the sweep directory.
     """
-    spec, index, point, sc = task
+    spec, index, point, sc, out = task
+    outcome = evaluate_point(spec, index, point, sc)
+    _write_point(Path(out), spec, outcome, sc)
+    return outcome.row
+
+
+def evaluate_point(spec: SweepSpec, index: int, point: dict, sc: Scenario) -> PointOutcome:
+    """Compute one point.  Errors are caught and recorded, never raised."""
     t0 = time.perf_counter()
     row: dict[str, Any] = {"index": index, **point}
     try:
@@ -428,6 +444,14 @@ def _write_point(out: Path, spec: SweepSpec, outcome: PointOutcome, sc: Scenario
                                              "traceback": outcome.traceback})
 
 
+def _remove_partials(out: Path) -> None:
+    """Remove staging folders left by points that were interrupted while writing."""
+    import shutil
+
+    for stage in (out / POINTS_DIR).glob(".*.partial-*"):
+        shutil.rmtree(stage, ignore_errors=True)
+
+
 def _write_csv(out: Path, spec: SweepSpec, rows: dict[int, dict]) -> None:
     cols = ["index", *spec.labels, *RESULT_COLUMNS]
     ordered = [rows[i] for i in sorted(rows)]
@@ -490,21 +514,29 @@ def run_sweep(spec: SweepSpec, out: str | Path, workers: int | str | Executor = 
                               "--resume DIR to continue it, or another --out")
         rows = {}
     points = spec.points()
-    todo = [(spec, i, p, scenarios[i]) for i, p in enumerate(points) if i not in rows]
+    todo = [(spec, i, p, scenarios[i], str(out.resolve())) for i, p in enumerate(points)
+            if i not in rows]
     ex_cm = executor_context(workers, scheduler)  # an unreachable scheduler fails here
     out.mkdir(parents=True, exist_ok=True)
+    _remove_partials(out)
     io.write_json(stored, spec.to_dict())
     _write_csv(out, spec, rows)
+    last = [time.monotonic()]
 
-    def on_result(_: int, outcome: PointOutcome) -> None:
-        _write_point(out, spec, outcome, scenarios[outcome.index])
-        rows[outcome.index] = outcome.row
-        _write_csv(out, spec, rows)
+    def on_result(_: int, row: dict) -> None:
+        rows[int(row["index"])] = row
+        if time.monotonic() - last[0] > CSV_EVERY or len(rows) == len(points):
+            _write_csv(out, spec, rows)  # throttled: O(N) per write, not per point
+            last[0] = time.monotonic()
         if progress is not None:
-            progress(len(rows), len(points), outcome.row)
+            progress(len(rows), len(points), row)
 
-    with ex_cm as ex:
-        ex.map(run_point, todo, on_result=on_result)
+    try:
+        with ex_cm as ex:
+            ex.map(run_point, todo, on_result=on_result)
+    finally:  # Ctrl-C, a lost cluster: sweep.csv lists every finished point
+        _write_csv(out, spec, rows)
+        _remove_partials(out)
     ordered = [rows[i] for i in range(len(points))]
     if plots:
         from flexarm.study.plots import sweep_figures
