@@ -139,3 +139,24 @@ def test_compare_accepts_an_executor(local_dask):
     for other in (b, c):
         assert [(r.optimizer, r.seed, r.fun, r.nfev) for r in a.runs] == \
             [(r.optimizer, r.seed, r.fun, r.nfev) for r in other.runs]
+
+
+def _suicide(v):
+    if v == 2:
+        import os
+
+        os.kill(os.getpid(), 9)
+    time.sleep(0.05)
+    return v
+
+
+def test_a_dead_local_worker_is_an_error_not_a_hang():
+    from flexarm.errors import FlexarmError
+
+    ex = ProcessExecutor(2)
+    seen = []
+    with pytest.raises(FlexarmError, match="worker process died"):
+        ex.map(_suicide, range(6), on_result=lambda i, v: seen.append(i))
+    assert 2 not in seen
+    assert ex.map(_square, [3]) == [9]  # a new pool after the broken one
+    ex.close()

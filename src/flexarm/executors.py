@@ -33,7 +33,7 @@ import signal
 from collections.abc import Callable, Iterable, Sequence
 from typing import Any
 
-from flexarm.errors import ConfigError
+from flexarm.errors import ConfigError, FlexarmError
 
 __all__ = [
     "CONNECT_TIMEOUT",
@@ -138,17 +138,14 @@ def _ignore_sigint() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
-def _call(job: tuple[int, Callable, Any]) -> tuple[int, Any]:
-    i, fn, item = job
-    return i, fn(item)
-
-
 class ProcessExecutor(Executor):
     """A pool of ``workers`` local processes ("spawn"; workers ignore SIGINT).
 
     The pool is started on first use and kept until :meth:`close`, so a
     sequence of ``map`` calls (an optimizer's batches) pays the start-up once.
-    On Ctrl-C the pool is terminated without waiting for running tasks.
+    On Ctrl-C the worker processes are terminated without waiting for their
+    tasks.  A worker that dies (killed by the OS) is not retried: the map
+    raises :class:`~flexarm.errors.FlexarmError` (use Dask for retries).
     """
 
     name = "processes"
@@ -162,19 +159,34 @@ class ProcessExecutor(Executor):
 
     def _get_pool(self):
         if self._pool is None:
-            self._pool = mp.get_context(self.context).Pool(self.workers,
-                                                           initializer=_ignore_sigint)
+            from concurrent.futures import ProcessPoolExecutor
+
+            self._pool = ProcessPoolExecutor(self.workers,
+                                             mp_context=mp.get_context(self.context),
+                                             initializer=_ignore_sigint)
         return self._pool
 
     def _map(self, fn, items, on_result):
+        from concurrent.futures import FIRST_COMPLETED, wait
+        from concurrent.futures.process import BrokenProcessPool
+
         pool = self._get_pool()
         out: list[Any] = [None] * len(items)
         try:
-            for i, value in pool.imap_unordered(_call, [(i, fn, it) for i, it in
-                                                        enumerate(items)]):
-                out[i] = value
-                if on_result is not None:
-                    on_result(i, value)
+            index = {pool.submit(fn, it): i for i, it in enumerate(items)}
+            pending = set(index)
+            while pending:
+                done, pending = wait(pending, return_when=FIRST_COMPLETED)
+                for fut in sorted(done, key=index.__getitem__):
+                    i = index[fut]
+                    out[i] = fut.result()
+                    if on_result is not None:
+                        on_result(i, out[i])
+        except BrokenProcessPool:
+            self._terminate()
+            raise FlexarmError("a local worker process died (killed by the OS?); finished "
+                               "results are kept; use --workers dask to retry lost tasks") \
+                from None
         except BaseException:
             self._terminate()
             raise
@@ -182,14 +194,18 @@ class ProcessExecutor(Executor):
 
     def _terminate(self) -> None:
         if self._pool is not None:
-            self._pool.terminate()
-            self._pool.join()
+            procs = list(getattr(self._pool, "_processes", {}).values())
+            self._pool.shutdown(wait=False, cancel_futures=True)
+            for p in procs:
+                if p.is_alive():
+                    p.terminate()
+            for p in procs:
+                p.join(timeout=5)
             self._pool = None
 
     def close(self) -> None:
         if self._pool is not None:
-            self._pool.close()
-            self._pool.join()
+            self._pool.shutdown(wait=True)
             self._pool = None
 
     def describe(self) -> str:

@@ -6,9 +6,9 @@ executor of :mod:`flexarm.executors`.  Its output directory holds
 
 - ``sweep.json``: the spec (checked again by ``--resume``);
 - ``points/NNNN/``: one directory per point, published atomically
-  (:func:`flexarm.io.output_dir`) by the worker that computed it: ``point.json`` (the row below, plus the
-  error of a failed point), and for a successful point the files of ``flexarm
-  plan`` / ``flexarm simulate`` (no figures);
+  (:func:`flexarm.io.output_dir`) by the worker that computed it: ``point.json``
+  (the row below, plus the error of a failed point), and for a successful
+  point the files of ``flexarm plan`` / ``flexarm simulate`` (no figures);
 - ``sweep.csv``: one row per finished point, rewritten atomically every
   :data:`CSV_EVERY` seconds while the sweep runs and when it ends (also on
   Ctrl-C), with the varied values, ``value``, ``unit``, ``feasible``,
