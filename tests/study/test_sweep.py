@@ -217,3 +217,11 @@ def test_cli_resume(tmp_path):
     assert len(read_sweep_csv(out / "sweep.csv")) == 2
     assert main(["sweep", *SIM, "--vary", "duration=1.5,3", "--resume", str(out)]) == 2
     assert main(["sweep", *SIM, "--vary", "duration=1", "--resume", str(tmp_path / "no")]) == 2
+
+
+def test_cli_workers_dask_and_processes_match_serial(tmp_path):
+    args = ["sweep", *SIM, "--vary", "payload=0,0.8,1.6"]
+    for name, w in (("s", "1"), ("p", "2"), ("d", "dask:2")):
+        assert main([*args, "--workers", w, "--out", str(tmp_path / name)]) == 0
+    got = [_values(read_sweep_csv(tmp_path / n / "sweep.csv")) for n in "spd"]
+    assert got[0] == got[1] == got[2] and len(got[0]) == 3
