@@ -8,8 +8,9 @@ compiled kernels), as a user of ``flexarm sweep`` pays it.
 
     PYTHONPATH=src python bench/bench_sweep.py [--points 32] [--time-step 2.5e-5]
 
-Prints the wall times, both speed-up ratios (target >= 1.8 on 2 cores) and checks that
-the three sweep.csv files hold the same values.
+Prints the wall times, both speed-up ratios (target >= 1.8 on 2 cores), the executors'
+start-up and per-task overhead, and checks that the three sweep.csv files hold the same
+values.
 """
 
 from __future__ import annotations
@@ -72,10 +73,17 @@ def main() -> None:
     print(f"speed-up dask LocalCluster (2)  {base / walls['dask LocalCluster, 2 workers']:.2f}x")
     print(f"sweep.csv values identical: {same}")
     print(f"per-point cost (serial)         {base / spec.n_points:.3f} s")
+    t0 = time.perf_counter()
     with ProcessExecutor(2) as ex:
+        ex.map(_noop, range(2))
+        s_proc = time.perf_counter() - t0
         o_proc = overhead(ex, args.trivial)
+    t0 = time.perf_counter()
     with DaskExecutor(n_workers=2) as ex:
+        ex.map(_noop, range(2))
+        s_dask = time.perf_counter() - t0
         o_dask = overhead(ex, args.trivial)
+    print(f"start-up (first trivial map): 2 processes {s_proc:.2f} s, dask {s_dask:.2f} s")
     print(f"overhead per trivial task: 2 processes {o_proc * 1e3:.3f} ms, "
           f"dask {o_dask * 1e3:.3f} ms ({args.trivial} tasks)")
     if not same:
