@@ -139,3 +139,40 @@ def test_unreachable_scheduler_is_a_startup_error(tmp_path):
     assert f"--scheduler = 'tcp://127.0.0.1:{port}'" in err and "no Dask scheduler" in err
     assert time.monotonic() - t0 < 60
     assert not out.exists()
+
+
+@pytest.mark.parametrize("workers", ["2", "dask:2"])
+def test_ctrl_c_keeps_finished_points_and_resume_completes(tmp_path, workers):
+    out = tmp_path / "sw"
+    sets = [a for k, v in SETS for a in ("--set", f"{k}={v}")]
+    args = [sys.executable, "-m", "flexarm", "sweep", "--preset", "paper-table3", "--simulate",
+            *sets, "--params", X, "--vary", "duration=" + ",".join(map(str, DURATIONS)),
+            "--no-plots", "-q"]
+    proc = subprocess.Popen([*args, "--workers", workers, "--out", str(out)], env=_env(),
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        end = time.monotonic() + 120
+        done = 0
+        while time.monotonic() < end and done < 2:
+            done = len(list((out / "points").glob("*/point.json"))) if out.exists() else 0
+            time.sleep(0.05)
+        assert 2 <= done < len(DURATIONS)
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait(timeout=10)
+    assert proc.returncode == 130, err[-2000:]
+    assert "aborted" in err or "interrupted" in err  # click turns Ctrl-C into Abort
+    kept = read_sweep_csv(out / "sweep.csv")
+    assert 2 <= len(kept) < len(DURATIONS) and all(r["status"] == "ok" for r in kept)
+    assert not list((out / "points").glob(".*partial*"))
+    # resume runs only the rest, serially, and gives the full sweep
+    res = subprocess.run([*args, "--resume", str(out)], env=_env(), capture_output=True,
+                         text=True, timeout=300)
+    assert res.returncode == 0, res.stderr[-2000:]
+    rows = read_sweep_csv(out / "sweep.csv")
+    assert [float(r["duration"]) for r in rows] == DURATIONS
+    assert {r["index"]: r["value"] for r in kept} == \
+        {r["index"]: r["value"] for r in rows if r["index"] in {k["index"] for k in kept}}
