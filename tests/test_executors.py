@@ -12,7 +12,6 @@ from flexarm.executors import (
     ProcessExecutor,
     SerialExecutor,
     check_address,
-    chunks_of,
     get_executor,
     parse_workers,
 )
@@ -102,17 +101,6 @@ def test_parse_workers_and_addresses():
     ex = get_executor("2")
     assert isinstance(ex, ProcessExecutor) and ex.workers == 2
     ex.close()
-
-
-def test_chunks_of_is_a_partition():
-    for n_items in range(0, 12):
-        for n in range(1, 6):
-            items = list(range(n_items))
-            parts = chunks_of(items, n)
-            assert [v for p in parts for v in p] == items
-            assert len(parts) <= n and all(parts)
-            if parts:
-                assert max(map(len, parts)) - min(map(len, parts)) <= 1
 
 
 def _free_port() -> int:

@@ -391,14 +391,6 @@ def executor_context(workers: int | str | Executor = 1, scheduler: str | None = 
     return get_executor(workers, scheduler)
 
 
-def chunks_of(items: Sequence[Any], n: int) -> list[Sequence[Any]]:
-    """Split ``items`` into at most ``n`` contiguous, nearly equal, non-empty chunks."""
-    import numpy as np
-
-    bounds = np.linspace(0, len(items), min(n, max(len(items), 1)) + 1).round().astype(int)
-    return [items[a:b] for a, b in zip(bounds[:-1], bounds[1:], strict=True) if b > a]
-
-
 def workers_label(workers: int | str | Executor) -> int | str:
     """What to record of a ``workers`` argument in result files (JSON): the int or string
     given, the process count of a local executor, or the description of a Dask one."""
