@@ -30,7 +30,7 @@ import multiprocessing as mp
 import os
 import re
 import signal
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable
 from typing import Any
 
 from flexarm.errors import ConfigError, FlexarmError
