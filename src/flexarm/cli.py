@@ -7,7 +7,6 @@ exit with code 2; no partial output directory is left behind.
 from __future__ import annotations
 
 import sys
-import time
 from pathlib import Path
 from typing import Any
 
@@ -28,9 +27,25 @@ def _load_scenario(preset: str | None, config_file: str | None, sets: tuple[str,
         raise ConfigError("--preset/--config", None, "give exactly one of --preset NAME or "
                           "--config FILE")
     overrides = [cfg.parse_override(s) for s in sets] + list(extra or [])
-    if preset is not None:
-        return cfg.load_preset(preset, overrides)
-    return cfg.load_config(config_file, overrides)
+    try:
+        if preset is not None:
+            return cfg.load_preset(preset, overrides)
+        return cfg.load_config(config_file, overrides)
+    except ConfigError as exc:
+        # name the option the user typed, not the config key it sets
+        given = {key for key, _ in extra or []}
+        base = exc.key.split("[")[0]
+        parts = base.split(".")
+        if len(parts) == 3 and parts[0] == "links":  # links.N.KEY -> links.KEY
+            base = f"links.{parts[2]}"
+        if base in given and base in _OPTION_OF_KEY:
+            raise ConfigError(_OPTION_OF_KEY[base], exc.value, exc.allowed) from None
+        raise
+
+
+#: The config key each scenario option of the CLI sets.
+_OPTION_OF_KEY = {"model.kind": "--model", "task.duration": "--duration",
+                  "payload.mass": "--payload", "links.elements": "--elements"}
 
 
 def _parse_floats(text: str | None, key: str) -> np.ndarray:
@@ -60,6 +75,76 @@ def _common_overrides(model: str | None, duration: float | None, payload: float 
 def _echo(quiet: bool, text: str) -> None:
     if not quiet:
         click.echo(text)
+
+
+def _registry_names(kind: str) -> list[str]:
+    """The names the CLI offers, read from the library's registries.
+
+    ``kind`` is "model" (:data:`flexarm.models.MODELS`), "profile"
+    (:data:`flexarm.profiles.PROFILES`), "plan-profile" (the profiles with a
+    design vector to optimize), "objective" (:data:`flexarm.planning.problems.PROBLEMS`)
+    or "optimizer" (:data:`flexarm.optim.OPTIMIZERS`). The one place to repoint when
+    a registry moves.
+    """
+    if kind == "model":
+        from flexarm.models import model_names
+
+        return model_names()
+    if kind in ("profile", "plan-profile"):
+        from flexarm.profiles import PROFILES, get_profile
+
+        if kind == "profile":
+            return list(PROFILES)
+        return [name for name in PROFILES if get_profile(name, 2).n_params > 0]
+    if kind == "objective":
+        from flexarm.planning.problems import PROBLEMS
+
+        return list(PROBLEMS)
+    if kind == "optimizer":
+        from flexarm.optim import OPTIMIZERS
+
+        return sorted(OPTIMIZERS)
+    raise ValueError(f"unknown registry {kind!r}")  # pragma: no cover - programming error
+
+
+class _RegistryChoice(click.Choice):
+    """A ``click.Choice`` whose choices are read from a registry when first needed,
+    so that ``flexarm presets`` and ``--help`` do not import the whole library."""
+
+    def __init__(self, kind: str) -> None:  # no super().__init__: choices is a property
+        self.kind = kind
+        self.case_sensitive = True
+
+    @property
+    def choices(self) -> tuple[str, ...]:  # type: ignore[override]
+        return tuple(_registry_names(self.kind))
+
+
+def _check_out(out: str | None) -> None:
+    """Refuse an output directory that cannot be created, before any computation."""
+    if out is not None:
+        from flexarm import io
+
+        io.check_output_dir(out)
+
+
+def _cap_workers(workers: int, useful: int | None = None) -> int:
+    """Workers capped at the CPU count (and the batch size when known), with a note on
+    stderr (also under --quiet: the run uses fewer processes than asked)."""
+    import os
+
+    if isinstance(workers, bool) or workers < 1:
+        raise ConfigError("--workers", workers, "must be a positive integer")
+    try:
+        cpus = len(os.sched_getaffinity(0))
+    except AttributeError:  # pragma: no cover - not on Linux
+        cpus = os.cpu_count() or 1
+    cap = min(cpus, useful) if useful else cpus
+    if workers > cap:
+        why = f"{cpus} CPUs" if cap == cpus else f"a batch of {cap} designs"
+        click.echo(f"flexarm: note: --workers {workers} capped at {cap} ({why})", err=True)
+        return cap
+    return workers
 
 
 # ----------------------------------------------------------------------------- commands
@@ -94,10 +179,13 @@ def scenario_options(func):
 
 @cli.command()
 @scenario_options
-@click.option("--model", type=click.Choice(["rigid", "small", "large"]), default=None,
+@click.option("--model", type=_RegistryChoice("model"), default=None,
               help="Dynamics model (default: the config's model.kind).")
-@click.option("--profile", type=click.Choice(["trapezoid", "spline", "quintic"]),
+@click.option("--profile", type=_RegistryChoice("profile"),
               default="trapezoid", show_default=True, help="Joint profile family.")
+@click.option("--spline-parameterization", "spline_param",
+              type=click.Choice(["blend", "via"]), default=None,
+              help="Meaning of (za, zb) for the spline profile (default blend).")
 @click.option("--params", default=None,
               help="Design vector, e.g. za1,zb1,za2,zb2 for the trapezoid (eq. 4.1).")
 @click.option("--duration", type=float, default=None, help="Transfer time T, s.")
@@ -113,76 +201,43 @@ def scenario_options(func):
 @click.option("--quiet", "-q", is_flag=True, help="Print nothing on success.")
 @click.option("--out", required=True, type=click.Path(file_okay=False),
               help="Output directory.")
-def simulate(preset, config_file, sets, model, profile, params, duration, payload, elements,
-             torques_file, samples, fmt, no_plots, quiet, out) -> None:
+def simulate(preset, config_file, sets, model, profile, spline_param, params, duration, payload,
+             elements, torques_file, samples, fmt, no_plots, quiet, out) -> None:
     """Simulate one motion: prescribed joint profile, or open loop under torques."""
     from flexarm import io
-    from flexarm.models import Trajectory, get_model
-    from flexarm.profiles import get_profile
+    from flexarm.report.outputs import write_simulation
+    from flexarm.simulation import MAX_SAMPLES, read_torques
+    from flexarm.simulation import simulate as run_simulation
 
+    _check_out(out)
+    if torques_file is not None and params is not None:
+        raise ConfigError("--params", params, "cannot be combined with --torques: an open-loop "
+                          "run replays the torques and uses no profile")
+    if torques_file is not None and samples is not None:
+        raise ConfigError("--samples", samples, "cannot be combined with --torques: the "
+                          "output samples are the times of the torque file")
+    popts = _profile_options(profile, spline_param)
+    if torques_file is not None and popts:
+        raise ConfigError("--spline-parameterization", spline_param, "cannot be combined with "
+                          "--torques (no profile)")
+    if samples is not None and not 2 <= samples <= MAX_SAMPLES:
+        raise ConfigError("--samples", samples, f"must be an integer in [2, {MAX_SAMPLES}]")
     sc = _load_scenario(preset, config_file, sets,
                         _common_overrides(model, duration, payload, elements))
-    m = sc.arm.n_links
-    prof = get_profile(profile, m)
-    x = _parse_floats(params, "--params")
-    if torques_file is None:
-        if prof.n_params and x.size == 0:
-            raise ConfigError("--params", params, f"needs {prof.n_params} values: "
-                              + ",".join(prof.param_names))
-        x = prof.validate(x)[0]
-    n = samples or sc.model.grid
-    if not 2 <= n <= 1_000_000:
-        raise ConfigError("--samples", n, "must be in [2, 1000000]")
-    from flexarm.planning.problems import joint_endpoints
-
-    q0, q1 = joint_endpoints(sc)
-    mdl = get_model(sc.model)
-    started = time.perf_counter()
     if torques_file is not None:
-        header, data = io.read_timeseries(torques_file)
-        need = ["t"] + [f"tau{j + 1}" for j in range(m)]
-        missing = [c for c in need if c not in header]
-        if missing:
-            raise ConfigError(str(torques_file), header, "needs columns " + ",".join(need))
-        t = data[:, header.index("t")]
-        if t[0] != 0.0 or np.any(np.diff(t) <= 0):
-            raise ConfigError(str(torques_file), "t", "must start at 0 and increase strictly")
-        tau = np.column_stack([data[:, header.index(f"tau{j + 1}")] for j in range(m)])
-        resp = mdl.open_loop(sc.arm, t, tau, q0, np.zeros(m))
-        mode = "open-loop"
+        table = read_torques(torques_file, sc.arm.n_links)
+        res = run_simulation(sc, torques=table)
     else:
-        traj = Trajectory.from_profile(prof, x, q0, q1, sc.task.duration, n)
-        resp = mdl.prescribed(sc.arm, traj)
-        mode = "prescribed"
-    wall = time.perf_counter() - started
-    margins = _simple_margins(sc, resp, x if torques_file is None and x.size else None)
-    result = {
-        "command": "simulate",
-        "mode": mode,
-        "model": sc.model.kind,
-        "profile": profile if torques_file is None else None,
-        "params": x.tolist() if torques_file is None else None,
-        "param_names": prof.param_names if torques_file is None else None,
-        "torques_file": str(torques_file) if torques_file else None,
-        "q_start": q0.tolist(),
-        "q_goal": q1.tolist(),
-        "peak_torque": np.abs(resp.tau).max(axis=0).tolist(),
-        "peak_velocity": np.abs(resp.dq).max(axis=0).tolist(),
-        "peak_acceleration": np.abs(resp.ddq).max(axis=0).tolist(),
-        "tip_error_final": float(np.linalg.norm(resp.tip[-1] - np.asarray(sc.task.goal))),
-        "peak_deflection": np.abs(resp.deflection).max(axis=0).tolist(),
-        "margins": margins,
-        "wall_s": wall,
-        "scenario": cfg.scenario_to_dict(sc),
-        "info": resp.info,
-    }
-    from flexarm.report.outputs import write_simulation
-
+        x = _parse_floats(params, "--params")
+        try:
+            res = run_simulation(sc, profile, x if x.size else None, samples=samples, **popts)
+        except ConfigError as exc:
+            if exc.key == "params":
+                raise ConfigError("--params", params, exc.allowed) from None
+            raise
     with io.output_dir(out) as stage:
-        write_simulation(stage, sc, resp, result, fmt=fmt, plots=not no_plots)
-    _echo(quiet, f"{mode} {sc.model.kind} simulation of {sc.arm.name}: "
-          f"peak |tau| = {', '.join(f'{v:.4g}' for v in result['peak_torque'])} N m, "
-          f"final tip error {result['tip_error_final'] * 1e3:.3g} mm -> {out}")
+        write_simulation(stage, sc, res.response, res.to_dict(), fmt=fmt, plots=not no_plots)
+    _echo(quiet, f"{res.summary()} -> {out}")
 
 
 class _Progress:
@@ -208,11 +263,11 @@ class _Progress:
 
 
 _plan_options = [
-    click.option("--objective", type=click.Choice(["dlcc", "min-time", "min-effort"]),
+    click.option("--objective", type=_RegistryChoice("objective"),
                  required=True, help="Maximum tip mass, minimum time or minimum peak torque."),
-    click.option("--model", type=click.Choice(["rigid", "small", "large"]), default=None,
+    click.option("--model", type=_RegistryChoice("model"), default=None,
                  help="Dynamics model (default: the config's model.kind)."),
-    click.option("--profile", type=click.Choice(["trapezoid", "spline"]), default="trapezoid",
+    click.option("--profile", type=_RegistryChoice("plan-profile"), default="trapezoid",
                  show_default=True, help="Joint profile family."),
     click.option("--spline-parameterization", "spline_param",
                  type=click.Choice(["blend", "via"]), default=None,
@@ -250,10 +305,70 @@ def _check_plan_args(objective, payload, duration, budget, workers) -> None:
     if objective == "min-time" and duration is not None:
         raise ConfigError("--duration", duration, "is not used by --objective min-time, which "
                           "finds the shortest T")
+    if duration is not None:
+        _positive_number("--duration", duration, "s")
     if budget is not None and budget < 1:
         raise ConfigError("--budget", budget, "must be a positive integer")
     if workers < 1:
         raise ConfigError("--workers", workers, "must be a positive integer")
+
+
+def _positive_number(option: str, value: float, unit: str) -> float:
+    """A finite, positive option value no larger than the config bound MAX_MAGNITUDE."""
+    from flexarm.arm import MAX_MAGNITUDE
+
+    if not (np.isfinite(value) and 0 < value <= MAX_MAGNITUDE):
+        raise ConfigError(option, value, f"must be a positive number of {unit}, at most "
+                          f"{MAX_MAGNITUDE:g}")
+    return float(value)
+
+
+def _mass_max_option(objective: str, mass_max: float | None) -> dict[str, Any]:
+    """``plan(..., mass_max=KG)`` for ``--mass-max`` (dlcc only, finite and > 0)."""
+    if mass_max is None:
+        return {}
+    if objective != "dlcc":
+        raise ConfigError("--mass-max", mass_max, "only applies to --objective dlcc")
+    return {"mass_max": _positive_number("--mass-max", mass_max, "kg")}
+
+
+def _parse_opt(text: str) -> tuple[str, Any]:
+    """One ``--opt KEY=VALUE``; errors name ``--opt``."""
+    try:
+        return cfg.parse_override(text)
+    except ConfigError:
+        raise ConfigError("--opt", text, "must look like KEY=VALUE, e.g. bw=0.01") from None
+
+
+def _make_optimizer(name: str, settings: dict[str, Any]):
+    """The optimizer with the ``--opt`` settings; a bad setting names ``--opt``."""
+    from flexarm.optim import get_optimizer
+
+    try:
+        return get_optimizer(name, **settings)
+    except ConfigError as exc:
+        if not settings:
+            raise
+        key = exc.key.split(".")[-1]
+        if key in settings:
+            raise ConfigError(f"--opt {key}", settings[key], exc.allowed) from None
+        given = ",".join(f"{k}={v!r}" for k, v in settings.items())
+        raise ConfigError("--opt", given, f"{exc.key}: {exc.allowed}") from None
+    except TypeError as exc:  # an unknown keyword of the settings dataclass
+        raise ConfigError("--opt", ",".join(settings), f"not a setting of {name}: {exc}") \
+            from None
+
+
+def _useful_workers(opt, profile: str, scenario: Scenario) -> int | None:
+    """Largest number of designs the optimizer evaluates at once, when it is known."""
+    settings = getattr(opt, "settings", None)
+    if hasattr(settings, "batch_size"):
+        return int(settings.batch_size)
+    if hasattr(settings, "popsize"):
+        from flexarm.profiles import get_profile
+
+        return int(settings.popsize) * max(1, get_profile(profile, scenario.arm.n_links).n_params)
+    return None
 
 
 def _profile_options(profile: str, spline_param: str | None) -> dict[str, Any]:
@@ -268,9 +383,12 @@ def _profile_options(profile: str, spline_param: str | None) -> dict[str, Any]:
 @cli.command()
 @scenario_options
 @plan_options
-@click.option("--optimizer", default="de", show_default=True,
-              help="hs, ihs, ghs, de, slsqp or random.")
-@click.option("--seed", type=int, default=0, show_default=True, help="Random seed.")
+@click.option("--optimizer", type=_RegistryChoice("optimizer"), default="de", show_default=True,
+              help="Optimizer (registry of flexarm.optim).")
+@click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True,
+              help="Random seed.")
+@click.option("--mass-max", "mass_max", type=float, default=None, metavar="KG",
+              help="dlcc: largest tip mass searched, kg (default: the planner's cap).")
 @click.option("--opt", "opt_sets", multiple=True, metavar="KEY=VALUE",
               help="Optimizer setting, e.g. bw=0.01 or batch_size=10 (repeatable).")
 @click.option("--resume", "resume_dir", type=click.Path(file_okay=False), default=None,
@@ -282,11 +400,10 @@ def _profile_options(profile: str, spline_param: str | None) -> dict[str, Any]:
 @click.option("--out", default=None, type=click.Path(file_okay=False),
               help="Output directory (default: the --resume directory).")
 def plan(preset, config_file, sets, objective, model, profile, spline_param, duration, payload,
-         elements, budget, workers, optimizer, seed, opt_sets, resume_dir, fmt, no_plots, quiet,
-         out) -> None:
+         elements, budget, workers, optimizer, seed, mass_max, opt_sets, resume_dir, fmt,
+         no_plots, quiet, out) -> None:
     """Plan an optimal motion (DLCC, minimum time or minimum effort)."""
     from flexarm import io
-    from flexarm.optim import get_optimizer
     from flexarm.planning.api import default_budget
     from flexarm.planning.api import plan as run_plan
     from flexarm.report.outputs import write_plan
@@ -295,27 +412,48 @@ def plan(preset, config_file, sets, objective, model, profile, spline_param, dur
         if resume_dir is None:
             raise ConfigError("--out", None, "is required (or give --resume DIR)")
         out = resume_dir
-    if resume_dir is not None and not (Path(resume_dir) / ".checkpoint").is_dir():
-        raise ConfigError("--resume", resume_dir, "holds no checkpoint (.checkpoint/) of an "
-                          "earlier plan")
+    from flexarm.optim import CheckpointError
+    from flexarm.optim.checkpoint import CHECKPOINT_NAME
+
+    if resume_dir is not None and not (Path(resume_dir) / ".checkpoint" / CHECKPOINT_NAME
+                                       ).is_file():
+        raise ConfigError("--resume", resume_dir, "holds no checkpoint (.checkpoint/"
+                          f"{CHECKPOINT_NAME}) of an earlier plan")
+    _check_out(out)
+    extra = _mass_max_option(objective, mass_max)
     sc = _plan_scenario(preset, config_file, sets, objective, model, payload, duration, elements,
                         budget, workers)
-    opt_settings = dict(cfg.parse_override(o) for o in opt_sets)
-    get_optimizer(optimizer, **opt_settings)  # validates name and settings before running
+    opt_settings = dict(_parse_opt(o) for o in opt_sets)
+    opt = _make_optimizer(optimizer, opt_settings)  # validates settings before running
     popts = _profile_options(profile, spline_param)
+    workers = _cap_workers(workers, _useful_workers(opt, profile, sc))
     total = budget or default_budget(objective, sc.model.kind)
     ckpt = Path(resume_dir if resume_dir is not None else out) / ".checkpoint"
     bar = _Progress(total, f"{optimizer} {objective} {sc.model.kind}", quiet)
+    created = not Path(out).exists()
+    guard = _InterruptGuard()
     try:
-        result = run_plan(sc, objective, profile, optimizer=optimizer, seed=seed, budget=budget,
-                          payload=payload, workers=workers,
-                          checkpoint_dir=ckpt, resume=resume_dir is not None, callback=bar,
-                          duration=duration, optimizer_settings=opt_settings, **popts)
-    finally:
-        bar.close()
-    with io.output_dir(out) as stage:
-        write_plan(stage, result, fmt=fmt, plots=not no_plots)
-    interrupted = result.info.get("optimizer_status") == "INTERRUPTED"
+        with guard:
+            try:
+                result = run_plan(sc, objective, profile, optimizer=optimizer, seed=seed,
+                                  budget=budget, payload=payload, workers=workers,
+                                  checkpoint_dir=ckpt, resume=resume_dir is not None,
+                                  callback=bar, duration=duration,
+                                  optimizer_settings=opt_settings,
+                                  after_optimize=guard.defer, **extra, **popts)
+            finally:
+                bar.close()
+            with io.output_dir(out) as stage:
+                write_plan(stage, result, fmt=fmt, plots=not no_plots)
+    except CheckpointError as exc:
+        raise FlexarmError(f"--resume {resume_dir}: {exc.reason}") from None
+    except BaseException:
+        if created:  # nothing complete was written: leave no directory behind
+            import shutil
+
+            shutil.rmtree(out, ignore_errors=True)
+        raise
+    interrupted = guard.pending or result.info.get("optimizer_status") == "INTERRUPTED"
     if not quiet:
         click.echo(result.summary())
         click.echo(f"-> {out}")
@@ -346,12 +484,15 @@ def compare(preset, config_file, sets, objective, model, profile, spline_param, 
     names = [n.strip() for n in optimizers.split(",") if n.strip()]
     if not names:
         raise ConfigError("--optimizers", optimizers, "needs at least one optimizer name")
-    from flexarm.optim import get_optimizer
-
+    known = _registry_names("optimizer")
     for name in names:
-        get_optimizer(name)
+        if name not in known:
+            raise ConfigError("--optimizers", name, "unknown optimizer; available: "
+                              + ", ".join(known))
+    _check_out(out)
     sc = _plan_scenario(preset, config_file, sets, objective, model, payload, duration, elements,
                         budget, workers)
+    workers = _cap_workers(workers)
     table = run_compare(sc, objective, profile, names, list(range(seeds)), budget=budget,
                         payload=payload, duration=duration,
                         workers=workers, out=Path(out), fmt=fmt, quiet=quiet,
@@ -366,9 +507,9 @@ def compare(preset, config_file, sets, objective, model, profile, spline_param, 
               show_default=True, help="quick: reduced budgets (minutes); full: the budgets "
                                       "that reach the optima.")
 @click.option("--workers", type=int, default=1, show_default=True)
-@click.option("--optimizer", default="hs", show_default=True,
+@click.option("--optimizer", type=_RegistryChoice("optimizer"), default="hs", show_default=True,
               help="Optimizer of every case (the paper uses Harmony Search).")
-@click.option("--seed", type=int, default=0, show_default=True)
+@click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True)
 @click.option("--set", "sets", multiple=True, metavar="KEY=VALUE",
               help="Override a key of the paper-table3 preset (repeatable).")
 @click.option("--format", "fmt", type=click.Choice(["png", "svg"]), default="png",
@@ -377,12 +518,10 @@ def compare(preset, config_file, sets, objective, model, profile, spline_param, 
 @click.option("--out", required=True, type=click.Path(file_okay=False))
 def reproduce(level, workers, optimizer, seed, sets, fmt, quiet, out) -> None:
     """Reproduce the paper's Tables 4 and 5 and the Table-2 validation case."""
-    from flexarm.optim import get_optimizer
     from flexarm.report.reproduce import reproduce as run
 
-    if workers < 1:
-        raise ConfigError("--workers", workers, "must be a positive integer")
-    get_optimizer(optimizer)
+    _check_out(out)
+    workers = _cap_workers(workers)
     overrides = [cfg.parse_override(s) for s in sets]
     cfg.load_preset("paper-table3", overrides)  # validate before the long run
     res = run(Path(out), level=level, workers=workers, optimizer=optimizer, seed=seed,
@@ -392,25 +531,67 @@ def reproduce(level, workers, optimizer, seed, sets, fmt, quiet, out) -> None:
         click.echo(f"total wall time {res['wall_s']:.1f} s -> {out}")
 
 
-def _simple_margins(sc: Scenario, resp, x: np.ndarray | None) -> dict[str, Any]:
-    """Every constraint margin of a simulated motion, as in ``flexarm plan``."""
-    from flexarm.planning.constraints import response_margins
+class _InterruptGuard:
+    """Ctrl-C policy of ``plan``: interrupt the optimizer, then finish the output.
 
-    return {m.name: m.to_dict() for m in response_margins(sc, resp, x)}
+    While the optimizer runs, SIGINT raises KeyboardInterrupt as usual (the
+    optimizer stops and returns its best point).  After :meth:`defer` (called
+    when the optimizer has returned) the first SIGINT only sets
+    :attr:`pending` and the best point is re-simulated and written completely
+    (the command then exits 130); a second SIGINT abandons the output.
+    Outside the main thread it does nothing.
+    """
+
+    def __init__(self) -> None:
+        self.pending = False
+        self._deferring = False
+        self._old: Any = None
+
+    def _handler(self, signum, frame) -> None:
+        if not self._deferring or self.pending:
+            raise KeyboardInterrupt
+        self.pending = True
+        click.echo("flexarm: interrupt received; writing the best point so far "
+                   "(Ctrl-C again to abandon)", err=True)
+
+    def defer(self) -> None:
+        self._deferring = True
+
+    def __enter__(self) -> _InterruptGuard:
+        import signal
+        import threading
+
+        if threading.current_thread() is threading.main_thread():
+            self._old = signal.signal(signal.SIGINT, self._handler)
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        import signal
+
+        if self._old is not None:
+            signal.signal(signal.SIGINT, self._old)
+            self._old = None
 
 
+from flexarm.cli_bound import bound as _bound; cli.add_command(_bound)  # noqa: E402,E702,I001
 from flexarm.cli_study import register as _register_study  # noqa: E402, I001
 _register_study(cli)
 # ----------------------------------------------------------------------------- entry point
 def main(argv: list[str] | None = None) -> int:
-    """Console entry point; returns the exit code."""
+    """Console entry point; returns the exit code.
+
+    0 on success, 2 for a user error (one line on stderr), 130 after Ctrl-C.
+    """
     try:
-        cli.main(args=argv, prog_name="flexarm", standalone_mode=False)
+        rc = cli.main(args=argv, prog_name="flexarm", standalone_mode=False)
     except click.exceptions.Exit as exc:
         return int(exc.exit_code or 0)
-    except click.exceptions.Abort:
-        click.echo("flexarm: aborted", err=True)
-        return 130
+    except click.exceptions.Abort as exc:
+        if exc.__cause__ is None or isinstance(exc.__cause__, KeyboardInterrupt):
+            click.echo("flexarm: interrupted", err=True)
+            return 130
+        click.echo(f"flexarm: error: unexpected end of input ({exc.__cause__!r})", err=True)
+        return EXIT_USAGE
     except click.ClickException as exc:
         click.echo(f"flexarm: error: {exc.format_message()}", err=True)
         return EXIT_USAGE
@@ -420,7 +601,7 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         click.echo("flexarm: interrupted", err=True)
         return 130
-    return 0
+    return rc if isinstance(rc, int) else 0
 
 
 if __name__ == "__main__":  # pragma: no cover

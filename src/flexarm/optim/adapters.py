@@ -4,7 +4,7 @@ scipy is wrapped, not reimplemented.  Every evaluation goes through
 :meth:`RunContext.evaluate`, so the budget, repair, best-so-far record and
 parallel map are the same as for Harmony Search; when the budget is used up
 the wrapped solver is unwound with an internal exception.  The scipy solvers
-checkpoint by replay (see :mod:`flexarm.optim.base`).
+checkpoint by replay (see :mod:`flexarm.optim.checkpoint`).
 
 Differential evolution
     ``scipy.optimize.differential_evolution`` with ``vectorized=True`` and
@@ -35,9 +35,13 @@ import numpy as np
 import scipy.optimize as so
 
 from flexarm.errors import ConfigError
+from flexarm.validate import check_range
 
-from .base import IterativeOptimizer, Optimizer, RunContext, Status, check_range, register
+from .base import IterativeOptimizer, Optimizer
 from .constraints import ConstraintHandling, check_handling, penalty_fitness
+from .context import RunContext
+from .registry import register
+from .result import Status
 
 __all__ = [
     "RandomSettings",

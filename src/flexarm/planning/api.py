@@ -15,22 +15,18 @@ from flexarm.errors import ConfigError
 from flexarm.executors import Executor, workers_label
 from flexarm.profiles import get_profile
 
-from .problems import PROBLEMS, Candidate, PlanningProblem, TipInertia, make_problem
+from .problems import OBJECTIVES, Candidate, PlanningProblem, TipInertia, make_problem
 from .result import PlanResult
 
-__all__ = ["DEFAULT_BUDGETS", "default_budget", "evaluate_candidate", "make", "plan"]
+__all__ = ["DEFAULT_BUDGETS", "default_budget", "evaluate_candidate", "make", "plan",
+           "run_fingerprint"]
 
 log = logging.getLogger(__name__)
 
 DEFAULT_BUDGETS: dict[tuple[str, str], int] = {
-    ("dlcc", "rigid"): 4000,
-    ("min-time", "rigid"): 4000,
-    ("min-effort", "rigid"): 4000,
-    ("dlcc", "flexible"): 600,
-    ("min-time", "flexible"): 600,
-    ("min-effort", "flexible"): 400,
-}
-"""Default optimizer budgets (design vectors evaluated) per objective and model class.
+    (name, kind): n for name, cls in OBJECTIVES.items() for kind, n in cls.spec.budgets}
+"""Default optimizer budgets (design vectors evaluated) per objective and model class,
+read from each objective's :class:`~.base.ObjectiveSpec`.
 
 The rigid values were chosen so that DE reaches the grid-verified optimum of the
 paper-table3 problems from every seed tried (docs/paper_reproduction.md, docs/optimizers.md).
@@ -44,14 +40,14 @@ of paper-table3.
 
 def default_budget(objective: str, kind: str) -> int:
     """Default budget for an objective ("dlcc", ...) and a model kind ("rigid", ...)."""
-    return DEFAULT_BUDGETS[(objective, "rigid" if kind == "rigid" else "flexible")]
+    return OBJECTIVES[objective].spec.budget(kind)
 
 
 def make(scenario: Scenario, objective: str, profile: str = "trapezoid", *,
          duration: float | None = None, payload: float | None = None,
          tip_inertia: TipInertia | None = None, effort: str = "peak",
          min_samples: int = 2001, problem_options: dict | None = None,
-         **profile_options: Any) -> PlanningProblem:
+         mass_max: float | None = None, **profile_options: Any) -> PlanningProblem:
     """Build the optimizer Problem of an objective (see :mod:`.problems`).
 
     Parameters
@@ -71,24 +67,30 @@ def make(scenario: Scenario, objective: str, profile: str = "trapezoid", *,
         Minimum size of the constraint grid.
     problem_options : dict, optional
         Extra options of the problem class (``mass_max``, ``mass_tol`` for
-        dlcc; ``time_tol``, ``time_max`` for min-time).
+        dlcc; ``time_tol``, ``time_max`` for min-time; ``per_piece`` for all).
+    mass_max : float, optional
+        Upper end of the DLCC search for m*, kg (default 1000); a result that
+        reaches it has status "unbounded".
     **profile_options
         Passed to :func:`flexarm.profiles.get_profile` (e.g. parameterization="via").
     """
-    if objective not in PROBLEMS:
-        raise ConfigError("--objective", objective, "must be one of " + ", ".join(PROBLEMS))
+    if objective not in OBJECTIVES:
+        raise ConfigError("--objective", objective, "must be one of " + ", ".join(OBJECTIVES))
+    spec = OBJECTIVES[objective].spec
     prof = get_profile(profile, scenario.arm.n_links, **profile_options)
-    kw: dict[str, Any] = {"duration": duration, "tip_inertia": tip_inertia,
-                          "min_samples": min_samples, **(problem_options or {})}
-    if objective == "dlcc":
-        if payload is not None:
-            log.warning("payload=%g is ignored by the dlcc objective (it finds the mass)",
-                        payload)
-    else:
-        kw["payload"] = payload
-    if objective == "min-time" and duration is not None:
-        log.warning("duration is ignored by the min-time objective")
-    if objective == "min-effort":
+    kw: dict[str, Any] = {"tip_inertia": tip_inertia, "min_samples": min_samples,
+                          **(problem_options or {})}
+    if mass_max is not None:
+        if "mass_max" not in spec.option_names:
+            raise ConfigError("--mass-max", mass_max, "applies to the dlcc objective only")
+        kw["mass_max"] = mass_max
+    for name, value in (("duration", duration), ("payload", payload)):
+        if name in spec.fixes:
+            kw[name] = value
+        elif value is not None:
+            log.warning("%s=%g is ignored by the %s objective (it finds or ignores it)",
+                        name, value, objective)
+    if "effort" in spec.option_names:
         kw["effort"] = effort
     return make_problem(scenario, objective, prof, **kw)
 
@@ -100,7 +102,8 @@ def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", optimiz
          duration: float | None = None, tip_inertia: TipInertia | None = None,
          effort: str = "peak", optimizer_settings: dict | None = None,
          problem_options: dict | None = None, min_samples: int = 2001,
-         **profile_options: Any) -> PlanResult:
+         after_optimize: Callable[[], Any] | None = None,
+         mass_max: float | None = None, **profile_options: Any) -> PlanResult:
     """Plan an optimal point-to-point motion.
 
     Parameters
@@ -134,8 +137,22 @@ def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", optimiz
         See :func:`make`.
     min_samples : int
         Minimum size of the constraint grid (:func:`~.constraints.constraint_grid`).
+    after_optimize : callable, optional
+        Called with no argument when the optimizer has returned, before the
+        optimum is re-simulated (the CLI defers Ctrl-C from then on so that
+        the best point is written completely).
+    mass_max : float, optional
+        DLCC only: upper end of the search for m*, kg (default 1000). If the
+        optimum reaches it the result has ``status == "unbounded"`` and its
+        value is the cap (a lower bound of m*).
     **profile_options
         Options of the profile family.
+
+    Notes
+    -----
+    With ``checkpoint_dir`` the checkpoint records :func:`run_fingerprint`;
+    ``resume=True`` refuses a checkpoint of a different problem
+    (:class:`flexarm.optim.CheckpointError`); a different ``budget`` is allowed.
 
     Returns
     -------
@@ -147,14 +164,23 @@ def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", optimiz
     t0 = time.perf_counter()
     problem = make(scenario, objective, profile, duration=duration, payload=payload,
                    tip_inertia=tip_inertia, effort=effort, problem_options=problem_options,
-                   min_samples=min_samples, **profile_options)
+                   min_samples=min_samples, mass_max=mass_max, **profile_options)
     if budget is None:
         budget = default_budget(objective, scenario.model.kind)
     opt = get_optimizer(optimizer, **(optimizer_settings or {}))
+    fingerprint = run_fingerprint(scenario, objective, profile, profile_options,
+                                  duration=duration, payload=payload, tip_inertia=tip_inertia,
+                                  effort=effort, problem_options=problem_options,
+                                  min_samples=min_samples, grid_samples=int(problem.zeta.size))
     res = minimize(problem, opt, budget=int(budget), seed=int(seed), workers=workers,
-                   checkpoint_dir=checkpoint_dir, resume=resume, callback=callback)
+                   checkpoint_dir=checkpoint_dir, resume=resume, callback=callback,
+                   fingerprint=fingerprint)
+    if after_optimize is not None:
+        after_optimize()
     x = np.asarray(res.x, float)
     if not np.all(np.isfinite(x)):
+        if res.status.name == "INTERRUPTED":  # Ctrl-C before any evaluation: nothing to plan
+            raise KeyboardInterrupt
         raise ConfigError("budget", budget, "too small: no design vector was evaluated")
     cand = problem.candidate(x)
     hist = problem.value_of(res.history_best)
@@ -168,9 +194,16 @@ def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", optimiz
         "model_options": _model_dict(scenario), "tip_inertia": {
             "constant": problem.tip_inertia.constant, "radius": problem.tip_inertia.radius},
     }
-    if objective == "min-effort":
-        settings["effort"] = effort
+    for opt in problem.spec.options:      # the objective's extra options as used
+        settings[opt.name] = getattr(problem, opt.name)
+    settings["per_piece"] = int(problem.per_piece)
     value = cand.value if cand.feasible else math.nan
+    if not cand.feasible:
+        status = "infeasible"
+    elif cand.info.get("unbounded"):
+        status = "unbounded"
+    else:
+        status = "optimal"
     return PlanResult(
         objective=objective, value=float(value), unit=problem.unit, x=cand.x,
         param_names=list(problem.profile.param_names), profile=profile,
@@ -180,8 +213,40 @@ def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", optimiz
         nfev=int(res.nfev), n_model_evals=int(n_model), history_nfev=res.history_nfev,
         history_best=hist, wall_s=float(wall), optimizer=res.optimizer, settings=settings,
         info={**cand.info, "optimizer_value": float(problem.value_of(res.fun)),
-              "optimizer_status": res.status.name}, message=res.message,
+              "optimizer_status": res.status.name}, message=res.message, status=status,
     )
+
+
+def run_fingerprint(scenario: Scenario, objective: str, profile: str,
+                    profile_options: dict | None = None, *, duration: float | None = None,
+                    payload: float | None = None, tip_inertia: TipInertia | None = None,
+                    effort: str = "peak", problem_options: dict | None = None,
+                    min_samples: int = 2001, grid_samples: int | None = None) -> dict:
+    """Everything that defines a planning problem, as plain JSON values (for checkpoints).
+
+    The optimizer, its settings and the seed are added by
+    :func:`flexarm.optim.minimize`; the budget is deliberately not part of it.
+    Keys come in the order in which a difference is reported.
+    """
+    from dataclasses import asdict
+
+    from flexarm.config import scenario_to_dict
+    from flexarm.io import to_jsonable
+
+    return to_jsonable({
+        "objective": objective,
+        "profile": profile,
+        "profile_options": dict(profile_options or {}),
+        "model": scenario.model.kind,
+        "duration": scenario.task.duration if duration is None else duration,
+        "payload": scenario.arm.payload.mass if payload is None else payload,
+        "tip_inertia": None if tip_inertia is None else asdict(tip_inertia),
+        "effort": effort if objective == "min-effort" else None,
+        "problem_options": dict(problem_options or {}),
+        "min_samples": min_samples,
+        "grid_samples": grid_samples,
+        "scenario": scenario_to_dict(scenario),
+    })
 
 
 def _model_dict(scenario: Scenario) -> dict:
