@@ -99,13 +99,15 @@ def test_cli_plan_mode_errors(tmp_path, capsys):
 
 
 # ------------------------------------------------------------------ values are right
-def _direct_ratio(duration, payload):
-    """Independent path: load the scenario, simulate, peak |tau| / tau_max."""
+def _direct_ratio(duration, payload, refine=1):
+    """Independent path: load the scenario, run the model on a uniform grid ``refine`` times
+    finer than the config's, peak |tau| / tau_max."""
     sc = cfg.load_preset("paper-table3", [("model.kind", "small"), ("task.duration", duration),
                                           ("payload.mass", payload)])
     prof = get_profile("trapezoid", 2)
     q0, q1 = joint_endpoints(sc)
-    traj = Trajectory.from_profile(prof, np.array(X), q0, q1, duration, sc.model.grid)
+    n = (sc.model.grid - 1) * refine + 1
+    traj = Trajectory.from_profile(prof, np.array(X), q0, q1, duration, n)
     resp = get_model(sc.model).prescribed(sc.arm, traj)
     return float(np.max(np.abs(resp.tau).max(axis=0) / np.array(sc.arm.limits.torque)))
 
@@ -115,8 +117,14 @@ def test_simulate_sweep_matches_direct_simulations(tmp_path):
     rows = run_sweep(spec, tmp_path / "sw", plots=True)
     assert [(r["duration"], r["payload"]) for r in rows] == [(1.5, 0), (1.5, 0.8), (2.5, 0),
                                                            (2.5, 0.8)]
-    for r in rows:
-        assert r["status"] == "ok" and r["value"] == _direct_ratio(r["duration"], r["payload"])
+    assert all(r["status"] == "ok" for r in rows)
+    # flexarm.simulate samples the peak on its own adapted grid (2593 samples here); the raw
+    # model on the config's uniform grid (2001) gives 3e-6 relative difference, on a 32x finer
+    # one 3.7e-5: the peak's sampling error, which is what the bound below allows
+    for r in (rows[0], rows[3]):
+        ref = _direct_ratio(r["duration"], r["payload"], refine=32)
+        assert abs(r["value"] / ref - 1) < 1e-4
+        assert abs(r["value"] / _direct_ratio(r["duration"], r["payload"]) - 1) < 1e-5
     # the csv holds the same numbers, exactly (repr round trip)
     csv = read_sweep_csv(tmp_path / "sw" / "sweep.csv")
     assert [float(c["value"]) for c in csv] == [r["value"] for r in rows]

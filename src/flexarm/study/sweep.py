@@ -361,34 +361,16 @@ def _plan_point(spec: SweepSpec, sc: Scenario):
 
 
 def _simulate_point(spec: SweepSpec, sc: Scenario) -> tuple[Any, dict]:
-    """Prescribed motion of ``spec.params``; value = peak |tau_j| / tau_max_j over joints."""
-    from flexarm.models import Trajectory, get_model
-    from flexarm.planning.constraints import response_margins
-    from flexarm.planning.problems import joint_endpoints
-    from flexarm.profiles import get_profile
+    """``flexarm.simulate`` of ``spec.params``; value = max_j peak |tau_j| / tau_max_j."""
+    from flexarm.simulation import simulate
 
-    prof = get_profile(spec.profile, sc.arm.n_links)
-    x = prof.validate(np.asarray(spec.params, dtype=float))[0]
-    q0, q1 = joint_endpoints(sc)
-    traj = Trajectory.from_profile(prof, x, q0, q1, sc.task.duration, sc.model.grid)
-    resp = get_model(sc.model).prescribed(sc.arm, traj)
-    margins = response_margins(sc, resp, x if x.size else None)
-    ratio = float(np.max(np.abs(resp.tau).max(axis=0) / np.asarray(sc.arm.limits.torque)))
-    feasible = all(m.value >= 0 for m in margins)
-    active = [m.name for m in margins if m.is_active()]
-    result = {
-        "command": "sweep/simulate", "model": sc.model.kind, "profile": spec.profile,
-        "params": x.tolist(), "param_names": prof.param_names,
-        "peak_torque": np.abs(resp.tau).max(axis=0).tolist(),
-        "peak_torque_ratio": ratio,
-        "tip_error_final": float(np.linalg.norm(resp.tip[-1] - np.asarray(sc.task.goal))),
-        "peak_deflection": np.abs(resp.deflection).max(axis=0).tolist(),
-        "margins": {m.name: m.to_dict() for m in margins},
-        "scenario": cfg.scenario_to_dict(sc), "info": resp.info,
-    }
-    row = {"value": ratio, "unit": "peak|tau|/tau_max", "feasible": feasible,
-           "active": "+".join(active), "tightest": _tightest(margins)}
-    return (resp, result), row
+    res = simulate(sc, spec.profile, np.asarray(spec.params, dtype=float))
+    ratio = float(np.max(res.peak_torque / np.asarray(sc.arm.limits.torque)))
+    result = {"command": "sweep/simulate", "peak_torque_ratio": ratio, **res.to_dict()}
+    row = {"value": ratio, "unit": "peak|tau|/tau_max", "feasible": bool(res.feasible),
+           "active": "+".join(m.name for m in res.margins if m.is_active()),
+           "tightest": _tightest(res.margins)}
+    return (res.response, result), row
 
 
 def _tightest(margins) -> str:
