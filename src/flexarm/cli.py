@@ -128,11 +128,28 @@ def _check_out(out: str | None) -> None:
         io.check_output_dir(out)
 
 
-def _cap_workers(workers: int, useful: int | None = None) -> int:
+def _workers_spec(workers: str | int, scheduler: str | None) -> int | str:
+    """``--workers`` / ``--scheduler`` as one executor spec: an int (local processes), a
+    normalized ``"dask[:N]"`` or the scheduler address (:mod:`flexarm.executors`)."""
+    from flexarm.executors import check_address, parse_workers
+
+    spec = parse_workers(workers)
+    if scheduler is None:
+        return spec
+    check_address(scheduler)
+    if spec != 1:
+        raise ConfigError("--scheduler", scheduler, "give either --workers or --scheduler, "
+                          "not both")
+    return scheduler
+
+
+def _cap_workers(workers: int | str, useful: int | None = None) -> int | str:
     """Workers capped at the CPU count (and the batch size when known), with a note on
     stderr (also under --quiet: the run uses fewer processes than asked)."""
     import os
 
+    if isinstance(workers, str):  # a Dask cluster: its size is the cluster's business
+        return workers
     if isinstance(workers, bool) or workers < 1:
         raise ConfigError("--workers", workers, "must be a positive integer")
     try:
@@ -279,8 +296,11 @@ _plan_options = [
     click.option("--elements", type=int, default=None, help="Finite elements per link."),
     click.option("--budget", type=int, default=None,
                  help="Design vectors to evaluate (default depends on objective and model)."),
-    click.option("--workers", type=int, default=1, show_default=True,
-                 help="Processes evaluating each batch (same result for any number)."),
+    click.option("--workers", default="1", show_default=True, metavar="N|dask[:N]",
+                 help="Local processes evaluating each batch, or 'dask[:N]' for a Dask "
+                      "LocalCluster (same result for any choice)."),
+    click.option("--scheduler", default=None, metavar="tcp://HOST:PORT",
+                 help="Evaluate on an existing Dask cluster (its scheduler's address)."),
 ]
 
 
@@ -309,8 +329,6 @@ def _check_plan_args(objective, payload, duration, budget, workers) -> None:
         _positive_number("--duration", duration, "s")
     if budget is not None and budget < 1:
         raise ConfigError("--budget", budget, "must be a positive integer")
-    if workers < 1:
-        raise ConfigError("--workers", workers, "must be a positive integer")
 
 
 def _positive_number(option: str, value: float, unit: str) -> float:
@@ -400,8 +418,8 @@ def _profile_options(profile: str, spline_param: str | None) -> dict[str, Any]:
 @click.option("--out", default=None, type=click.Path(file_okay=False),
               help="Output directory (default: the --resume directory).")
 def plan(preset, config_file, sets, objective, model, profile, spline_param, duration, payload,
-         elements, budget, workers, optimizer, seed, mass_max, opt_sets, resume_dir, fmt,
-         no_plots, quiet, out) -> None:
+         elements, budget, workers, scheduler, optimizer, seed, mass_max, opt_sets, resume_dir,
+         fmt, no_plots, quiet, out) -> None:
     """Plan an optimal motion (DLCC, minimum time or minimum effort)."""
     from flexarm import io
     from flexarm.planning.api import default_budget
@@ -426,7 +444,7 @@ def plan(preset, config_file, sets, objective, model, profile, spline_param, dur
     opt_settings = dict(_parse_opt(o) for o in opt_sets)
     opt = _make_optimizer(optimizer, opt_settings)  # validates settings before running
     popts = _profile_options(profile, spline_param)
-    workers = _cap_workers(workers, _useful_workers(opt, profile, sc))
+    workers = _cap_workers(_workers_spec(workers, scheduler), _useful_workers(opt, profile, sc))
     total = budget or default_budget(objective, sc.model.kind)
     ckpt = Path(resume_dir if resume_dir is not None else out) / ".checkpoint"
     bar = _Progress(total, f"{optimizer} {objective} {sc.model.kind}", quiet)
@@ -475,7 +493,8 @@ def plan(preset, config_file, sets, objective, model, profile, spline_param, dur
 @click.option("--quiet", "-q", is_flag=True)
 @click.option("--out", required=True, type=click.Path(file_okay=False))
 def compare(preset, config_file, sets, objective, model, profile, spline_param, duration,
-            payload, elements, budget, workers, optimizers, seeds, fmt, quiet, out) -> None:
+            payload, elements, budget, workers, scheduler, optimizers, seeds, fmt, quiet,
+            out) -> None:
     """Run several optimizers over several seeds on one planning problem."""
     from flexarm.report.compare import run_compare
 
@@ -492,7 +511,7 @@ def compare(preset, config_file, sets, objective, model, profile, spline_param, 
     _check_out(out)
     sc = _plan_scenario(preset, config_file, sets, objective, model, payload, duration, elements,
                         budget, workers)
-    workers = _cap_workers(workers)
+    workers = _cap_workers(_workers_spec(workers, scheduler))
     table = run_compare(sc, objective, profile, names, list(range(seeds)), budget=budget,
                         payload=payload, duration=duration,
                         workers=workers, out=Path(out), fmt=fmt, quiet=quiet,
@@ -506,7 +525,10 @@ def compare(preset, config_file, sets, objective, model, profile, spline_param, 
 @click.option("--budget", "level", type=click.Choice(["quick", "full"]), default="quick",
               show_default=True, help="quick: reduced budgets (minutes); full: the budgets "
                                       "that reach the optima.")
-@click.option("--workers", type=int, default=1, show_default=True)
+@click.option("--workers", default="1", show_default=True, metavar="N|dask[:N]",
+              help="Local processes, or 'dask[:N]' for a Dask LocalCluster.")
+@click.option("--scheduler", default=None, metavar="tcp://HOST:PORT",
+              help="Run the cases on an existing Dask cluster.")
 @click.option("--optimizer", type=_RegistryChoice("optimizer"), default="hs", show_default=True,
               help="Optimizer of every case (the paper uses Harmony Search).")
 @click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True)
@@ -516,12 +538,12 @@ def compare(preset, config_file, sets, objective, model, profile, spline_param, 
               show_default=True)
 @click.option("--quiet", "-q", is_flag=True, help="No progress, no per-case lines.")
 @click.option("--out", required=True, type=click.Path(file_okay=False))
-def reproduce(level, workers, optimizer, seed, sets, fmt, quiet, out) -> None:
+def reproduce(level, workers, scheduler, optimizer, seed, sets, fmt, quiet, out) -> None:
     """Reproduce the paper's Tables 4 and 5 and the Table-2 validation case."""
     from flexarm.report.reproduce import reproduce as run
 
     _check_out(out)
-    workers = _cap_workers(workers)
+    workers = _cap_workers(_workers_spec(workers, scheduler))
     overrides = [cfg.parse_override(s) for s in sets]
     cfg.load_preset("paper-table3", overrides)  # validate before the long run
     res = run(Path(out), level=level, workers=workers, optimizer=optimizer, seed=seed,
