@@ -134,5 +134,6 @@ def test_optimizer_library_imports_nothing_of_robots():
     src = str(Path(__file__).resolve().parents[2] / "src")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          env={**os.environ, "PYTHONPATH": src}, check=True).stdout.split()
-    allowed = {"flexarm", "flexarm.errors", "flexarm.io", "flexarm.validate"}
+    # generic helpers only: errors, JSON/atomic io, validation, the executor layer
+    allowed = {"flexarm", "flexarm.errors", "flexarm.io", "flexarm.validate", "flexarm.executors"}
     assert {m for m in out if not m.startswith("flexarm.optim")} <= allowed, out
