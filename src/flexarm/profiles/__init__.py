@@ -20,6 +20,8 @@ spline
     A clamped cubic spline per joint, :mod:`.spline` (ERRATA item 6).
 quintic
     Rest-to-rest quintic, no design variables, :mod:`.quintic`.
+bspline
+    Clamped quintic B-spline with K free control points per joint, :mod:`.bspline`.
 """
 
 from __future__ import annotations
@@ -27,6 +29,7 @@ from __future__ import annotations
 from flexarm.errors import ConfigError
 
 from .base import PairProfile, Profile
+from .bspline import BSpline
 from .piecewise import PiecewisePoly, adapted_grid, real_roots_in
 from .quintic import Quintic
 from .spline import Spline
@@ -34,6 +37,7 @@ from .trapezoid import Trapezoid
 
 __all__ = [
     "PROFILES",
+    "BSpline",
     "PairProfile",
     "PiecewisePoly",
     "Profile",
@@ -49,6 +53,7 @@ PROFILES: dict[str, type[Profile]] = {
     "trapezoid": Trapezoid,
     "spline": Spline,
     "quintic": Quintic,
+    "bspline": BSpline,
 }
 """Registry of profile families by name."""
 
