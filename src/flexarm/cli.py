@@ -96,10 +96,15 @@ def scenario_options(func):
 @scenario_options
 @click.option("--model", type=click.Choice(["rigid", "small", "large"]), default=None,
               help="Dynamics model (default: the config's model.kind).")
-@click.option("--profile", type=click.Choice(["trapezoid", "spline", "quintic"]),
+@click.option("--profile", type=click.Choice(["trapezoid", "spline", "quintic", "bspline"]),
               default="trapezoid", show_default=True, help="Joint profile family.")
 @click.option("--params", default=None,
-              help="Design vector, e.g. za1,zb1,za2,zb2 for the trapezoid (eq. 4.1).")
+              help="Design vector, e.g. za1,zb1,za2,zb2 for the trapezoid (eq. 4.1), or the "
+                   "normalized free control points c1_1..c1_K,c2_1..c2_K for bspline.")
+@click.option("--control-points", "control_points", type=int, default=None,
+              help="bspline: free control points K per joint (default 8).")
+@click.option("--smooth-ends", is_flag=True, default=None,
+              help="bspline: also zero end accelerations.")
 @click.option("--duration", type=float, default=None, help="Transfer time T, s.")
 @click.option("--payload", type=float, default=None, help="Tip mass m_tip, kg.")
 @click.option("--elements", type=int, default=None, help="Finite elements per link.")
@@ -113,8 +118,9 @@ def scenario_options(func):
 @click.option("--quiet", "-q", is_flag=True, help="Print nothing on success.")
 @click.option("--out", required=True, type=click.Path(file_okay=False),
               help="Output directory.")
-def simulate(preset, config_file, sets, model, profile, params, duration, payload, elements,
-             torques_file, samples, fmt, no_plots, quiet, out) -> None:
+def simulate(preset, config_file, sets, model, profile, params, control_points, smooth_ends,
+             duration, payload, elements, torques_file, samples, fmt, no_plots, quiet,
+             out) -> None:
     """Simulate one motion: prescribed joint profile, or open loop under torques."""
     from flexarm import io
     from flexarm.models import get_model
@@ -123,7 +129,8 @@ def simulate(preset, config_file, sets, model, profile, params, duration, payloa
     sc = _load_scenario(preset, config_file, sets,
                         _common_overrides(model, duration, payload, elements))
     m = sc.arm.n_links
-    prof = get_profile(profile, m)
+    popts = _profile_options(profile, None, control_points, smooth_ends)
+    prof = get_profile(profile, m, **popts)
     x = _parse_floats(params, "--params")
     if torques_file is None:
         if prof.n_params and x.size == 0:
@@ -165,6 +172,7 @@ def simulate(preset, config_file, sets, model, profile, params, duration, payloa
         "mode": mode,
         "model": sc.model.kind,
         "profile": profile if torques_file is None else None,
+        "profile_options": popts if torques_file is None else None,
         "params": x.tolist() if torques_file is None else None,
         "param_names": prof.param_names if torques_file is None else None,
         "torques_file": str(torques_file) if torques_file else None,
@@ -216,11 +224,15 @@ _plan_options = [
                  required=True, help="Maximum tip mass, minimum time or minimum peak torque."),
     click.option("--model", type=click.Choice(["rigid", "small", "large"]), default=None,
                  help="Dynamics model (default: the config's model.kind)."),
-    click.option("--profile", type=click.Choice(["trapezoid", "spline"]), default="trapezoid",
-                 show_default=True, help="Joint profile family."),
+    click.option("--profile", type=click.Choice(["trapezoid", "spline", "bspline"]),
+                 default="trapezoid", show_default=True, help="Joint profile family."),
     click.option("--spline-parameterization", "spline_param",
                  type=click.Choice(["blend", "via"]), default=None,
                  help="Meaning of (za, zb) for the spline profile (default blend)."),
+    click.option("--control-points", "control_points", type=int, default=None,
+                 help="bspline: free control points K per joint (default 8)."),
+    click.option("--smooth-ends", is_flag=True, default=None,
+                 help="bspline: also zero end accelerations."),
     click.option("--duration", type=float, default=None,
                  help="Transfer time T, s (dlcc, min-effort)."),
     click.option("--payload", type=float, default=None,
@@ -260,13 +272,19 @@ def _check_plan_args(objective, payload, duration, budget, workers) -> None:
         raise ConfigError("--workers", workers, "must be a positive integer")
 
 
-def _profile_options(profile: str, spline_param: str | None) -> dict[str, Any]:
-    if spline_param is None:
-        return {}
-    if profile != "spline":
-        raise ConfigError("--spline-parameterization", spline_param,
-                          "only applies to --profile spline")
-    return {"parameterization": spline_param}
+def _profile_options(profile: str, spline_param: str | None, control_points: int | None = None,
+                     smooth_ends: bool | None = None) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for flag, value, family, key in (
+            ("--spline-parameterization", spline_param, "spline", "parameterization"),
+            ("--control-points", control_points, "bspline", "control_points"),
+            ("--smooth-ends", smooth_ends or None, "bspline", "smooth_ends")):
+        if value is None:
+            continue
+        if profile != family:
+            raise ConfigError(flag, value, f"only applies to --profile {family}")
+        out[key] = value
+    return out
 
 
 @cli.command()
@@ -285,9 +303,9 @@ def _profile_options(profile: str, spline_param: str | None) -> dict[str, Any]:
 @click.option("--quiet", "-q", is_flag=True, help="No progress bar, no summary.")
 @click.option("--out", default=None, type=click.Path(file_okay=False),
               help="Output directory (default: the --resume directory).")
-def plan(preset, config_file, sets, objective, model, profile, spline_param, duration, payload,
-         elements, budget, workers, optimizer, seed, opt_sets, resume_dir, fmt, no_plots, quiet,
-         out) -> None:
+def plan(preset, config_file, sets, objective, model, profile, spline_param, control_points,
+         smooth_ends, duration, payload, elements, budget, workers, optimizer, seed, opt_sets,
+         resume_dir, fmt, no_plots, quiet, out) -> None:
     """Plan an optimal motion (DLCC, minimum time or minimum effort)."""
     from flexarm import io
     from flexarm.optim import get_optimizer
@@ -306,7 +324,10 @@ def plan(preset, config_file, sets, objective, model, profile, spline_param, dur
                         budget, workers)
     opt_settings = dict(cfg.parse_override(o) for o in opt_sets)
     get_optimizer(optimizer, **opt_settings)  # validates name and settings before running
-    popts = _profile_options(profile, spline_param)
+    popts = _profile_options(profile, spline_param, control_points, smooth_ends)
+    from flexarm.profiles import get_profile
+
+    get_profile(profile, sc.arm.n_links, **popts)  # validates the profile options first
     total = budget or default_budget(objective, sc.model.kind)
     ckpt = Path(resume_dir if resume_dir is not None else out) / ".checkpoint"
     bar = _Progress(total, f"{optimizer} {objective} {sc.model.kind}", quiet)
@@ -340,8 +361,9 @@ def plan(preset, config_file, sets, objective, model, profile, spline_param, dur
               show_default=True)
 @click.option("--quiet", "-q", is_flag=True)
 @click.option("--out", required=True, type=click.Path(file_okay=False))
-def compare(preset, config_file, sets, objective, model, profile, spline_param, duration,
-            payload, elements, budget, workers, optimizers, seeds, fmt, quiet, out) -> None:
+def compare(preset, config_file, sets, objective, model, profile, spline_param, control_points,
+            smooth_ends, duration, payload, elements, budget, workers, optimizers, seeds, fmt,
+            quiet, out) -> None:
     """Run several optimizers over several seeds on one planning problem."""
     from flexarm.report.compare import run_compare
 
@@ -359,7 +381,8 @@ def compare(preset, config_file, sets, objective, model, profile, spline_param, 
     table = run_compare(sc, objective, profile, names, list(range(seeds)), budget=budget,
                         payload=payload, duration=duration,
                         workers=workers, out=Path(out), fmt=fmt, quiet=quiet,
-                        profile_options=_profile_options(profile, spline_param))
+                        profile_options=_profile_options(profile, spline_param,
+                                                         control_points, smooth_ends))
     if not quiet:
         click.echo(table)
         click.echo(f"-> {out}")

@@ -82,7 +82,8 @@ class RandomSearch(IterativeOptimizer):
 
     def step(self, ctx: RunContext, state: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
         k = min(self.settings.batch_size, ctx.remaining)
-        ctx.evaluate(ctx.xl + ctx.rng.random((k, ctx.n_var)) * (ctx.xu - ctx.xl))
+        X = ctx.xl + ctx.rng.random((k, ctx.n_var)) * (ctx.xu - ctx.xl)
+        ctx.evaluate(ctx.with_x0(X) if ctx.nit == 0 else X)
         return {}
 
 
@@ -191,6 +192,26 @@ class _BatchCache:
         self.store.clear()
 
 
+def _initial_population(ctx: RunContext, kind: str, pop: int) -> np.ndarray:
+    """An initial DE population of ``pop`` rows in the box, drawn from ``ctx.rng``.
+
+    Used with a warm start (scipy then takes the array as ``init``): Latin
+    hypercube, Sobol, Halton (scipy.stats.qmc) or uniform random, as ``kind``.
+    """
+    from scipy.stats import qmc
+
+    n = ctx.n_var
+    if kind == "latinhypercube":
+        u = qmc.LatinHypercube(d=n, rng=ctx.rng).random(pop)
+    elif kind == "sobol":
+        u = qmc.Sobol(d=n, rng=ctx.rng).random(pop)
+    elif kind == "halton":
+        u = qmc.Halton(d=n, rng=ctx.rng).random(pop)
+    else:
+        u = ctx.rng.random((pop, n))
+    return ctx.xl + u * (ctx.xu - ctx.xl)
+
+
 @register
 class DifferentialEvolution(Optimizer):
     """scipy's differential evolution (vectorized, deferred updating)."""
@@ -230,6 +251,9 @@ class DifferentialEvolution(Optimizer):
             constraints = (so.NonlinearConstraint(violation, -np.inf, 0.0),)
         pop = s.popsize * ctx.n_var
         maxiter = ctx.remaining // pop + 2
+        init: str | np.ndarray = s.init
+        if ctx.x0 is not None:
+            init = ctx.with_x0(_initial_population(ctx, s.init, pop))
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", RuntimeWarning)
             warnings.simplefilter("ignore", UserWarning)
@@ -245,7 +269,7 @@ class DifferentialEvolution(Optimizer):
                 recombination=s.recombination,
                 rng=ctx.rng,
                 polish=False,
-                init=s.init,
+                init=init,
                 updating="deferred",
                 vectorized=True,
                 constraints=constraints,
@@ -327,8 +351,11 @@ class SLSQPMultistart(Optimizer):
                 }
             )
         starts = 0
+        warm = [] if ctx.x0 is None else list(ctx.x0)
         while not ctx.should_stop() and (s.n_starts == 0 or starts < s.n_starts):
             x0 = ctx.xl + ctx.rng.random(n) * width
+            if starts < len(warm):
+                x0 = warm[starts]
             starts += 1
             ctx.nit += 1
             with warnings.catch_warnings():

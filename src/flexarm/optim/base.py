@@ -361,6 +361,8 @@ class RunContext:
         self._hist_best: list[np.ndarray] = []
         self._hist_time: list[np.ndarray] = []
         self.status: Status | None = None
+        #: warm-start points (k, n_var) of :func:`minimize`, or None
+        self.x0: np.ndarray | None = None
         self._t0 = time.perf_counter()
         self.elapsed_before = 0.0
         # replay log (checkpoint_mode == "replay")
@@ -377,6 +379,15 @@ class RunContext:
         self._last_ckpt_nfev = 0
 
     # -- read-only helpers -------------------------------------------------
+    def with_x0(self, X: np.ndarray) -> np.ndarray:
+        """``X`` (k, n_var) with its first rows replaced by the warm start :attr:`x0`."""
+        if self.x0 is None:
+            return X
+        X = np.array(X, dtype=float, copy=True)
+        k = min(X.shape[0], self.x0.shape[0])
+        X[:k] = self.x0[:k]
+        return X
+
     @property
     def remaining(self) -> int:
         """Evaluations left in the budget."""
@@ -696,6 +707,22 @@ def _check_problem(problem: Problem) -> None:
         raise ConfigError("problem.n_con", problem.n_con, "an integer >= 0")
 
 
+def _check_x0(x0, problem: Problem) -> np.ndarray | None:
+    """Warm-start points as an array (k, n_var) clipped to the bounds (or None)."""
+    if x0 is None:
+        return None
+    n = int(problem.n_var)
+    try:
+        X = np.array(x0, dtype=float, ndmin=2)
+    except (TypeError, ValueError):
+        raise ConfigError("x0", x0, f"an array of shape (k, {n})") from None
+    if X.ndim != 2 or X.shape[1] != n or X.shape[0] < 1 or not np.all(np.isfinite(X)):
+        raise ConfigError("x0", np.shape(X), f"finite numbers of shape (k, {n}), k >= 1")
+    xl = np.asarray(problem.xl, dtype=float)
+    xu = np.asarray(problem.xu, dtype=float)
+    return np.clip(X, xl, xu)
+
+
 def _bounds_fingerprint(ctx: RunContext) -> list:
     return [ctx.n_var, ctx.n_con, ctx.xl.tolist(), ctx.xu.tolist()]
 
@@ -792,6 +819,7 @@ def minimize(
     checkpoint_every: int = 500,
     resume: bool = False,
     callback: Callback | None = None,
+    x0: np.ndarray | None = None,
 ) -> OptimizeResult:
     """Minimize ``problem`` with ``optimizer`` within ``budget``.
 
@@ -821,6 +849,15 @@ def minimize(
     callback : callable, optional
         ``callback(nfev, best_feasible)`` after every evaluated batch; a
         truthy return value stops the run (status ``CALLBACK``).
+    x0 : array, shape (k, n_var) or (n_var,), optional
+        Warm start: points the optimizer evaluates first (clipped to the
+        bounds). HS/IHS/GHS put them in the initial memory (k <= hms rows
+        replace the first random rows), DE in its initial population (the
+        first k members, k <= population), SLSQP starts from them before its
+        random starts, random search evaluates them first. HS, SLSQP and
+        random search draw the same random numbers with and without ``x0``;
+        DE draws its initial population from ``rng`` itself (scipy.stats.qmc)
+        when a warm start is given.
 
     Returns
     -------
@@ -848,8 +885,10 @@ def minimize(
         raise ConfigError("resume", resume, "requires checkpoint_dir")
 
     ckpt_path = Path(checkpoint_dir) / CHECKPOINT_NAME if checkpoint_dir is not None else None
+    x0 = _check_x0(x0, problem)
     with make_mapper(problem, int(workers)) as mapper:
         ctx = RunContext(problem, rng, budget, mapper, callback)
+        ctx.x0 = x0
         meta_extra: dict[str, Any] = {"seed": seed}
         state = None
         if resume and ckpt_path is not None and ckpt_path.exists():

@@ -392,7 +392,7 @@ class _HarmonyBase(IterativeOptimizer):
         hms = self.settings.hms
         if ctx.remaining < hms:
             raise ConfigError("budget.max_nfev", ctx.budget.max_nfev, f">= hms = {hms}")
-        X, f, cv = ctx.evaluate(initialize_memory(ctx.rng, ctx.xl, ctx.xu, hms))
+        X, f, cv = ctx.evaluate(ctx.with_x0(initialize_memory(ctx.rng, ctx.xl, ctx.xu, hms)))
         return {"memory": X, "f": f, "cv": cv}
 
     def _run_fraction(self, ctx: RunContext) -> float:

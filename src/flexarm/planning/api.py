@@ -70,7 +70,8 @@ def make(scenario: Scenario, objective: str, profile: str = "trapezoid", *,
         Upper end of the DLCC search for m*, kg (default 1000); a result that
         reaches it has status "unbounded".
     **profile_options
-        Passed to :func:`flexarm.profiles.get_profile` (e.g. parameterization="via").
+        Passed to :func:`flexarm.profiles.get_profile` (e.g. parameterization="via",
+        control_points=12, smooth_ends=True).
     """
     if objective not in OBJECTIVES:
         raise ConfigError("--objective", objective, "must be one of " + ", ".join(OBJECTIVES))
@@ -100,7 +101,8 @@ def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", optimiz
          duration: float | None = None, tip_inertia: TipInertia | None = None,
          effort: str = "peak", optimizer_settings: dict | None = None,
          problem_options: dict | None = None, min_samples: int = 2001,
-         mass_max: float | None = None, **profile_options: Any) -> PlanResult:
+         mass_max: float | None = None, x0: np.ndarray | None = None,
+         **profile_options: Any) -> PlanResult:
     """Plan an optimal point-to-point motion.
 
     Parameters
@@ -110,7 +112,7 @@ def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", optimiz
     objective : {"dlcc", "min-time", "min-effort"}
         Maximum tip mass at fixed T (eq. 3.2), minimum T at fixed tip mass
         (eq. 3.6), or minimum peak normalized torque at fixed T and mass.
-    profile : {"trapezoid", "spline"}
+    profile : {"trapezoid", "spline", "bspline"}
     optimizer : str
         Registry name of :func:`flexarm.optim.get_optimizer`.
     seed : int
@@ -137,6 +139,9 @@ def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", optimiz
         DLCC only: upper end of the search for m*, kg (default 1000). If the
         optimum reaches it the result has ``status == "unbounded"`` and its
         value is the cap (a lower bound of m*).
+    x0 : array, shape (k, n_params) or (n_params,), optional
+        Warm start: design vectors the optimizer evaluates first
+        (:func:`flexarm.optim.minimize`), e.g. ``BSpline.fit`` of a known optimum.
     **profile_options
         Options of the profile family.
 
@@ -155,7 +160,8 @@ def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", optimiz
         budget = default_budget(objective, scenario.model.kind)
     opt = get_optimizer(optimizer, **(optimizer_settings or {}))
     res = minimize(problem, opt, budget=int(budget), seed=int(seed), workers=workers,
-                   checkpoint_dir=checkpoint_dir, resume=resume, callback=callback)
+                   checkpoint_dir=checkpoint_dir, resume=resume, callback=callback,
+                   x0=None if x0 is None else problem.profile.validate(x0))
     x = np.asarray(res.x, float)
     if not np.all(np.isfinite(x)):
         raise ConfigError("budget", budget, "too small: no design vector was evaluated")
