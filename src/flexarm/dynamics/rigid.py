@@ -71,14 +71,16 @@ def inverse_dynamics(arm: Arm, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray,
     """
     lengths, masses, mt, it = _params(arm, payload_mass, payload_inertia)
     g = arm.gravity if gravity is None else gravity
-    q, dq, ddq = np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in (q, dq, ddq)))
+    # complex inputs are kept (complex-step derivatives, flexarm.planning.smooth)
+    dt = np.result_type(*(np.asarray(a) for a in (q, dq, ddq)), float)
+    q, dq, ddq = np.broadcast_arrays(*(np.asarray(a, dtype=dt) for a in (q, dq, ddq)))
     m = q.shape[-1]
     phi = np.cumsum(q, -1)
     om = np.cumsum(dq, -1)
     al = np.cumsum(ddq, -1)
     e = np.stack([np.cos(phi), np.sin(phi)], -1)         # (..., m, 2) link directions
     # forward pass: acceleration of each joint, with gravity as a base acceleration +g z
-    a = np.zeros(q.shape[:-1] + (2,))
+    a = np.zeros(q.shape[:-1] + (2,), dtype=dt)
     a[..., 1] = g
     a_joint = []
     a_com = []
@@ -92,7 +94,7 @@ def inverse_dynamics(arm: Arm, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray,
     # backward pass: force and moment transmitted through each joint
     f = mt[..., None] * a_tip                            # force on the payload
     n = it * al[..., m - 1]                              # moment about the tip
-    tau = np.empty(q.shape)
+    tau = np.empty(q.shape, dtype=dt)
     for i in reversed(range(m)):
         r = lengths[i] * e[..., i, :]
         rc = 0.5 * r

@@ -296,14 +296,28 @@ class SLSQPSettings:
         SLSQP's ``ftol``, > 0.
     fd_step : float
         Forward-difference step as a fraction of each variable's range, in (0, 0.1].
+    gradients : {"auto", "fd"}
+        "auto": if the problem offers a smooth reformulation with exact
+        gradients (``problem.smooth_nlp()`` not None, e.g. the rigid bspline
+        DLCC / min time), solve that; "fd": always forward differences on
+        (F, G).
+    exact_starts : int
+        Starts of the exact-gradient mode (0: as many as the budget allows),
+        >= 0. Each start converges in a few tens of iterations, so a handful
+        suffices; ``n_starts``, if set, caps both modes.
     """
 
     n_starts: int = 0
     maxiter: int = 100
     ftol: float = 1e-9
     fd_step: float = 1e-7
+    gradients: str = "auto"
+    exact_starts: int = 5
 
     def __post_init__(self) -> None:
+        check_range("slsqp.exact_starts", self.exact_starts, 0, integer=True)
+        if self.gradients not in ("auto", "fd"):
+            raise ConfigError("slsqp.gradients", self.gradients, "one of auto, fd")
         check_range("slsqp.n_starts", self.n_starts, 0, integer=True)
         check_range("slsqp.maxiter", self.maxiter, 1, integer=True)
         check_range("slsqp.ftol", self.ftol, 0, lo_open=True)
@@ -320,6 +334,10 @@ class SLSQPMultistart(Optimizer):
 
     def run(self, ctx: RunContext, state: dict | None = None) -> Status | None:
         s = self.settings
+        build = getattr(ctx.problem, "smooth_nlp", None) if s.gradients == "auto" else None
+        nlp = build() if callable(build) else None
+        if nlp is not None:
+            return self._run_smooth(ctx, nlp)
         cache = _BatchCache(ctx)
         width = ctx.xu - ctx.xl
         n = ctx.n_var
@@ -374,4 +392,43 @@ class SLSQPMultistart(Optimizer):
                     # non-finite values from a failed evaluation end this start only
                     pass
             cache.clear()
+        return Status.CONVERGED
+
+    def _run_smooth(self, ctx: RunContext, nlp) -> Status | None:
+        """SLSQP on the problem's smooth NLP with exact gradients, from each start.
+
+        The NLP (``nlp.lower/upper``, ``objective(y)``, ``constraints(y)`` with
+        ``c >= 0``, ``lift(x)``, ``design(y)``) is solved by SLSQP; the start and
+        every iterate's design vector are evaluated by the problem itself
+        (``ctx.evaluate``), so the budget counts those evaluations and the best
+        point is the problem's own verdict, not the NLP's.
+        """
+        s = self.settings
+        width = ctx.xu - ctx.xl
+        warm = [] if ctx.x0 is None else list(ctx.x0)
+        cons = [{"type": "ineq", "fun": lambda y: nlp.constraints(y)[0],
+                 "jac": lambda y: nlp.constraints(y)[1]}]
+        caps = [k for k in (s.n_starts, s.exact_starts) if k > 0]
+        limit = min(caps) if caps else 0
+        starts = 0
+        while not ctx.should_stop() and (limit == 0 or starts < limit):
+            x0 = ctx.xl + ctx.rng.random(ctx.n_var) * width
+            if starts < len(warm):
+                x0 = warm[starts]
+            starts += 1
+            ctx.nit += 1
+            ctx.evaluate(x0[None])
+            y0 = nlp.lift(x0)
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", RuntimeWarning)
+                try:
+                    res = so.minimize(
+                        lambda y: nlp.objective(y)[0], y0,
+                        jac=lambda y: nlp.objective(y)[1], method="SLSQP",
+                        bounds=so.Bounds(nlp.lower, nlp.upper), constraints=cons,
+                        callback=lambda y: ctx.evaluate(nlp.design(y)[None]),
+                        options={"maxiter": s.maxiter, "ftol": s.ftol})
+                    ctx.evaluate(nlp.design(res.x)[None])
+                except (ValueError, FloatingPointError, np.linalg.LinAlgError):
+                    pass
         return Status.CONVERGED

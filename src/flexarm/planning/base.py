@@ -485,6 +485,16 @@ class PlanningProblem:
         """(value, T, mass, info) of one candidate: the objective's natural value."""
         return self.strategy.solve(np.asarray(x, dtype=float))
 
+    def smooth_nlp(self):
+        """The smooth epigraph NLP with exact gradients (:mod:`.smooth`), or None.
+
+        Available on the rigid closed forms of dlcc and min-time for a profile
+        affine in its design vector (bspline); SLSQP uses it when present.
+        """
+        from .smooth import epigraph_nlp
+
+        return epigraph_nlp(self)
+
     def value_of(self, F: np.ndarray) -> np.ndarray:
         """Objective in natural sign from the minimized F."""
         return np.asarray(F, dtype=float)
