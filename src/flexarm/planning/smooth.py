@@ -88,10 +88,10 @@ def _affine_path(problem, per_piece: int) -> _AffinePath | None:
     q, dq, ddq = prof.evaluate(X, zeta, problem.q0, problem.q1)        # (n + 1, N, m)
     step = 0.25 * (hi - lo)
     J = [np.moveaxis((a[1:] - a[:1]) / step[:, None, None], 0, -1) for a in (q, dq, ddq)]
-    b = [a[0] - Ja @ base for a, Ja in zip((q, dq, ddq), J)]
+    b = [a[0] - Ja @ base for a, Ja in zip((q, dq, ddq), J, strict=True)]
     # affinity check at two random design vectors
     qt = prof.evaluate(trial, zeta, problem.q0, problem.q1)
-    for a, ba, Ja in zip(qt, b, J):
+    for a, ba, Ja in zip(qt, b, J, strict=True):
         pred = ba[None] + np.einsum("nmk,bk->bnm", Ja, trial)
         if not np.allclose(pred, a, rtol=1e-9, atol=1e-9 * (1 + np.abs(a).max())):
             return None
