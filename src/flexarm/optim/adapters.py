@@ -398,7 +398,9 @@ class SLSQPMultistart(Optimizer):
         """SLSQP on the problem's smooth NLP with exact gradients, from each start.
 
         The NLP (``nlp.lower/upper``, ``objective(y)``, ``constraints(y)`` with
-        ``c >= 0``, ``lift(x)``, ``design(y)``) is solved by SLSQP; the start and
+        ``c >= 0``, ``lift(x)``, ``design(y)``, ``refine(y)`` -> True if it
+        added samples and wants another solve, ``reset()`` back to its initial
+        samples) is solved by SLSQP; the start and
         every iterate's design vector are evaluated by the problem itself
         (``ctx.evaluate``), so the budget counts those evaluations and the best
         point is the problem's own verdict, not the NLP's.
@@ -422,13 +424,18 @@ class SLSQPMultistart(Optimizer):
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", RuntimeWarning)
                 try:
-                    res = so.minimize(
-                        lambda y: nlp.objective(y)[0], y0,
-                        jac=lambda y: nlp.objective(y)[1], method="SLSQP",
-                        bounds=so.Bounds(nlp.lower, nlp.upper), constraints=cons,
-                        callback=lambda y: ctx.evaluate(nlp.design(y)[None]),
-                        options={"maxiter": s.maxiter, "ftol": s.ftol})
-                    ctx.evaluate(nlp.design(res.x)[None])
+                    for _ in range(4):          # exchange rounds (nlp.refine adds samples)
+                        res = so.minimize(
+                            lambda y: nlp.objective(y)[0], y0,
+                            jac=lambda y: nlp.objective(y)[1], method="SLSQP",
+                            bounds=so.Bounds(nlp.lower, nlp.upper), constraints=cons,
+                            callback=lambda y: ctx.evaluate(nlp.design(y)[None]),
+                            options={"maxiter": s.maxiter, "ftol": s.ftol})
+                        ctx.evaluate(nlp.design(res.x)[None])
+                        y0 = res.x
+                        if not nlp.refine(res.x):
+                            break
                 except (ValueError, FloatingPointError, np.linalg.LinAlgError):
                     pass
+            nlp.reset()
         return Status.CONVERGED

@@ -71,7 +71,7 @@ class _AffinePath:
         return (self.q + self.Jq @ x, self.dq + self.Jdq @ x, self.ddq + self.Jddq @ x)
 
 
-def _affine_path(problem, per_piece: int) -> _AffinePath | None:
+def _affine_path(problem, per_piece: int, extra: np.ndarray | None = None) -> _AffinePath | None:
     prof = problem.profile
     n = prof.n_params
     lo, hi = prof.bounds()
@@ -83,7 +83,10 @@ def _affine_path(problem, per_piece: int) -> _AffinePath | None:
            for p in pieces[1:]):
         return None                                   # the pieces move with x: not affine
     pp = pieces[0]
-    zeta = np.unique(adapted_grid(pp, per_piece)[0])
+    zeta = adapted_grid(pp, per_piece)[0]
+    if extra is not None:
+        zeta = np.concatenate([zeta, np.clip(np.asarray(extra, float).ravel(), 0.0, 1.0)])
+    zeta = np.unique(zeta)
     X = np.vstack([base, base + np.eye(n) * 0.25 * (hi - lo)])
     q, dq, ddq = prof.evaluate(X, zeta, problem.q0, problem.q1)        # (n + 1, N, m)
     step = 0.25 * (hi - lo)
@@ -136,9 +139,60 @@ class EpigraphNLP:
         Bounds of y.
     """
 
-    def __init__(self, problem, path: _AffinePath) -> None:
+    def __init__(self, problem, path: _AffinePath, per_piece: int = NLP_PER_PIECE) -> None:
         self.problem = problem
         self.path = path
+        self.per_piece = int(per_piece)
+        self._path0 = path
+        #: amounts subtracted from the normalized kinematic constraints by :meth:`refine`
+        self.backoff = {"velocity": 0.0, "acceleration": 0.0, "linear": 0.0}
+        self._setup()
+
+    def refine(self, y: np.ndarray, tol: float = 1e-9) -> bool:
+        """Exchange step: add the exact extrema of q, q', q'' of ``design(y)`` to the grid.
+
+        The kinematic limits hold on the NLP's samples only; where the problem's
+        exact check (extrema of the pieces) finds one violated by more than
+        ``tol``, the places of every piece's extrema are added to the samples
+        (semi-infinite programming by exchange) and True is returned: solve
+        again from y. False if the exact kinematic margins already hold.
+        """
+        from .constraints import exact_kinematic_margins
+
+        pb = self.problem
+        x = self.design(y)[None]
+        pp = pb.profile.pieces(x, pb.q0, pb.q1)
+        T = np.array([pb.duration if not self.min_time else 1.0 / math.sqrt(float(y[-1]))])
+        marg = exact_kinematic_margins(pp, T, pb.scenario.arm.limits, pb.scenario.task)
+        if all(marg[k][0][0] >= -tol for k in marg):
+            return False
+        for k, group in (("velocity", "velocity"), ("acceleration", "acceleration"),
+                         ("position", "linear"), ("singularity", "linear")):
+            v = float(marg[k][0][0])
+            if v < -tol:     # back off by twice the violation between the samples
+                self.backoff[group] = self.backoff[group] + 2.0 * (-v)
+        pts = [self.path.zeta]
+        d = pp
+        for _ in range(3):
+            _, _, zlo, zhi = d.extrema()
+            pts += [zlo.ravel(), zhi.ravel()]
+            d = d.derivative()
+        path = _affine_path(pb, self.per_piece, np.concatenate(pts))
+        if path is None or path.zeta.size <= self.path.zeta.size:
+            return False
+        self.path = path
+        self._setup()
+        return True
+
+    def reset(self) -> None:
+        """Back to the initial samples (before any :meth:`refine`)."""
+        self.backoff = {"velocity": 0.0, "acceleration": 0.0, "linear": 0.0}
+        if self.path is not self._path0:
+            self.path = self._path0
+            self._setup()
+
+    def _setup(self) -> None:
+        problem, path = self.problem, self.path
         self.arm = problem.scenario.arm
         lim = self.arm.limits
         self.tmax = np.asarray(lim.torque, float)
@@ -227,11 +281,12 @@ class EpigraphNLP:
             dt_dx = dgrav_dx + v * dtau_dx
             dt_dv = a
             # velocity: 1 - s dq^2 / kv^2 >= 0 ; acceleration: 1 -+ s ddq / ka >= 0
-            cs += [1.0 - v * dq**2 / self.kv**2]
+            bv, ba = self.backoff["velocity"], self.backoff["acceleration"]
+            cs += [(1.0 - bv) ** 2 - v * dq**2 / self.kv**2]
             Js += [np.concatenate([(-2 * v * dq / self.kv**2)[..., None] * p.Jdq,
                                    (-dq**2 / self.kv**2)[..., None]], -1)]
             for sg in (1.0, -1.0):
-                cs.append(1.0 - sg * v * ddq / self.ka)
+                cs.append(1.0 - ba - sg * v * ddq / self.ka)
                 Js.append(np.concatenate([(-sg * v / self.ka)[..., None] * p.Jddq,
                                           (-sg * ddq / self.ka)[..., None]], -1))
         else:
@@ -253,18 +308,20 @@ class EpigraphNLP:
             t = t0 + v * t1
             dt_dx = d0 + v * d1
             dt_dv = t1
+            bv, ba = self.backoff["velocity"], self.backoff["acceleration"]
             for sg in (1.0, -1.0):
-                cs.append(1.0 - sg * dqT / self.kv)
+                cs.append(1.0 - bv - sg * dqT / self.kv)
                 Js.append(np.concatenate([(-sg / (T * self.kv))[None, :, None] * p.Jdq,
                                           np.zeros(dq.shape + (1,))], -1))
-                cs.append(1.0 - sg * ddqT / self.ka)
+                cs.append(1.0 - ba - sg * ddqT / self.ka)
                 Js.append(np.concatenate([(-sg / (T**2 * self.ka))[None, :, None] * p.Jddq,
                                           np.zeros(dq.shape + (1,))], -1))
         for sg in (1.0, -1.0):                       # torque: 1 -+ tau / tau_max >= 0
             cs.append(1.0 - sg * t / self.tmax)
             Js.append(np.concatenate([(-sg / self.tmax)[None, :, None] * dt_dx,
                                       (-sg * dt_dv / self.tmax)[..., None]], -1))
-        c = np.concatenate([a.reshape(-1) for a in cs] + [self.A @ x + self.b])
+        c = np.concatenate([a.reshape(-1) for a in cs]
+                           + [self.A @ x + self.b - self.backoff["linear"]])
         J = np.concatenate([a.reshape(-1, self.n) for a in Js]
                            + [np.hstack([self.A, np.zeros((self.A.shape[0], 1))])])
         return c, J
@@ -282,4 +339,4 @@ def epigraph_nlp(problem, per_piece: int = NLP_PER_PIECE) -> EpigraphNLP | None:
     path = _affine_path(problem, per_piece)
     if path is None:
         return None
-    return EpigraphNLP(problem, path)
+    return EpigraphNLP(problem, path, per_piece)
