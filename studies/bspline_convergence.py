@@ -11,7 +11,8 @@ time at m_tip = 1.5 kg:
 * ``bspline`` for each K: DE with a modest budget (``--de-budget``), then
   SLSQP on the exact-gradient epigraph NLP (:mod:`flexarm.planning.smooth`)
   started from the DE optimum, the least-squares fit of the quintic (exactly
-  representable) and random points (``--starts`` starts in all). The best
+  representable), the fit of the previous K's optimum (continuation in K) and
+  random points (``--starts`` starts in all). The best
   value re-checked by ``plan`` (every margin, exact kinematics, adapted grid)
   is reported with the wall time of each stage.
 * the trapezoid and spline optima (DE, ``--reference-budget``, seeds 0 and 1),
@@ -42,12 +43,27 @@ def quintic_fit(sc, objective, kw, K):
     return pb.profile.fit(z, q[0], pb.q0, pb.q1)
 
 
-def bspline_row(sc, objective, kw, K, de_budget, starts, seed=0):
+def previous_fit(sc, objective, kw, K, prev):
+    """Least-squares fit, at K, of the motion of the previous K's optimum (continuation)."""
+    if prev is None:
+        return None
+    pk = make(sc, objective, "bspline", control_points=prev["K"], **kw)
+    pb = make(sc, objective, "bspline", control_points=K, **kw)
+    z = np.linspace(0.0, 1.0, 801)
+    q, _, _ = pk.profile.evaluate(np.asarray(prev["x"]), z, pk.q0, pk.q1)
+    return pb.profile.fit(z, q[0], pb.q0, pb.q1)
+
+
+def bspline_row(sc, objective, kw, K, de_budget, starts, seed=0, prev=None):
     t0 = time.perf_counter()
     de = plan(sc, objective, "bspline", optimizer="de", budget=de_budget, seed=seed,
               control_points=K, **kw)
     t_de = time.perf_counter() - t0
-    x0 = np.vstack([de.x, quintic_fit(sc, objective, kw, K)])
+    rows = [de.x, quintic_fit(sc, objective, kw, K)]
+    fit = previous_fit(sc, objective, kw, K, prev)
+    if fit is not None:
+        rows.append(fit)
+    x0 = np.vstack(rows)
     t0 = time.perf_counter()
     sq = plan(sc, objective, "bspline", optimizer="slsqp", budget=100_000, seed=seed,
               control_points=K, x0=x0, optimizer_settings={"exact_starts": starts}, **kw)
@@ -91,7 +107,8 @@ def main() -> None:
         ref = reference_rows(sc, objective, kw, a.reference_budget)
         rows = []
         for K in ks:
-            row = bspline_row(sc, objective, kw, K, a.de_budget, a.starts)
+            row = bspline_row(sc, objective, kw, K, a.de_budget, a.starts,
+                              prev=rows[-1] if rows else None)
             rows.append(row)
             print(f"{objective} K={K}: DE {row['de_value']:.5g} ({row['de_wall_s']:.1f} s), "
                   f"SLSQP {row['slsqp_value']:.5g} ({row['slsqp_wall_s']:.1f} s)", flush=True)
