@@ -77,6 +77,44 @@ def bspline_row(sc, objective, kw, K, de_budget, starts, seed=0, prev=None):
             "binding": [m.name for m in best.margins if m.is_active()]}
 
 
+VERIFIED = {  # docs/paper_reproduction.md section 2.1 (4 digits): (za1, zb1, za2, zb2)
+    ("dlcc", "trapezoid"): (0.7212, 0.9370, 0.9204, 0.9204),
+    ("dlcc", "spline"): (0.5176, 0.9486, 0.9219, 0.9833),
+    ("min-time", "trapezoid"): (0.4695, 0.5878, 0.4359, 0.4359),
+    ("min-time", "spline"): (0.4458, 0.5837, 0.4463, 0.4804),
+}
+
+
+def recheck_verified(sc, objective, kw, profile, others=()):
+    """The verified optimum re-evaluated with the exact constraints, then Nelder-Mead polished.
+
+    The polish optimizes the re-checked value (infeasible designs count as worst)
+    from the best feasible of the docs' 4-digit design and ``others`` (e.g. DE
+    optima); returns the value at the docs' design and the polished one.
+    """
+    from scipy.optimize import minimize as nm
+
+    pb = make(sc, objective, profile, **kw)
+    sign = -1.0 if objective == "dlcc" else 1.0
+    x_doc = np.array(VERIFIED[(objective, profile)])
+
+    def f(x):
+        c = pb.candidate(pb.repair(x)[0])
+        return sign * c.value if c.feasible else np.inf
+
+    t0 = time.perf_counter()
+    start = pb.candidate(x_doc)
+    cands = [x_doc, *[np.asarray(o, float) for o in others]]
+    x0 = min(cands, key=f)
+    res = nm(f, x0, method="Nelder-Mead", options={"maxfev": 600, "xatol": 1e-7,
+                                                   "fatol": 1e-10})
+    best = pb.candidate(pb.repair(res.x)[0])
+    return {"design": x0.tolist(), "value_at_design": start.value,
+            "feasible_at_design": start.feasible, "polished": best.value,
+            "polished_feasible": best.feasible, "polished_x": best.x.tolist(),
+            "wall_s": time.perf_counter() - t0}
+
+
 def reference_rows(sc, objective, kw, budget):
     out = {}
     for prof in ("trapezoid", "spline"):
@@ -86,8 +124,12 @@ def reference_rows(sc, objective, kw, budget):
             r = plan(sc, objective, prof, optimizer="de", budget=budget, seed=seed, **kw)
             runs.append({"seed": seed, "value": r.value, "feasible": r.feasible,
                          "x": r.x.tolist(), "wall_s": time.perf_counter() - t0})
+        ver = recheck_verified(sc, objective, kw, prof, [r["x"] for r in runs])
         vals = [r["value"] for r in runs if r["feasible"]]
-        out[prof] = {"runs": runs, "best": (max(vals) if objective == "dlcc" else min(vals))
+        if ver["polished_feasible"]:
+            vals.append(ver["polished"])
+        out[prof] = {"runs": runs, "verified": ver,
+                     "best": (max(vals) if objective == "dlcc" else min(vals))
                      if vals else float("nan")}
     return out
 
@@ -100,7 +142,7 @@ def main() -> None:
     ap.add_argument("--starts", type=int, default=4)
     ap.add_argument("--reference-budget", type=int, default=4000)
     a = ap.parse_args()
-    ks = [int(k) for k in a.ks.split(",")]
+    ks = [int(k) for k in a.ks.split(",") if k.strip()]
     sc = load_preset("paper-table3")
     res: dict = {"ks": ks, "de_budget": a.de_budget, "starts": a.starts}
     for objective, kw in CASES.items():
