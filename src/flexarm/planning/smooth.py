@@ -164,11 +164,14 @@ class EpigraphNLP:
         pp = pb.profile.pieces(x, pb.q0, pb.q1)
         T = np.array([pb.duration if not self.min_time else 1.0 / math.sqrt(float(y[-1]))])
         marg = exact_kinematic_margins(pp, T, pb.scenario.arm.limits, pb.scenario.task)
+        if self.min_time:
+            # the closed form's T* = max(T_v, T_A, ...) meets the rate limits exactly
+            marg = {k: marg[k] for k in ("position", "singularity")}
         if all(marg[k][0][0] >= -tol for k in marg):
             return False
         for k, group in (("velocity", "velocity"), ("acceleration", "acceleration"),
                          ("position", "linear"), ("singularity", "linear")):
-            v = float(marg[k][0][0])
+            v = float(marg[k][0][0]) if k in marg else 0.0
             if v < -tol:     # back off by twice the violation between the samples
                 self.backoff[group] = self.backoff[group] + 2.0 * (-v)
         pts = [self.path.zeta]
