@@ -57,6 +57,20 @@ def test_pieces_match_scipy_and_end_conditions(K, smooth):
         assert np.all(np.abs(ddq[:, 0]) > 0)     # free end accelerations
 
 
+def test_exact_extrema_of_the_pieces_match_brute_force():
+    """Peak |q'|, |q''| from the pieces' roots vs scipy's BSpline on 400001 samples."""
+    prof = BSpline(2, control_points=7)
+    X = np.random.default_rng(3).uniform(-0.5, 1.5, (4, prof.n_params))
+    pp = prof.pieces(X, Q0, Q1)
+    z = np.linspace(0, 1, 400001)
+    for b in range(4):
+        _, dq, ddq = scipy_motion(prof, X[b], z)
+        for got, ref in ((pp.derivative().peak_abs()[0][b], np.abs(dq).max(0)),
+                         (pp.derivative().derivative().peak_abs()[0][b], np.abs(ddq).max(0))):
+            assert np.all(got >= ref * (1 - 1e-12))
+            np.testing.assert_allclose(got, ref, rtol=1e-8)
+
+
 def test_design_vector_bounds_repair_validate_and_names():
     prof = BSpline(2, control_points=3)
     assert prof.n_params == 6
