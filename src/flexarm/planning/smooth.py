@@ -28,9 +28,12 @@ from complex-step differentiation of :func:`flexarm.dynamics.rigid.inverse_dynam
 dynamics code, no second copy.
 
 The NLP constrains the samples of an adapted grid with :data:`NLP_PER_PIECE`
-points per piece plus the two rest poses (the holding torque); the optimizer
-re-evaluates every iterate with the problem's own closed form on its full
-grid and exact kinematic margins, which is what is reported.
+points per piece plus the two rest poses (the holding torque). Kinematic limits
+violated between the samples are caught by :meth:`EpigraphNLP.refine` (the
+exact extrema are added to the samples and the limit is backed off by the
+violation; solve again). The optimizer re-evaluates every iterate with the
+problem's own closed form on its full grid and exact kinematic margins, which
+is what is reported.
 """
 
 from __future__ import annotations
