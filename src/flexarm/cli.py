@@ -203,6 +203,10 @@ def scenario_options(func):
 @click.option("--spline-parameterization", "spline_param",
               type=click.Choice(["blend", "via"]), default=None,
               help="Meaning of (za, zb) for the spline profile (default blend).")
+@click.option("--control-points", "control_points", type=int, default=None,
+              help="bspline: free control points K per joint (default 8).")
+@click.option("--smooth-ends", is_flag=True, default=None,
+              help="bspline: also zero end accelerations.")
 @click.option("--params", default=None,
               help="Design vector, e.g. za1,zb1,za2,zb2 for the trapezoid (eq. 4.1).")
 @click.option("--duration", type=float, default=None, help="Transfer time T, s.")
@@ -218,8 +222,9 @@ def scenario_options(func):
 @click.option("--quiet", "-q", is_flag=True, help="Print nothing on success.")
 @click.option("--out", required=True, type=click.Path(file_okay=False),
               help="Output directory.")
-def simulate(preset, config_file, sets, model, profile, spline_param, params, duration, payload,
-             elements, torques_file, samples, fmt, no_plots, quiet, out) -> None:
+def simulate(preset, config_file, sets, model, profile, spline_param, control_points,
+             smooth_ends, params, duration, payload, elements, torques_file, samples, fmt,
+             no_plots, quiet, out) -> None:
     """Simulate one motion: prescribed joint profile, or open loop under torques."""
     from flexarm import io
     from flexarm.report.outputs import write_simulation
@@ -233,10 +238,10 @@ def simulate(preset, config_file, sets, model, profile, spline_param, params, du
     if torques_file is not None and samples is not None:
         raise ConfigError("--samples", samples, "cannot be combined with --torques: the "
                           "output samples are the times of the torque file")
-    popts = _profile_options(profile, spline_param)
+    popts = _profile_options(profile, spline_param, control_points, smooth_ends)
     if torques_file is not None and popts:
-        raise ConfigError("--spline-parameterization", spline_param, "cannot be combined with "
-                          "--torques (no profile)")
+        raise ConfigError("--torques", torques_file, "cannot be combined with profile options ("
+                          + ", ".join(popts) + "): an open-loop run uses no profile")
     if samples is not None and not 2 <= samples <= MAX_SAMPLES:
         raise ConfigError("--samples", samples, f"must be an integer in [2, {MAX_SAMPLES}]")
     sc = _load_scenario(preset, config_file, sets,
@@ -289,6 +294,10 @@ _plan_options = [
     click.option("--spline-parameterization", "spline_param",
                  type=click.Choice(["blend", "via"]), default=None,
                  help="Meaning of (za, zb) for the spline profile (default blend)."),
+    click.option("--control-points", "control_points", type=int, default=None,
+                 help="bspline: free control points K per joint (default 8)."),
+    click.option("--smooth-ends", is_flag=True, default=None,
+                 help="bspline: also zero end accelerations."),
     click.option("--duration", type=float, default=None,
                  help="Transfer time T, s (dlcc, min-effort)."),
     click.option("--payload", type=float, default=None,
@@ -389,13 +398,20 @@ def _useful_workers(opt, profile: str, scenario: Scenario) -> int | None:
     return None
 
 
-def _profile_options(profile: str, spline_param: str | None) -> dict[str, Any]:
-    if spline_param is None:
-        return {}
-    if profile != "spline":
-        raise ConfigError("--spline-parameterization", spline_param,
-                          "only applies to --profile spline")
-    return {"parameterization": spline_param}
+def _profile_options(profile: str, spline_param: str | None, control_points: int | None = None,
+                     smooth_ends: bool | None = None) -> dict[str, Any]:
+    """Options of the profile family, each refused with a family it does not belong to."""
+    out: dict[str, Any] = {}
+    for flag, value, family, key in (
+            ("--spline-parameterization", spline_param, "spline", "parameterization"),
+            ("--control-points", control_points, "bspline", "control_points"),
+            ("--smooth-ends", smooth_ends or None, "bspline", "smooth_ends")):
+        if value is None:
+            continue
+        if profile != family:
+            raise ConfigError(flag, value, f"only applies to --profile {family}")
+        out[key] = value
+    return out
 
 
 @cli.command()
@@ -417,7 +433,8 @@ def _profile_options(profile: str, spline_param: str | None) -> dict[str, Any]:
 @click.option("--quiet", "-q", is_flag=True, help="No progress bar, no summary.")
 @click.option("--out", default=None, type=click.Path(file_okay=False),
               help="Output directory (default: the --resume directory).")
-def plan(preset, config_file, sets, objective, model, profile, spline_param, duration, payload,
+def plan(preset, config_file, sets, objective, model, profile, spline_param, control_points,
+         smooth_ends, duration, payload,
          elements, budget, workers, scheduler, optimizer, seed, mass_max, opt_sets, resume_dir,
          fmt, no_plots, quiet, out) -> None:
     """Plan an optimal motion (DLCC, minimum time or minimum effort)."""
@@ -443,7 +460,7 @@ def plan(preset, config_file, sets, objective, model, profile, spline_param, dur
                         budget, workers)
     opt_settings = dict(_parse_opt(o) for o in opt_sets)
     opt = _make_optimizer(optimizer, opt_settings)  # validates settings before running
-    popts = _profile_options(profile, spline_param)
+    popts = _profile_options(profile, spline_param, control_points, smooth_ends)
     workers = _cap_workers(_workers_spec(workers, scheduler), _useful_workers(opt, profile, sc))
     total = budget or default_budget(objective, sc.model.kind)
     ckpt = Path(resume_dir if resume_dir is not None else out) / ".checkpoint"
@@ -492,7 +509,8 @@ def plan(preset, config_file, sets, objective, model, profile, spline_param, dur
               show_default=True)
 @click.option("--quiet", "-q", is_flag=True)
 @click.option("--out", required=True, type=click.Path(file_okay=False))
-def compare(preset, config_file, sets, objective, model, profile, spline_param, duration,
+def compare(preset, config_file, sets, objective, model, profile, spline_param, control_points,
+            smooth_ends, duration,
             payload, elements, budget, workers, scheduler, optimizers, seeds, fmt, quiet,
             out) -> None:
     """Run several optimizers over several seeds on one planning problem."""
@@ -515,7 +533,8 @@ def compare(preset, config_file, sets, objective, model, profile, spline_param, 
     table = run_compare(sc, objective, profile, names, list(range(seeds)), budget=budget,
                         payload=payload, duration=duration,
                         workers=workers, out=Path(out), fmt=fmt, quiet=quiet,
-                        profile_options=_profile_options(profile, spline_param))
+                        profile_options=_profile_options(profile, spline_param,
+                                                         control_points, smooth_ends))
     if not quiet:
         click.echo(table)
         click.echo(f"-> {out}")

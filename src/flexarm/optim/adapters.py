@@ -86,7 +86,8 @@ class RandomSearch(IterativeOptimizer):
 
     def step(self, ctx: RunContext, state: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
         k = min(self.settings.batch_size, ctx.remaining)
-        ctx.evaluate(ctx.xl + ctx.rng.random((k, ctx.n_var)) * (ctx.xu - ctx.xl))
+        X = ctx.xl + ctx.rng.random((k, ctx.n_var)) * (ctx.xu - ctx.xl)
+        ctx.evaluate(ctx.with_x0(X) if ctx.nit == 0 else X)
         return {}
 
 
@@ -195,6 +196,26 @@ class _BatchCache:
         self.store.clear()
 
 
+def _initial_population(ctx: RunContext, kind: str, pop: int) -> np.ndarray:
+    """An initial DE population of ``pop`` rows in the box, drawn from ``ctx.rng``.
+
+    Used with a warm start (scipy then takes the array as ``init``): Latin
+    hypercube, Sobol, Halton (scipy.stats.qmc) or uniform random, as ``kind``.
+    """
+    from scipy.stats import qmc
+
+    n = ctx.n_var
+    if kind == "latinhypercube":
+        u = qmc.LatinHypercube(d=n, rng=ctx.rng).random(pop)
+    elif kind == "sobol":
+        u = qmc.Sobol(d=n, rng=ctx.rng).random(pop)
+    elif kind == "halton":
+        u = qmc.Halton(d=n, rng=ctx.rng).random(pop)
+    else:
+        u = ctx.rng.random((pop, n))
+    return ctx.xl + u * (ctx.xu - ctx.xl)
+
+
 @register
 class DifferentialEvolution(Optimizer):
     """scipy's differential evolution (vectorized, deferred updating)."""
@@ -234,6 +255,9 @@ class DifferentialEvolution(Optimizer):
             constraints = (so.NonlinearConstraint(violation, -np.inf, 0.0),)
         pop = s.popsize * ctx.n_var
         maxiter = ctx.remaining // pop + 2
+        init: str | np.ndarray = s.init
+        if ctx.x0 is not None:
+            init = ctx.with_x0(_initial_population(ctx, s.init, pop))
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", RuntimeWarning)
             warnings.simplefilter("ignore", UserWarning)
@@ -249,7 +273,7 @@ class DifferentialEvolution(Optimizer):
                 recombination=s.recombination,
                 rng=ctx.rng,
                 polish=False,
-                init=s.init,
+                init=init,
                 updating="deferred",
                 vectorized=True,
                 constraints=constraints,
@@ -276,14 +300,28 @@ class SLSQPSettings:
         SLSQP's ``ftol``, > 0.
     fd_step : float
         Forward-difference step as a fraction of each variable's range, in (0, 0.1].
+    gradients : {"auto", "fd"}
+        "auto": if the problem offers a smooth reformulation with exact
+        gradients (``problem.smooth_nlp()`` not None, e.g. the rigid bspline
+        DLCC / min time), solve that; "fd": always forward differences on
+        (F, G).
+    exact_starts : int
+        Starts of the exact-gradient mode (0: as many as the budget allows),
+        >= 0. Each start converges in a few tens of iterations, so a handful
+        suffices; ``n_starts``, if set, caps both modes.
     """
 
     n_starts: int = 0
     maxiter: int = 100
     ftol: float = 1e-9
     fd_step: float = 1e-7
+    gradients: str = "auto"
+    exact_starts: int = 5
 
     def __post_init__(self) -> None:
+        check_range("slsqp.exact_starts", self.exact_starts, 0, integer=True)
+        if self.gradients not in ("auto", "fd"):
+            raise ConfigError("slsqp.gradients", self.gradients, "one of auto, fd")
         check_range("slsqp.n_starts", self.n_starts, 0, integer=True)
         check_range("slsqp.maxiter", self.maxiter, 1, integer=True)
         check_range("slsqp.ftol", self.ftol, 0, lo_open=True)
@@ -300,6 +338,10 @@ class SLSQPMultistart(Optimizer):
 
     def run(self, ctx: RunContext, state: dict | None = None) -> Status | None:
         s = self.settings
+        build = getattr(ctx.problem, "smooth_nlp", None) if s.gradients == "auto" else None
+        nlp = build() if callable(build) else None
+        if nlp is not None:
+            return self._run_smooth(ctx, nlp)
         cache = _BatchCache(ctx)
         width = ctx.xu - ctx.xl
         n = ctx.n_var
@@ -331,8 +373,11 @@ class SLSQPMultistart(Optimizer):
                 }
             )
         starts = 0
+        warm = [] if ctx.x0 is None else list(ctx.x0)
         while not ctx.should_stop() and (s.n_starts == 0 or starts < s.n_starts):
             x0 = ctx.xl + ctx.rng.random(n) * width
+            if starts < len(warm):
+                x0 = warm[starts]
             starts += 1
             ctx.nit += 1
             with warnings.catch_warnings():
@@ -351,4 +396,50 @@ class SLSQPMultistart(Optimizer):
                     # non-finite values from a failed evaluation end this start only
                     pass
             cache.clear()
+        return Status.CONVERGED
+
+    def _run_smooth(self, ctx: RunContext, nlp) -> Status | None:
+        """SLSQP on the problem's smooth NLP with exact gradients, from each start.
+
+        The NLP (``nlp.lower/upper``, ``objective(y)``, ``constraints(y)`` with
+        ``c >= 0``, ``lift(x)``, ``design(y)``, ``refine(y)`` -> True if it
+        added samples and wants another solve, ``reset()`` back to its initial
+        samples) is solved by SLSQP; the start and
+        every iterate's design vector are evaluated by the problem itself
+        (``ctx.evaluate``), so the budget counts those evaluations and the best
+        point is the problem's own verdict, not the NLP's.
+        """
+        s = self.settings
+        width = ctx.xu - ctx.xl
+        warm = [] if ctx.x0 is None else list(ctx.x0)
+        cons = [{"type": "ineq", "fun": lambda y: nlp.constraints(y)[0],
+                 "jac": lambda y: nlp.constraints(y)[1]}]
+        caps = [k for k in (s.n_starts, s.exact_starts) if k > 0]
+        limit = min(caps) if caps else 0
+        starts = 0
+        while not ctx.should_stop() and (limit == 0 or starts < limit):
+            x0 = ctx.xl + ctx.rng.random(ctx.n_var) * width
+            if starts < len(warm):
+                x0 = warm[starts]
+            starts += 1
+            ctx.nit += 1
+            ctx.evaluate(x0[None])
+            y0 = nlp.lift(x0)
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", RuntimeWarning)
+                try:
+                    for _ in range(4):          # exchange rounds (nlp.refine adds samples)
+                        res = so.minimize(
+                            lambda y: nlp.objective(y)[0], y0,
+                            jac=lambda y: nlp.objective(y)[1], method="SLSQP",
+                            bounds=so.Bounds(nlp.lower, nlp.upper), constraints=cons,
+                            callback=lambda y: ctx.evaluate(nlp.design(y)[None]),
+                            options={"maxiter": s.maxiter, "ftol": s.ftol})
+                        ctx.evaluate(nlp.design(res.x)[None])
+                        y0 = res.x
+                        if not nlp.refine(res.x):
+                            break
+                except (ValueError, FloatingPointError, np.linalg.LinAlgError):
+                    pass
+            nlp.reset()
         return Status.CONVERGED

@@ -145,6 +145,22 @@ class IterativeOptimizer(Optimizer):
         return None
 
 
+def _check_x0(x0, problem: Problem) -> np.ndarray | None:
+    """Warm-start points as an array (k, n_var) clipped to the bounds (or None)."""
+    if x0 is None:
+        return None
+    n = int(problem.n_var)
+    try:
+        X = np.array(x0, dtype=float, ndmin=2)
+    except (TypeError, ValueError):
+        raise ConfigError("x0", x0, f"an array of shape (k, {n})") from None
+    if X.ndim != 2 or X.shape[1] != n or X.shape[0] < 1 or not np.all(np.isfinite(X)):
+        raise ConfigError("x0", np.shape(X), f"finite numbers of shape (k, {n}), k >= 1")
+    xl = np.asarray(problem.xl, dtype=float)
+    xu = np.asarray(problem.xu, dtype=float)
+    return np.clip(X, xl, xu)
+
+
 def _check_problem(problem: Problem) -> None:
     for attr in ("n_var", "xl", "xu", "n_con", "evaluate"):
         if not hasattr(problem, attr):
@@ -174,6 +190,7 @@ def minimize(
     resume: bool = False,
     callback: Callback | None = None,
     fingerprint: Mapping[str, Any] | None = None,
+    x0: np.ndarray | None = None,
 ) -> OptimizeResult:
     """Minimize ``problem`` with ``optimizer`` within ``budget``.
 
@@ -205,6 +222,15 @@ def minimize(
     callback : callable, optional
         ``callback(nfev, best_feasible)`` after every evaluated batch; a
         truthy return value stops the run (status ``CALLBACK``).
+    x0 : array, shape (k, n_var) or (n_var,), optional
+        Warm start: points the optimizer evaluates first (clipped to the
+        bounds). HS/IHS/GHS put them in the initial memory (k <= hms rows
+        replace the first random rows), DE in its initial population (the
+        first k members, k <= population), SLSQP starts from them before its
+        random starts, random search evaluates them first. HS, SLSQP and
+        random search draw the same random numbers with and without ``x0``;
+        DE draws its initial population from ``rng`` itself (scipy.stats.qmc)
+        when a warm start is given.
     fingerprint : mapping, optional
         JSON-able description of the problem (whatever defines it beyond its
         bounds), stored in the checkpoint.  Resuming a checkpoint whose
@@ -239,8 +265,10 @@ def minimize(
         raise ConfigError("resume", resume, "requires checkpoint_dir")
 
     ckpt_path = Path(checkpoint_dir) / CHECKPOINT_NAME if checkpoint_dir is not None else None
+    x0 = _check_x0(x0, problem)
     with make_mapper(problem, workers) as mapper:
         ctx = RunContext(problem, rng, budget, mapper, callback)
+        ctx.x0 = x0
         meta_extra: dict[str, Any] = {"seed": seed, "fingerprint": to_jsonable(
             dict(fingerprint or {}))}
         state = None

@@ -106,6 +106,8 @@ class RunContext:
         self._hist_best: list[np.ndarray] = []
         self._hist_time: list[np.ndarray] = []
         self.status: Status | None = None
+        #: warm-start points (k, n_var) of :func:`~flexarm.optim.base.minimize`, or None
+        self.x0: np.ndarray | None = None
         self._t0 = time.perf_counter()
         self.elapsed_before = 0.0
         # replay log (checkpoint_mode == "replay")
@@ -122,6 +124,15 @@ class RunContext:
         self._last_ckpt_nfev = 0
 
     # -- read-only helpers -------------------------------------------------
+    def with_x0(self, X: np.ndarray) -> np.ndarray:
+        """``X`` (k, n_var) with its first rows replaced by the warm start :attr:`x0`."""
+        if self.x0 is None:
+            return X
+        X = np.array(X, dtype=float, copy=True)
+        k = min(X.shape[0], self.x0.shape[0])
+        X[:k] = self.x0[:k]
+        return X
+
     @property
     def remaining(self) -> int:
         """Evaluations left in the budget."""

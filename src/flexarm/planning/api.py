@@ -72,7 +72,8 @@ def make(scenario: Scenario, objective: str, profile: str = "trapezoid", *,
         Upper end of the DLCC search for m*, kg (default 1000); a result that
         reaches it has status "unbounded".
     **profile_options
-        Passed to :func:`flexarm.profiles.get_profile` (e.g. parameterization="via").
+        Passed to :func:`flexarm.profiles.get_profile` (e.g. parameterization="via",
+        control_points=12, smooth_ends=True).
     """
     if objective not in OBJECTIVES:
         raise ConfigError("--objective", objective, "must be one of " + ", ".join(OBJECTIVES))
@@ -103,7 +104,8 @@ def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", optimiz
          effort: str = "peak", optimizer_settings: dict | None = None,
          problem_options: dict | None = None, min_samples: int = 2001,
          after_optimize: Callable[[], Any] | None = None,
-         mass_max: float | None = None, **profile_options: Any) -> PlanResult:
+         mass_max: float | None = None, x0: np.ndarray | None = None,
+         **profile_options: Any) -> PlanResult:
     """Plan an optimal point-to-point motion.
 
     Parameters
@@ -113,7 +115,7 @@ def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", optimiz
     objective : {"dlcc", "min-time", "min-effort"}
         Maximum tip mass at fixed T (eq. 3.2), minimum T at fixed tip mass
         (eq. 3.6), or minimum peak normalized torque at fixed T and mass.
-    profile : {"trapezoid", "spline"}
+    profile : {"trapezoid", "spline", "bspline"}
     optimizer : str
         Registry name of :func:`flexarm.optim.get_optimizer`.
     seed : int
@@ -145,6 +147,9 @@ def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", optimiz
         DLCC only: upper end of the search for m*, kg (default 1000). If the
         optimum reaches it the result has ``status == "unbounded"`` and its
         value is the cap (a lower bound of m*).
+    x0 : array, shape (k, n_params) or (n_params,), optional
+        Warm start: design vectors the optimizer evaluates first
+        (:func:`flexarm.optim.minimize`), e.g. ``BSpline.fit`` of a known optimum.
     **profile_options
         Options of the profile family.
 
@@ -168,17 +173,20 @@ def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", optimiz
     if budget is None:
         budget = default_budget(objective, scenario.model.kind)
     opt = get_optimizer(optimizer, **(optimizer_settings or {}))
+    x0v = None if x0 is None else problem.profile.validate(x0)
     fingerprint = run_fingerprint(scenario, objective, profile, profile_options,
                                   duration=duration, payload=payload, tip_inertia=tip_inertia,
                                   effort=effort,
                                   problem_options={**(problem_options or {}),
                                                    **({} if mass_max is None
-                                                      else {"mass_max": mass_max})},
+                                                      else {"mass_max": mass_max}),
+                                                   **({} if x0v is None
+                                                      else {"x0": x0v.tolist()})},
                                   min_samples=min_samples, grid_samples=int(problem.zeta.size),
                                   per_piece=int(problem.per_piece))
     res = minimize(problem, opt, budget=int(budget), seed=int(seed), workers=workers,
                    checkpoint_dir=checkpoint_dir, resume=resume, callback=callback,
-                   fingerprint=fingerprint)
+                   fingerprint=fingerprint, x0=x0v)
     if after_optimize is not None:
         after_optimize()
     x = np.asarray(res.x, float)
