@@ -163,6 +163,8 @@ class SimulationResult:
         Every constraint margin of the motion, as in ``flexarm plan``.
     wall_s : float
         Wall time of the model call, s.
+    profile_options : dict
+        Options of the profile family (prescribed mode), e.g. ``control_points``.
     """
 
     scenario: Scenario
@@ -176,6 +178,7 @@ class SimulationResult:
     q_goal: np.ndarray
     margins: tuple = field(default_factory=tuple)
     wall_s: float = 0.0
+    profile_options: dict = field(default_factory=dict)
 
     @property
     def peak_torque(self) -> np.ndarray:
@@ -229,6 +232,7 @@ class SimulationResult:
             "mode": self.mode,
             "model": self.scenario.model.kind,
             "profile": self.profile,
+            "profile_options": dict(self.profile_options) if prescribed else None,
             "params": self.params.tolist() if prescribed and self.params is not None else None,
             "param_names": self.param_names,
             "torques_file": self.torques_source,
@@ -354,4 +358,5 @@ def simulate(scenario: Scenario, profile: str = "trapezoid", params: Any = None,
     return SimulationResult(scenario=scenario, response=resp, mode="prescribed",
                             profile=profile, params=x, param_names=list(prof.param_names),
                             torques_source=None, q_start=q0, q_goal=q1,
-                            margins=tuple(margins), wall_s=wall)
+                            margins=tuple(margins), wall_s=wall,
+                            profile_options=dict(profile_options))
