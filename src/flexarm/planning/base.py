@@ -29,7 +29,7 @@ import numpy as np
 from flexarm import kinematics
 from flexarm.arm import Arm, Scenario
 from flexarm.dynamics import rigid
-from flexarm.errors import ConfigError, SimulationError
+from flexarm.errors import ConfigError, FlexarmError, SimulationError
 from flexarm.models import Response, Trajectory, get_model
 from flexarm.profiles import Profile, adapted_grid
 
@@ -385,7 +385,7 @@ class PlanningProblem:
         cache = self.__dict__.setdefault("_holding", {})
         if mass not in cache:
             arm = self.arm_with(mass)
-            poses = np.stack([self.q0, self.q1])
+            poses = np.stack(self.poses(mass))
             if self.kind == "rigid":
                 cache[mass] = rigid.gravity(arm, poses)
             else:
@@ -405,16 +405,87 @@ class PlanningProblem:
         """The arm carrying tip mass ``mass`` (inertia from :attr:`tip_inertia`)."""
         return self.scenario.arm.with_payload(float(mass), float(self.tip_inertia(mass)))
 
-    def trajectory(self, x: np.ndarray, T: float) -> Trajectory:
-        """One candidate's trajectory over [0, T] on :meth:`sim_zeta`."""
-        z = self.sim_zeta(x)
-        q, dq, ddq = self.pieces(x).evaluate(z[None])
+    # -- rest poses, compensation and the hold ----------------------------------------
+    @property
+    def settle_time(self) -> float:
+        """S, s: the hold after arrival that is simulated (0 on the rigid model).
+
+        The rigid model settles trivially (its tip is at the goal from T on;
+        :func:`~.settle.rigid_hold`), so nothing is simulated for it; its hold
+        torque is the static holding torque at the goal, already a rest sample.
+        """
+        return 0.0 if self.kind == "rigid" else float(self.scenario.task.settle_time)
+
+    def poses(self, mass: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Start and goal joint angles for tip mass ``mass`` (rad, shapes (m,)).
+
+        ``task.compensate = "static"`` on a flexible model: the poses whose
+        statically deflected tip is on the start and goal points
+        (:func:`~.compensate.compensated_pose`), cached per mass; otherwise the
+        inverse kinematics of the points (:attr:`q0`, :attr:`q1`).
+        """
+        if self.scenario.task.compensate != "static" or self.kind == "rigid":
+            return self.q0, self.q1
+        from .compensate import compensated_pose
+
+        mass = self.payload if mass is None else float(mass)
+        cache = self.__dict__.setdefault("_poses", {})
+        if mass not in cache:
+            arm = self.arm_with(mass)
+            task = self.scenario.task
+            qa, _ = compensated_pose(self.model, arm, task.start, self.q0)
+            qb, _ = compensated_pose(self.model, arm, task.goal, self.q1)
+            cache[mass] = (qa, qb)
+        return cache[mass]
+
+    def trajectory(self, x: np.ndarray, T: float, mass: float | None = None) -> Trajectory:
+        """One candidate's trajectory on :meth:`sim_zeta` times T, plus the hold.
+
+        Over [0, T + S] with S = :attr:`settle_time` (joints at rest at the goal
+        for t > T, :func:`~.settle.hold_trajectory`, spaced like the uniform
+        grid); the poses are those of :meth:`poses` at ``mass``.
+        """
+        q0, q1 = self.poses(mass)
+        pp = self.profile.pieces(np.atleast_2d(x), q0, q1)
+        z = simulation_grid(pp, 0, None if self.kind == "rigid" else self.zeta,
+                            self.per_piece)
+        q, dq, ddq = pp.evaluate(z[None])
+        traj = Trajectory(t=z * T, q=q[0], dq=dq[0] / T, ddq=ddq[0] / T**2)
+        S = self.settle_time
+        if S > 0:
+            from .settle import hold_trajectory
+
+            traj, _ = hold_trajectory(traj, S, spacing=T * float(self.zeta[1] - self.zeta[0]))
+        return traj
+
+    def _uncompensated_trajectory(self, x: np.ndarray, T: float) -> Trajectory:
+        """The trajectory between the uncompensated poses (for a failed compensation)."""
+        pp = self.profile.pieces(np.atleast_2d(x), self.q0, self.q1)
+        z = simulation_grid(pp, 0, self.zeta, self.per_piece)
+        q, dq, ddq = pp.evaluate(z[None])
         return Trajectory(t=z * T, q=q[0], dq=dq[0] / T, ddq=ddq[0] / T**2)
 
     def simulate(self, x: np.ndarray, T: float, mass: float) -> Response:
-        """Model response of one candidate (raises SimulationError)."""
+        """Model response of one candidate over [0, T + S] (raises SimulationError)."""
         self.n_sim += 1
-        return self.model.prescribed(self.arm_with(mass), self.trajectory(x, T))
+        return self.model.prescribed(self.arm_with(mass), self.trajectory(x, T, mass))
+
+    def hold(self, resp: Response | None, T: float):
+        """:class:`~.settle.HoldMetrics` of a response over [T, T + S] (None if S = 0).
+
+        The rigid model gives :func:`~.settle.rigid_hold` (nothing simulated).
+        """
+        from .settle import hold_metrics, rigid_hold
+
+        task = self.scenario.task
+        if task.settle_time <= 0:
+            return None
+        if self.kind == "rigid":
+            return rigid_hold(task.settle_band, task.settle_time)
+        if resp is None:
+            return None
+        return hold_metrics(resp.t, resp.tip, task.goal, T, task.settle_band,
+                            task.settle_time)
 
     # -- margins -------------------------------------------------------------------
     def _static_margins(self, X, pp, T) -> dict:
@@ -452,7 +523,7 @@ class PlanningProblem:
         """
         mass = self.payload if mass is None else mass
         return motion_margins(self.scenario, self.profile, x, resp, T,
-                              holding=self.holding_torques(mass))
+                              holding=self.holding_torques(mass), poses=self.poses(mass))
 
     def phi(self, x: np.ndarray, T: float, mass: float) -> float:
         """min(torque margin, end-point margin) of one candidate (one simulation).
@@ -461,7 +532,7 @@ class PlanningProblem:
         """
         try:
             resp = self.simulate(x, T, mass)
-        except SimulationError as exc:
+        except FlexarmError as exc:     # SimulationError, or a compensation out of reach
             log.info("simulation failed (x=%s, T=%g, m=%g): %s", x, T, mass, exc)
             return -1.0
         bm = self.response_margins(x, resp, T, mass)
@@ -495,21 +566,37 @@ class PlanningProblem:
         value, T, mass, info = self.solve(x)
         if not (math.isfinite(T) and T > 0):
             T = self.duration
-        traj = self.trajectory(x, T)
+        resp = None
+        bm = None
         try:
-            resp = self.model.prescribed(self.arm_with(mass), traj)
-            self.n_sim += 1
-            bm = self.response_margins(x, resp, T, mass)
-        except SimulationError as exc:
-            resp = None
+            traj = self.trajectory(x, T, mass)
+        except FlexarmError as exc:        # compensation: the point is out of reach
+            traj = self._uncompensated_trajectory(x, T)
             info["simulation_error"] = str(exc)
-            bm = None
+        else:
+            try:
+                resp = self.model.prescribed(self.arm_with(mass), traj)
+                self.n_sim += 1
+                bm = self.response_margins(x, resp, T, mass)
+            except SimulationError as exc:
+                resp = None
+                info["simulation_error"] = str(exc)
         if bm is None:
             margins: tuple[Margin, ...] = ()
             feasible = False
         else:
             margins = bm.record(0)
-            feasible = bool(all(mg.value >= -self._feas_tol for mg in margins))
+            feasible = bool(all(mg.value >= -self._feas_tol for mg in margins
+                                if mg.name in self.con_names))
+        hm = self.hold(resp, T)
+        if hm is not None:
+            info["hold"] = hm.to_dict()
+        if self.scenario.task.compensate == "static" and self.kind != "rigid" \
+                and bm is not None:
+            qa, qb = self.poses(mass)
+            info["compensated_poses"] = {"q_start": qa.tolist(), "q_goal": qb.tolist(),
+                                         "correction_start": (qa - self.q0).tolist(),
+                                         "correction_goal": (qb - self.q1).tolist()}
         feasible = feasible and bool(info.get("feasible", True)) and math.isfinite(value)
         return Candidate(x=x, value=float(value), feasible=feasible,
                          duration=float(T), payload=float(mass), margins=margins,

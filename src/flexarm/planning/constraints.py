@@ -75,6 +75,7 @@ __all__ = [
     "CONSTRAINTS",
     "PER_PIECE",
     "exact_kinematic_margins",
+    "hold_endpoint_margin",
     "motion_margins",
     "profile_trajectory",
     "simulation_grid",
@@ -105,7 +106,7 @@ PER_PIECE = 128
 margin by more than 0.1 % for every design in the box (see the module docstring)."""
 
 _UNITS = {"position": "rad", "velocity": "rad/s", "acceleration": "rad/s^2", "torque": "N m",
-          "endpoint": "m", "singularity": "rad", "order": "1"}
+          "endpoint": "m", "singularity": "rad", "order": "1", "settled": "m"}
 
 
 def constraint_grid(grid: int, min_samples: int = MIN_SAMPLES) -> np.ndarray:
@@ -216,14 +217,17 @@ class BatchMargins:
         return np.min(np.stack([self.value[k] for k in names], axis=-1), axis=-1)
 
     def record(self, b: int) -> tuple[Margin, ...]:
-        """The margins of row b as :class:`Margin` records, in :data:`CONSTRAINTS` order."""
+        """The margins of row b as :class:`Margin` records, in :data:`CONSTRAINTS` order.
+
+        Extra margins of an objective (e.g. ``settled`` of min-settled-time) follow.
+        """
         out = []
-        for k in CONSTRAINTS:
+        for k in CONSTRAINTS + tuple(n for n in self.value if n not in CONSTRAINTS):
             j = int(self.joint[k][b])
             out.append(Margin(name=k, value=float(self.value[k][b]),
                               time=float(self.time[k][b]), joint=None if j < 0 else j + 1,
                               quantity=float(self.quantity[k][b]),
-                              limit=float(self.limit[k][b]), unit=_UNITS[k]))
+                              limit=float(self.limit[k][b]), unit=_UNITS.get(k, "1")))
         return tuple(out)
 
     @staticmethod
@@ -574,8 +578,46 @@ def profile_trajectory(profile, x: np.ndarray, q0: np.ndarray, q1: np.ndarray,
     return Trajectory(t=z * T, q=q[0], dq=dq[0] / T, ddq=ddq[0] / T**2)
 
 
+def hold_endpoint_margin(t: np.ndarray, tip: np.ndarray, goal: np.ndarray, tolerance: float,
+                         duration: float) -> dict:
+    """End-point margin over the hold: worst over [T, T + S] of 1 - |X_tip - X_goal| / eps.
+
+    With no sample after T (no hold) this is :func:`endpoint_margin` at the last
+    sample at or after T, i.e. the paper's check at t = T.
+
+    Parameters
+    ----------
+    t : array, shape (N,)
+        Sample times over [0, T + S], s.
+    tip : array, shape (N, 2)
+        Deformed tip, m.
+    goal : array, shape (2,)
+    tolerance : float
+        epsilon, m.
+    duration : float
+        T, s.
+
+    Returns
+    -------
+    dict
+        ``{"endpoint": (value, time, joint, quantity, limit)}``, arrays shape (1,):
+        the time is that of the largest tip error over the hold.
+    """
+    t = np.asarray(t, float)
+    tip = np.asarray(tip, float)
+    sel = np.flatnonzero(t >= float(duration) - 1e-9 * max(1.0, float(duration)))
+    if sel.size == 0:
+        sel = np.array([t.size - 1])
+    err = np.linalg.norm(tip[sel] - np.asarray(goal, float), axis=-1)
+    k = int(np.argmax(err))
+    e = float(err[k])
+    return {"endpoint": (np.array([1.0 - e / tolerance]), np.array([float(t[sel[k]])]),
+                         np.full(1, -1), np.array([e]), np.full(1, float(tolerance)))}
+
+
 def motion_margins(scenario, profile, x: np.ndarray, resp, duration: float | None = None,
-                   holding: np.ndarray | None = None) -> BatchMargins:
+                   holding: np.ndarray | None = None,
+                   poses: tuple[np.ndarray, np.ndarray] | None = None) -> BatchMargins:
     """Every margin of one simulated profile motion, with exact kinematic margins.
 
     Parameters
@@ -591,18 +633,24 @@ def motion_margins(scenario, profile, x: np.ndarray, resp, duration: float | Non
     holding : array, shape (2, m), optional
         Static holding torques at the start and goal poses (default: the rigid
         gravity torques of ``scenario.arm`` with its payload).
+    poses : (array (m,), array (m,)), optional
+        Start and goal joint angles of the motion (default the inverse
+        kinematics of the task's points; compensated poses otherwise).
 
     Returns
     -------
     BatchMargins
         B = 1; kinematic margins exact from the pieces, torque on the response's
-        samples plus the two rest poses, end point from the deformed tip.
+        samples (the hold included, if the response covers [0, T + S]) plus the
+        two rest poses, end point from the deformed tip: the worst over every
+        sample at or after T (:func:`hold_endpoint_margin`; only t = T without
+        a hold).
     """
     from flexarm.dynamics import rigid
     from flexarm.planning.problems import joint_endpoints
 
     arm, task = scenario.arm, scenario.task
-    q0, q1 = joint_endpoints(scenario)
+    q0, q1 = joint_endpoints(scenario) if poses is None else poses
     xx = np.atleast_2d(np.asarray(x, dtype=float))
     pp = profile.pieces(xx, q0, q1)
     T = float(resp.t[-1]) if duration is None else float(duration)
@@ -613,8 +661,7 @@ def motion_margins(scenario, profile, x: np.ndarray, resp, duration: float | Non
     parts = (exact_kinematic_margins(pp, T, arm.limits, task),
              order_margin(xx, profile),
              torque_margin(t, tau, arm.limits),
-             endpoint_margin(np.asarray(resp.tip, float)[None, -1], np.asarray(task.goal),
-                             task.tolerance, T))
+             hold_endpoint_margin(resp.t, resp.tip, np.asarray(task.goal), task.tolerance, T))
     return BatchMargins.merge(*parts)
 
 

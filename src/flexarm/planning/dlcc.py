@@ -10,10 +10,13 @@ DLCC (eq. 3.2)
     maximum is closed-form over the grid.
 
     *Flexible models*: the response is not affine in m (the payload changes the
-    vibration) and the end-point accuracy can bind, so m* is the root of
-    ``phi(m) = min(torque margin, end-point margin)`` found by a bracketed
-    Brent search started from the rigid closed form (one simulation per
-    function value).
+    vibration) and the end-point accuracy can bind, so m* is the top of the
+    feasible set of ``phi(m) = min(torque margin, end-point margin)``, which
+    need not be an interval: a scan over [0, 1.5 m*_rigid] finds its windows
+    and Brent refines the upper end of the highest (one simulation per
+    function value; :meth:`DLCCProblem.flexible_mass`). With
+    ``task.settle_time`` S > 0 each simulation covers the hold [T, T + S] and
+    the end-point margin is the worst over it.
 """
 
 from __future__ import annotations
@@ -50,18 +53,26 @@ class DLCCProblem(PlanningProblem):
         it to search further.
     mass_tol : float
         Absolute tolerance of the flexible root-find, kg.
+    mass_scan : int
+        Scan intervals of the flexible search over the feasible windows in m
+        (:meth:`flexible_mass`).
     """
 
     spec = ObjectiveSpec(
         name="dlcc", label="DLCC (max tip mass)", unit="kg", sense="max", fixes=("duration",),
         budgets=(("rigid", 4000), ("flexible", 600)),
         options=(ObjectiveOption("mass_max", 1e3, "upper end of the search for m*, kg"),
-                 ObjectiveOption("mass_tol", 1e-4, "tolerance of the flexible root-find, kg")))
+                 ObjectiveOption("mass_tol", 1e-4, "tolerance of the flexible root-find, kg"),
+                 ObjectiveOption("mass_scan", 6, "scan intervals of the flexible search in m")))
     objective = spec.name
     unit = spec.unit
 
     def __init__(self, scenario: Scenario, profile: Profile, *, mass_max: float = 1e3,
-                 mass_tol: float = 1e-4, **kw: Any) -> None:
+                 mass_tol: float = 1e-4, mass_scan: int = 6, **kw: Any) -> None:
+        if isinstance(mass_scan, bool) or not isinstance(mass_scan, (int, np.integer)) \
+                or not 1 <= mass_scan <= 1000:
+            raise ConfigError("mass_scan", mass_scan, "must be an integer in [1, 1000]")
+        self.mass_scan = int(mass_scan)
         for name, v in (("mass_max", mass_max), ("mass_tol", mass_tol)):
             if isinstance(v, bool) or not isinstance(v, (int, float, np.floating)) \
                     or not (math.isfinite(v) and v > 0):
@@ -113,52 +124,71 @@ class DLCCProblem(PlanningProblem):
         return {"m_lo": m_lo, "m_hi": m_hi, "t_hi": zeta[np.arange(B), it] * T, "j_hi": j}
 
     def flexible_mass(self, x: np.ndarray) -> tuple[float, dict]:
-        """m* of one candidate on a flexible model by a bracketed Brent search.
+        """m* of one candidate on a flexible model: the top of the feasible set in m.
+
+        The feasible set {m : phi(m) >= 0} need not be an interval (a heavier
+        payload detunes the first mode; with a hold the end-point margin swings
+        with the phase of arrival), so the search does not bracket one root:
+
+        1. scan ``[0, M]`` with ``mass_scan`` equal intervals, M = 1.5 x the
+           rigid closed-form m* (at least 0.15 kg, at most ``mass_max``), and
+           refine the upper end of the highest feasible window by Brent
+           (:func:`~.search1d.feasible_windows`, ``refine="last"``);
+        2. if phi(M) >= 0, expand upwards (x 1.5) until phi < 0 or ``mass_max``
+           and refine the last sign change.
+
+        Resolution: a window or gap narrower than the scan step M / mass_scan
+        (reported as ``info["scan_step"]``) can be missed; above M only the
+        first sign change of the expansion is found.
 
         Returns
         -------
         m_star : float
-            Largest tip mass with phi(m) >= 0 on the bracket found (nan if
-            phi(0) < 0).
+            Largest tip mass of the feasible windows found (nan if none).
         info : dict
-            ``phi0``, ``bracket``, ``n_sim``.
+            ``phi0``, ``windows`` (list of [a, b] in kg), ``scan_step``, ``n_sim``.
         """
+        from .search1d import feasible_windows
+
         n0 = self.n_sim
         T = self.duration
-        phi0 = self.phi(x, T, 0.0)
-        if phi0 < 0:
-            return math.nan, {"phi0": phi0, "n_sim": self.n_sim - n0}
-        guess = float(self.rigid_mass_bounds(x)["m_hi"][0])
-        guess = min(max(guess, 0.1), self.mass_max)
-        lo, flo = 0.0, phi0
-        hi, fhi = guess, self.phi(x, T, guess)
-        while fhi >= 0 and hi < self.mass_max:
-            lo, flo = hi, fhi
-            hi = min(self.mass_max, max(1.5 * hi, hi + 0.5))
-            fhi = self.phi(x, T, hi)
-        if fhi >= 0:
-            return self.mass_max, {"phi0": phi0, "n_sim": self.n_sim - n0,
-                                   "bracket": [lo, hi]}
-        if lo == 0.0 and guess > 0.2:
-            # tighten the lower end with a secant-free shrink towards the root
-            mid = 0.7 * hi
-            fmid = self.phi(x, T, mid)
-            if fmid >= 0:
-                lo, flo = mid, fmid
-            else:
-                hi, fhi = mid, fmid
-        if flo == 0.0:
-            return lo, {"phi0": phi0, "n_sim": self.n_sim - n0, "bracket": [lo, hi]}
-        root = brentq(lambda mm: self.phi(x, T, mm), lo, hi, xtol=self.mass_tol,
-                      rtol=1e-10, maxiter=60)
-        # brentq's root may sit on the infeasible side by < xtol: step back inside.
-        m_star = float(root)
-        for _ in range(3):
-            if self.phi(x, T, m_star) >= 0:
-                break
-            m_star = max(lo, m_star - self.mass_tol)
-        return m_star, {"phi0": phi0, "n_sim": self.n_sim - n0, "bracket": [lo, hi]}
+        known: dict[float, float] = {}
 
+        def phi(mm: float) -> float:
+            mm = float(mm)
+            if mm not in known:
+                known[mm] = self.phi(x, T, mm)
+            return known[mm]
+
+        guess = float(self.rigid_mass_bounds(x)["m_hi"][0])
+        top = min(max(1.5 * guess, 0.15), self.mass_max)
+        w = feasible_windows(phi, 0.0, top, n=self.mass_scan, xtol=self.mass_tol,
+                             refine="last")
+        info: dict = {"phi0": known.get(0.0, phi(0.0)), "scan_step": w.step}
+        windows = [list(v) for v in w.to_list()]
+        if w.top_feasible:
+            lo, hi = top, top
+            while phi(hi) >= 0 and hi < self.mass_max:
+                lo = hi
+                hi = min(self.mass_max, max(1.5 * hi, hi + 0.5))
+            if phi(hi) >= 0:
+                windows[-1][1] = hi
+                info.update(windows=windows, bracket=[lo, hi], n_sim=self.n_sim - n0)
+                return self.mass_max, info
+            root = brentq(phi, lo, hi, xtol=self.mass_tol, rtol=1e-10, maxiter=60)
+            m_star = float(root)
+            for _ in range(3):       # brentq's root may sit outside by < xtol: step back
+                if phi(m_star) >= 0:
+                    break
+                m_star = max(lo, m_star - self.mass_tol)
+            windows[-1][1] = m_star
+            info["bracket"] = [lo, hi]
+        elif windows:
+            m_star = float(windows[-1][1])
+        else:
+            m_star = math.nan
+        info.update(windows=windows, n_sim=self.n_sim - n0)
+        return m_star, info
 
 
 class DLCCClosedForm(ClosedForm):

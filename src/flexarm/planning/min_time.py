@@ -9,13 +9,16 @@ Minimum time (eq. 3.6)
     *Flexible models*: flexible dynamics do **not** scale with 1/T^2 (the
     vibration excited by the motion depends on T relative to the natural
     periods, and the deformed-tip accuracy at T is a property of the whole
-    history), so T* is found by a bracketed search on T with one simulation
-    per trial: start at the rigid T*, expand geometrically until feasible,
-    then Brent on ``phi(T) = min(torque margin, end-point margin)``. The
-    kinematic bound max(T_v, T_A) is exact for every model and is checked
-    first. The feasible set in T need not be an interval for flexible links;
-    the search returns the lower end of the first feasible region found above
-    the kinematic bound.
+    history), so T* is found by a search on T with one simulation per trial
+    of ``phi(T) = min(torque margin, end-point margin)``. The kinematic bound
+    T_k = max(T_v, T_A) is exact for every model and is tried first. Else,
+    from the rigid T*, T grows by x 1.25 until feasible (T_hi); the feasible
+    set in T need not be an interval (the vibration at arrival depends on T
+    relative to the natural periods; with a hold the end-point margin swings
+    with the phase of arrival), so [T_k, T_hi] is scanned at ``time_scan``
+    geometric intervals and the lower end of the first feasible window is
+    refined by Brent (:func:`~.search1d.feasible_windows`). Resolution: a
+    window narrower than the scan step (``info["scan_step"]``) can be missed.
 """
 
 from __future__ import annotations
@@ -26,7 +29,6 @@ from dataclasses import replace
 from typing import Any
 
 import numpy as np
-from scipy.optimize import brentq
 
 from flexarm.arm import Scenario
 from flexarm.errors import ConfigError
@@ -51,19 +53,26 @@ class MinTimeProblem(PlanningProblem):
         Absolute tolerance of the flexible search on T, s.
     time_max : float
         Largest T tried by the flexible search, s.
+    time_scan : int
+        Scan intervals of the flexible search over the feasible windows in T.
     """
 
     spec = ObjectiveSpec(
         name="min-time", label="minimum transfer time", unit="s", sense="min",
         fixes=("payload",), budgets=(("rigid", 4000), ("flexible", 600)),
         options=(ObjectiveOption("time_tol", 1e-5, "tolerance of the flexible search on T, s"),
-                 ObjectiveOption("time_max", 60.0, "largest T tried by the flexible search, s")))
+                 ObjectiveOption("time_max", 60.0, "largest T tried by the flexible search, s"),
+                 ObjectiveOption("time_scan", 6, "scan intervals of the flexible search in T")))
     objective = spec.name
     unit = spec.unit
     con_names = ("position", "singularity", "order", "endpoint", "torque")
 
     def __init__(self, scenario: Scenario, profile: Profile, *, time_tol: float = 1e-5,
-                 time_max: float = 60.0, **kw: Any) -> None:
+                 time_max: float = 60.0, time_scan: int = 6, **kw: Any) -> None:
+        if isinstance(time_scan, bool) or not isinstance(time_scan, (int, np.integer)) \
+                or not 1 <= time_scan <= 1000:
+            raise ConfigError("time_scan", time_scan, "must be an integer in [1, 1000]")
+        self.time_scan = int(time_scan)
         self.time_tol = float(time_tol)
         self.time_max = float(time_max)
         self._static_goal_error: float | None = None
@@ -93,7 +102,8 @@ class MinTimeProblem(PlanningProblem):
         static sag at the goal (0 for the rigid model). Computed once per problem.
         """
         if self._static_goal_error is None:
-            q = np.broadcast_to(self.q1, (3, self.q1.size)).copy()
+            qg = self.poses(self.payload)[1]
+            q = np.broadcast_to(qg, (3, qg.size)).copy()
             z = np.zeros_like(q)
             dt = self.scenario.model.time_step
             traj = Trajectory(t=np.arange(3) * dt, q=q, dq=z, ddq=z)
@@ -112,36 +122,34 @@ class MinTimeProblem(PlanningProblem):
             # motion becomes quasi-static and ends at this sag, so no T is accepted
             # (without this check every such design costs a search up to time_max)
             return math.nan, {"n_sim": self.n_sim - n0, "static_goal_error": sag}
+        from .search1d import feasible_windows
+
         tb = self.bands(x)
         Tk = float(max(tb.T_v[0], tb.T_A[0]))
         Tr = float(tb.T_min[0]) if bool(tb.feasible[0]) else Tk
         T0 = max(Tk, Tr)
         mass = self.payload
-        f0 = self.phi(x, T0, mass)
-        if f0 >= 0:
-            if T0 <= Tk * (1 + 1e-12):
-                return Tk, {"n_sim": self.n_sim - n0, "binding": "kinematic"}
-            fk = self.phi(x, Tk, mass)
-            if fk >= 0:
-                return Tk, {"n_sim": self.n_sim - n0, "binding": "kinematic"}
-            lo, hi = Tk, T0
-        else:
-            lo, hi, fhi = T0, T0, f0
-            while fhi < 0:
-                lo = hi
-                hi = hi * 1.25
-                if hi > self.time_max:
-                    return math.nan, {"n_sim": self.n_sim - n0, "phi_at_time_max": fhi}
-                fhi = self.phi(x, hi, mass)
-        root = brentq(lambda T: self.phi(x, T, mass), lo, hi, xtol=self.time_tol,
-                      rtol=1e-10, maxiter=80)
-        T_star = float(root)
-        for _ in range(3):
-            if self.phi(x, T_star, mass) >= 0:
-                break
-            T_star = min(hi, T_star + self.time_tol)
-        return T_star, {"n_sim": self.n_sim - n0, "bracket": [lo, hi], "binding": "dynamic"}
+        known: dict[float, float] = {}
 
+        def phi(T: float) -> float:
+            T = float(T)
+            if T not in known:
+                known[T] = self.phi(x, T, mass)
+            return known[T]
+
+        if phi(Tk) >= 0:
+            return Tk, {"n_sim": self.n_sim - n0, "binding": "kinematic"}
+        hi = T0
+        while phi(hi) < 0:
+            hi = hi * 1.25
+            if hi > self.time_max:
+                return math.nan, {"n_sim": self.n_sim - n0,
+                                  "phi_at_time_max": known[max(known)]}
+        w = feasible_windows(phi, Tk, hi, n=self.time_scan, xtol=self.time_tol,
+                             geometric=True, refine="first")
+        T_star = float(w.lowest)
+        return T_star, {"n_sim": self.n_sim - n0, "bracket": [Tk, hi], "binding": "dynamic",
+                        "windows": w.to_list(), "scan_step": w.step}
 
 
 class MinTimeClosedForm(ClosedForm):

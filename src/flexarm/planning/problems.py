@@ -1,12 +1,11 @@
 """Registry of the planning objectives (one module each) and :func:`make_problem`.
 
-==============  ==========================  =====================================
-name            module                      problem class
-==============  ==========================  =====================================
-``dlcc``        :mod:`.dlcc`                :class:`~.dlcc.DLCCProblem` (eq. 3.2)
-``min-time``    :mod:`.min_time`            :class:`~.min_time.MinTimeProblem` (eq. 3.6)
-``min-effort``  :mod:`.min_effort`          :class:`~.min_effort.MinEffortProblem`
-==============  ==========================  =====================================
+* ``dlcc``: :class:`~.dlcc.DLCCProblem` (eq. 3.2), :mod:`.dlcc`
+* ``min-time``: :class:`~.min_time.MinTimeProblem` (eq. 3.6), :mod:`.min_time`
+* ``min-effort``: :class:`~.min_effort.MinEffortProblem`, :mod:`.min_effort`
+* ``min-residual``: :class:`~.min_residual.MinResidualProblem`, :mod:`.min_residual`
+* ``min-settled-time``: :class:`~.min_settled_time.MinSettledTimeProblem`,
+  :mod:`.min_settled_time`
 
 Each class declares an :class:`~.base.ObjectiveSpec` (``cls.spec``: what it
 fixes, default budgets, extra options) read by the CLI, the plan API and
@@ -36,6 +35,8 @@ from .base import (
 )
 from .dlcc import DLCCProblem
 from .min_effort import MinEffortProblem
+from .min_residual import MinResidualProblem
+from .min_settled_time import MinSettledTimeProblem
 from .min_time import MinTimeProblem
 
 __all__ = [
@@ -46,6 +47,8 @@ __all__ = [
     "DLCCProblem",
     "EvaluationStrategy",
     "MinEffortProblem",
+    "MinResidualProblem",
+    "MinSettledTimeProblem",
     "MinTimeProblem",
     "ObjectiveOption",
     "ObjectiveSpec",
@@ -57,7 +60,8 @@ __all__ = [
 ]
 
 OBJECTIVES: dict[str, type[PlanningProblem]] = {
-    cls.spec.name: cls for cls in (DLCCProblem, MinTimeProblem, MinEffortProblem)
+    cls.spec.name: cls for cls in (DLCCProblem, MinTimeProblem, MinEffortProblem,
+                                   MinResidualProblem, MinSettledTimeProblem)
 }
 """Problem classes by objective name; ``OBJECTIVES[name].spec`` is the declaration."""
 

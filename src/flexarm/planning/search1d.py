@@ -18,6 +18,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 from scipy.optimize import brentq
@@ -62,7 +63,9 @@ class Windows:
 
 
 def feasible_windows(phi: Callable[[float], float], lo: float, hi: float, *, n: int = 16,
-                     xtol: float = 1e-6, geometric: bool = False) -> Windows:
+                     xtol: float = 1e-6, geometric: bool = False,
+                     refine: Literal["all", "first", "last"] = "all",
+                     values: dict[float, float] | None = None) -> Windows:
     """Windows of {phi >= 0} in [lo, hi] by a scan and Brent refinement.
 
     Parameters
@@ -78,6 +81,13 @@ def feasible_windows(phi: Callable[[float], float], lo: float, hi: float, *, n: 
         side (phi >= 0 at the reported point).
     geometric : bool
         Geometric instead of uniform scan points.
+    refine : {"all", "first", "last"}
+        Which window ends are refined by Brent: all of them, only the lower end
+        of the first window (a minimum-time search) or only the upper end of the
+        last window (a maximum-mass search). Unrefined ends are the feasible scan
+        point next to the sign change (resolution ``step``).
+    values : dict, optional
+        Known values phi(v) by v (reused instead of evaluating phi again).
 
     Returns
     -------
@@ -85,16 +95,32 @@ def feasible_windows(phi: Callable[[float], float], lo: float, hi: float, *, n: 
     """
     if not (hi > lo) or n < 1:
         raise ValueError("feasible_windows needs lo < hi and n >= 1")
+    if refine not in ("all", "first", "last"):
+        raise ValueError(f"feasible_windows refine {refine!r} not in all, first, last")
     xs = np.geomspace(lo, hi, n + 1) if geometric else np.linspace(lo, hi, n + 1)
     count = 0
 
+    known = dict(values or {})
+
     def f(v: float) -> float:
         nonlocal count
+        v = float(v)
+        if v in known:
+            return known[v]
         count += 1
-        val = float(phi(float(v)))
-        return val if math.isfinite(val) else -1.0
+        val = float(phi(v))
+        val = val if math.isfinite(val) else -1.0
+        known[v] = val
+        return val
 
     fs = [f(v) for v in xs]
+    changes = [i for i in range(n) if (fs[i] >= 0) != (fs[i + 1] >= 0)]
+    if refine == "first":
+        chosen = set(changes[:1]) if changes and fs[changes[0]] < 0 else set()
+    elif refine == "last":
+        chosen = set(changes[-1:]) if changes and fs[changes[-1]] >= 0 else set()
+    else:
+        chosen = set(changes)
 
     def edge(a: float, fa: float, b: float, fb: float) -> float:
         """Boundary between a and b, returned on the feasible side."""
@@ -113,7 +139,10 @@ def feasible_windows(phi: Callable[[float], float], lo: float, hi: float, *, n: 
         a, b, fa, fb = xs[i], xs[i + 1], fs[i], fs[i + 1]
         if (fa >= 0) == (fb >= 0):
             continue
-        e = edge(a, fa, b, fb)
+        if i in chosen:
+            e = edge(a, fa, b, fb)
+        else:                # the feasible scan point next to the change
+            e = a if fa >= 0 else b
         if fa < 0:           # entering a window
             start = e
         else:                # leaving one
