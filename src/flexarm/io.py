@@ -118,7 +118,11 @@ def read_timeseries(path: str | Path) -> tuple[list[str], np.ndarray]:
         with path.open(encoding="utf-8") as fh, warnings.catch_warnings():
             warnings.simplefilter("ignore")
             header = fh.readline().strip().split(",")
-            data = np.loadtxt(fh, delimiter=",", ndmin=2)
+            # the text column "phase" (move / hold) of a timeseries.csv is skipped
+            cols = [i for i, h in enumerate(header) if h.strip() != "phase"]
+            data = np.loadtxt(fh, delimiter=",", ndmin=2,
+                              usecols=cols if len(cols) < len(header) else None)
+            header = [header[i] for i in cols]
     except (OSError, ValueError, UnicodeDecodeError) as exc:
         reason = getattr(exc, "strerror", None) or exc
         raise ConfigError(str(path), "<file>", f"cannot be read as a numeric CSV: {reason}") \

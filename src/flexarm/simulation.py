@@ -163,6 +163,15 @@ class SimulationResult:
         Every constraint margin of the motion, as in ``flexarm plan``.
     wall_s : float
         Wall time of the model call, s.
+    duration : float or None
+        T, s (the motion; the response may go on over the hold to T + S).
+    hold : flexarm.planning.settle.HoldMetrics or None
+        Residual amplitude and settling time over [T, T + S] (``task.settle_time``
+        > 0, prescribed mode); the rigid model settles trivially (not simulated).
+    phase : array of str, shape (N,), or None
+        "move" for t <= T, "hold" after.
+    compensation : dict or None
+        ``task.compensate = "static"``: the compensated poses and their corrections.
     """
 
     scenario: Scenario
@@ -176,6 +185,10 @@ class SimulationResult:
     q_goal: np.ndarray
     margins: tuple = field(default_factory=tuple)
     wall_s: float = 0.0
+    duration: float | None = None
+    hold: Any = None
+    phase: np.ndarray | None = None
+    compensation: dict | None = None
 
     @property
     def peak_torque(self) -> np.ndarray:
@@ -198,9 +211,19 @@ class SimulationResult:
         return np.abs(self.response.deflection).max(axis=0)
 
     @property
+    def tip_error(self) -> np.ndarray:
+        """|X_tip(t) - X_goal| at every sample, shape (N,), m."""
+        return np.linalg.norm(np.asarray(self.response.tip, float)
+                              - np.asarray(self.scenario.task.goal, float), axis=-1)
+
+    @property
     def tip_error_final(self) -> float:
         """Distance of the deformed tip from the goal at t = T, m."""
-        return float(np.linalg.norm(self.response.tip[-1] - np.asarray(self.scenario.task.goal)))
+        k = -1
+        if self.duration is not None:
+            k = int(np.searchsorted(self.response.t, self.duration * (1 - 1e-12)))
+            k = min(k, len(self.response.t) - 1)
+        return float(self.tip_error[k])
 
     @property
     def feasible(self) -> bool:
@@ -217,11 +240,16 @@ class SimulationResult:
         violated = [m.name for m in self.margins if not m.satisfied]
         if violated:
             text += "; violated: " + ", ".join(violated)
+        if self.hold is not None:
+            from flexarm.planning.result import hold_line
+
+            text += "\n" + hold_line(self.hold.to_dict())
         return text
 
     def to_dict(self) -> dict[str, Any]:
         """Plain JSON-able content of ``result.json``."""
         from flexarm.config import scenario_to_dict
+        from flexarm.planning.result import hold_keys
 
         prescribed = self.mode == "prescribed"
         return {
@@ -243,6 +271,9 @@ class SimulationResult:
             "wall_s": self.wall_s,
             "scenario": scenario_to_dict(self.scenario),
             "info": dict(self.response.info),
+            **hold_keys(None if self.hold is None else self.hold.to_dict()),
+            "hold": None if self.hold is None else self.hold.to_dict(),
+            "compensation": self.compensation,
         }
 
 
@@ -342,16 +373,46 @@ def simulate(scenario: Scenario, profile: str = "trapezoid", params: Any = None,
         x = np.zeros(0)
     x = prof.validate(x)[0]
     n = _check_samples(samples, scenario.model.grid)
+    task = scenario.task
+    T = float(task.duration)
+    rigid_kind = scenario.model.kind == "rigid"
+    compensation = None
+    if task.compensate == "static" and not rigid_kind:
+        from flexarm.planning.compensate import compensated_pose
+
+        q0c, i0 = compensated_pose(mdl, scenario.arm, task.start, q0)
+        q1c, i1 = compensated_pose(mdl, scenario.arm, task.goal, q1)
+        compensation = {"q_start": q0c.tolist(), "q_goal": q1c.tolist(),
+                        "correction_start": i0["correction"].tolist(),
+                        "correction_goal": i1["correction"].tolist(),
+                        "tip_error_start": i0["tip_error"], "tip_error_goal": i1["tip_error"]}
+        q0, q1 = q0c, q1c
     started = time.perf_counter()
     with np.errstate(all="ignore"):
         # the uniform output grid plus dense samples in every blend (adapted grid)
-        traj = profile_trajectory(prof, x, q0, q1, scenario.task.duration, n)
+        traj = profile_trajectory(prof, x, q0, q1, T, n)
+        phase = None
+        if task.settle_time > 0 and not rigid_kind:
+            from flexarm.planning.settle import hold_trajectory
+
+            traj, phase = hold_trajectory(traj, task.settle_time, spacing=T / (n - 1))
         resp = mdl.prescribed(scenario.arm, traj)
         _finite_response(resp, f"{scenario.model.kind} simulation")
         wall = time.perf_counter() - started
         # kinematic margins exact from the profile's pieces; torque incl. the rest poses
-        margins = motion_margins(scenario, prof, x, resp).record(0)
+        # and the hold; the end point the worst over [T, T + S]
+        margins = motion_margins(scenario, prof, x, resp, T, poses=(q0, q1)).record(0)
+    hold = None
+    if task.settle_time > 0:
+        from flexarm.planning.settle import hold_metrics, rigid_hold
+
+        hold = (rigid_hold(task.settle_band, task.settle_time) if rigid_kind else
+                hold_metrics(resp.t, resp.tip, task.goal, T, task.settle_band,
+                             task.settle_time))
+    if phase is None:
+        phase = np.full(len(resp.t), "move")
     return SimulationResult(scenario=scenario, response=resp, mode="prescribed",
                             profile=profile, params=x, param_names=list(prof.param_names),
                             torques_source=None, q_start=q0, q_goal=q1,
-                            margins=tuple(margins), wall_s=wall)
+                            margins=tuple(margins), wall_s=wall, duration=T, hold=hold,
+                            phase=phase, compensation=compensation)

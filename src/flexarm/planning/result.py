@@ -16,6 +16,28 @@ from .constraints import Margin
 __all__ = ["PlanResult"]
 
 
+def hold_keys(hold: dict | None) -> dict:
+    """Top-level ``result.json`` keys of the hold (None values without a hold)."""
+    if hold is None:
+        return {"residual_amplitude": None, "settling_time": None, "settled": None}
+    return {"residual_amplitude": hold["residual_amplitude"],
+            "settling_time": hold["settling_time"], "settled": hold["settled"],
+            "hold_simulated": hold["hold_simulated"]}
+
+
+def hold_line(hold: dict) -> str:
+    """One summary line of the hold metrics."""
+    ts = hold["settling_time"]
+    settle = (f"settling time {ts:.4g} s after T" if ts is not None else
+              f"NOT settled within the {hold['settle_window']:g} s hold")
+    text = (f"hold {hold['settle_window']:g} s: residual amplitude "
+            f"{1e3 * hold['residual_amplitude']:.4g} mm, {settle} "
+            f"(band {1e3 * hold['settle_band']:.4g} mm)")
+    if not hold["hold_simulated"]:
+        text += "; rigid model: settles trivially (tip at the goal from T on), not simulated"
+    return text
+
+
 def m_ok(v) -> bool:
     """True for a finite number (not None)."""
     return v is not None and math.isfinite(v)
@@ -140,6 +162,16 @@ class PlanResult:
         return "no feasible design found within the budget"
 
     @property
+    def hold(self) -> dict | None:
+        """Hold metrics over [T, T + S] (``task.settle_time`` > 0), else None.
+
+        Keys ``residual_amplitude`` (m), ``settling_time`` (s after T, None if
+        not settled within S), ``settled``, ``settle_band``, ``settle_window``,
+        ``hold_simulated`` (False on the rigid model, which settles trivially).
+        """
+        return self.info.get("hold")
+
+    @property
     def active(self) -> list[str]:
         """Names of the active (margin <= 1e-3) or violated constraints."""
         return [m.name for m in self.margins if m.is_active()]
@@ -154,7 +186,9 @@ class PlanResult:
     def summary(self) -> str:
         """Multi-line human-readable summary."""
         label = {"dlcc": "DLCC (max tip mass)", "min-time": "minimum transfer time",
-                 "min-effort": "minimum effort"}.get(self.objective, self.objective)
+                 "min-effort": "minimum effort", "min-residual": "minimum residual amplitude",
+                 "min-settled-time": "minimum settled time (T + settling time)"
+                 }.get(self.objective, self.objective)
         xs = ", ".join(f"{n}={v:.6g}" for n, v in zip(self.param_names, self.x, strict=True))
         if self.status == "unbounded":
             head = f"{label}: >= {self.value:.6g} {self.unit}   (UNBOUNDED: {self.reason})"
@@ -179,6 +213,9 @@ class PlanResult:
             q = "" if not math.isfinite(m.quantity) else \
                 f"  ({m.quantity:.6g} vs {m.limit:.6g} {m.unit})"
             lines.append(f" {flag} {m.name:<13s}{m.value:+.5f}  {', '.join(where)}{q}")
+        hold = self.hold
+        if hold is not None:
+            lines.append(hold_line(hold))
         lines.append(f"optimizer {self.optimizer}: {self.nfev} evaluations, "
                      f"{self.n_model_evals} model evaluations, {self.wall_s:.2f} s"
                      + (f" ({self.message})" if self.message else ""))
@@ -220,5 +257,6 @@ class PlanResult:
             "info": dict(self.info),
             "message": self.message,
             "history_best": np.asarray(self.history_best, float),
+            **hold_keys(self.hold),
             "scenario": scenario_to_dict(self.scenario),
         })

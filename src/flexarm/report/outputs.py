@@ -10,14 +10,16 @@ import numpy as np
 from flexarm import config as cfg
 from flexarm import io
 
-__all__ = ["scenario_at", "timeseries_table", "write_plan", "write_simulation"]
+__all__ = ["phases", "scenario_at", "timeseries_table", "tip_error", "write_plan",
+           "write_simulation", "write_timeseries"]
 
 
-def timeseries_table(resp) -> tuple[list[str], np.ndarray]:
+def timeseries_table(resp, goal=None) -> tuple[list[str], np.ndarray]:
     """Columns and data of ``timeseries.csv`` for a model Response.
 
     Columns: ``t, q1..qm, dq1..dqm, ddq1..ddqm, tau1..taum, tip_x, tip_z,
-    defl1..deflm, rigid_tip_x, rigid_tip_z`` (SI units, rad).
+    defl1..deflm, rigid_tip_x, rigid_tip_z`` (SI units, rad), and ``tip_error``
+    (|X_tip - X_goal|, m) when ``goal`` (shape (2,)) is given.
     """
     m = resp.q.shape[1]
     cols = ["t"]
@@ -25,22 +27,61 @@ def timeseries_table(resp) -> tuple[list[str], np.ndarray]:
         cols += [f"{name}{j + 1}" for j in range(m)]
     cols += ["tip_x", "tip_z"] + [f"defl{j + 1}" for j in range(m)]
     cols += ["rigid_tip_x", "rigid_tip_z"]
-    data = np.column_stack([resp.t, resp.q, resp.dq, resp.ddq, resp.tau, resp.tip,
-                            resp.deflection, resp.rigid_tip])
-    return cols, data
+    parts = [resp.t, resp.q, resp.dq, resp.ddq, resp.tau, resp.tip, resp.deflection,
+             resp.rigid_tip]
+    if goal is not None:
+        cols.append("tip_error")
+        parts.append(tip_error(resp, goal))
+    return cols, np.column_stack(parts)
+
+
+def tip_error(resp, goal) -> np.ndarray:
+    """|X_tip(t) - X_goal|, shape (N,), m."""
+    return np.linalg.norm(np.asarray(resp.tip, float) - np.asarray(goal, float), axis=-1)
+
+
+def phases(t: np.ndarray, duration: float) -> np.ndarray:
+    """"move" for t <= T, "hold" after (the hold of ``task.settle_time``), shape (N,)."""
+    t = np.asarray(t, float)
+    return np.where(t > duration * (1 + 1e-12) + 1e-12, "hold", "move")
+
+
+def write_timeseries(path: Path, resp, goal, duration: float) -> None:
+    """``timeseries.csv``: :func:`timeseries_table` with ``tip_error`` and a text
+    column ``phase`` (``move`` / ``hold``) last."""
+    cols, data = timeseries_table(resp, goal)
+    ph = phases(resp.t, duration)
+    lines = [",".join(cols + ["phase"])]
+    lines += [",".join(f"{v:.10g}" for v in row) + "," + p
+              for row, p in zip(data, ph, strict=True)]
+    io.atomic_write_text(path, "\n".join(lines) + "\n")
+
+
+def _hold_figure(scenario, resp, duration, hold, stage: Path, fmt: str) -> None:
+    """The tip error figure when the task has a hold (or the response goes past T)."""
+    from flexarm.report import plots as p
+
+    if hold is not None or float(resp.t[-1]) > duration * (1 + 1e-9):
+        p.tip_error_figure(scenario, resp, duration, hold, stage / f"tip_error.{fmt}")
 
 
 def write_simulation(stage: Path, scenario, resp, result: dict, fmt: str = "png",
                      plots: bool = True) -> None:
-    """Files of ``flexarm simulate`` into an (already staged) directory."""
-    cols, data = timeseries_table(resp)
-    io.write_csv(stage / "timeseries.csv", cols, data)
+    """Files of ``flexarm simulate`` into an (already staged) directory.
+
+    ``timeseries.csv`` covers [0, T + S] with the ``tip_error`` and ``phase``
+    columns; with a hold, ``tip_error.<fmt>`` shows the tip error against time.
+    """
+    T = float(scenario.task.duration) if result.get("mode") == "prescribed" \
+        else float(resp.t[-1])
+    write_timeseries(stage / "timeseries.csv", resp, scenario.task.goal, T)
     io.write_json(stage / "result.json", result)
     io.atomic_write_text(stage / "config.toml", cfg.dump_toml(scenario))
     if plots:
         from flexarm.report import plots as p
 
         p.simulation_figures(scenario, resp, stage, fmt=fmt)
+        _hold_figure(scenario, resp, T, result.get("hold"), stage, fmt)
 
 
 def write_plan(stage: Path, result, fmt: str = "png", plots: bool = True) -> None:
@@ -55,14 +96,16 @@ def write_plan(stage: Path, result, fmt: str = "png", plots: bool = True) -> Non
     io.atomic_write_text(stage / "config.toml", cfg.dump_toml(result.scenario))
     io.atomic_write_text(stage / "summary.txt", result.summary() + "\n")
     if result.response is not None:
-        cols, data = timeseries_table(result.response)
-        io.write_csv(stage / "timeseries.csv", cols, data)
+        write_timeseries(stage / "timeseries.csv", result.response,
+                         result.scenario.task.goal, float(result.duration))
     if plots:
         from flexarm.report import plots as p
 
         if result.response is not None:
             sc = scenario_at(result)
             p.simulation_figures(sc, result.response, stage, fmt=fmt)
+            _hold_figure(sc, result.response, float(result.duration), result.hold, stage,
+                         fmt)
         unit = result.unit or "-"
         p.convergence_figure([(result.history_nfev, result.history_best)], [result.optimizer],
                              stage / f"convergence.{fmt}",

@@ -16,6 +16,7 @@ __all__ = [
     "deflection_figure",
     "joint_figure",
     "simulation_figures",
+    "tip_error_figure",
     "tip_path_figure",
     "torque_figure",
 ]
@@ -135,6 +136,53 @@ def tip_path_figure(scenario, responses: Sequence, labels: Sequence[str], path: 
     zoom.set_xlim(task.goal[0] - r, task.goal[0] + r)
     zoom.set_ylim(task.goal[1] - r, task.goal[1] + r)
     zoom.set_title("near the goal (dots: tip at t = T)")
+    return _save(fig, path)
+
+
+def tip_error_figure(scenario, resp, duration: float, hold: dict | None, path: Path,
+                     label: str | None = None) -> Path:
+    """Tip error |X_tip(t) - X_goal| over [0, T + S] with the epsilon band, T and t_s.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    resp : Response
+        Over [0, T + S].
+    duration : float
+        T, s.
+    hold : dict or None
+        :meth:`flexarm.planning.settle.HoldMetrics.to_dict` (settling time, band).
+    path : Path
+    """
+    plt = _plt()
+    task = scenario.task
+    lab = label or scenario.model.kind
+    err = np.linalg.norm(np.asarray(resp.tip, float) - np.asarray(task.goal, float), axis=-1)
+    fig, ax = plt.subplots(figsize=(7.5, 4))
+    ax.plot(resp.t, 1e3 * err, color=_color(lab), label=f"tip error, {lab}")
+    ax.axhline(1e3 * task.tolerance, color="k", ls="--", lw=0.8,
+               label=f"ε = {1e3 * task.tolerance:g} mm")
+    if hold is not None and abs(hold["settle_band"] - task.tolerance) > 1e-15:
+        ax.axhline(1e3 * hold["settle_band"], color="0.4", ls=":", lw=0.8,
+                   label=f"settling band {1e3 * hold['settle_band']:g} mm")
+    ax.axvline(duration, color="tab:red", lw=0.9, label=f"T = {duration:.4g} s")
+    title = "tip error"
+    if hold is not None:
+        ts = hold["settling_time"]
+        if ts is not None:
+            ax.axvline(duration + ts, color="tab:purple", ls="-.", lw=0.9,
+                       label=f"settled at T + {ts:.3g} s")
+            title += f": residual {1e3 * hold['residual_amplitude']:.3g} mm, settled"
+        else:
+            title += (f": residual {1e3 * hold['residual_amplitude']:.3g} mm, NOT settled "
+                      f"within {hold['settle_window']:g} s")
+        if not hold.get("hold_simulated", True):
+            title += " (rigid: trivially)"
+    ax.set_xlabel("time t [s]")
+    ax.set_ylabel("|X_tip − X_goal| [mm]")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    ax.set_title(title)
     return _save(fig, path)
 
 
