@@ -299,12 +299,16 @@ def _plan_scenario(preset, config_file, sets, objective, model, payload, duratio
 
 
 def _check_plan_args(objective, payload, duration, budget, workers) -> None:
-    if objective == "dlcc" and payload is not None:
-        raise ConfigError("--payload", payload, "is not used by --objective dlcc, which finds "
-                          "the largest tip mass; use --set payload.inertia=... for I_tip")
-    if objective == "min-time" and duration is not None:
-        raise ConfigError("--duration", duration, "is not used by --objective min-time, which "
-                          "finds the shortest T")
+    from flexarm.planning.problems import OBJECTIVES
+
+    fixes = OBJECTIVES[objective].spec.fixes
+    if "payload" not in fixes and payload is not None:
+        raise ConfigError("--payload", payload, f"is not used by --objective {objective}, "
+                          "which finds the largest tip mass; use --set payload.inertia=... "
+                          "for I_tip")
+    if "duration" not in fixes and duration is not None:
+        raise ConfigError("--duration", duration, f"is not used by --objective {objective}, "
+                          "which finds the shortest T")
     if duration is not None:
         _positive_number("--duration", duration, "s")
     if budget is not None and budget < 1:

@@ -178,6 +178,9 @@ def tip_error_figure(scenario, resp, duration: float, hold: dict | None, path: P
                       f"within {hold['settle_window']:g} s")
         if not hold.get("hold_simulated", True):
             title += " (rigid: trivially)"
+    after = err[np.asarray(resp.t) >= duration * (1 - 1e-12)]
+    top = max(3 * task.tolerance, 1.5 * float(after.max()) if after.size else 0.0)
+    ax.set_ylim(0, 1e3 * top)      # the band and the hold, not the far start, set the scale
     ax.set_xlabel("time t [s]")
     ax.set_ylabel("|X_tip − X_goal| [mm]")
     ax.grid(alpha=0.3)
