@@ -8,13 +8,16 @@ from flexarm.planning.base import ClosedForm, ObjectiveSpec, Search
 
 
 def test_registry_declares_every_objective():
-    assert set(OBJECTIVES) == {"dlcc", "min-time", "min-effort"}
+    assert set(OBJECTIVES) == {"dlcc", "min-time", "min-effort", "min-residual",
+                               "min-settled-time"}
     fixes = {n: c.spec.fixes for n, c in OBJECTIVES.items()}
     assert fixes == {"dlcc": ("duration",), "min-time": ("payload",),
-                     "min-effort": ("duration", "payload")}
+                     "min-effort": ("duration", "payload"),
+                     "min-residual": ("duration", "payload"),
+                     "min-settled-time": ("payload",)}
     assert DEFAULT_BUDGETS[("dlcc", "rigid")] == 4000
     assert DEFAULT_BUDGETS[("min-effort", "flexible")] == 400
-    assert OBJECTIVES["dlcc"].spec.option_names == ("mass_max", "mass_tol")
+    assert OBJECTIVES["dlcc"].spec.option_names == ("mass_max", "mass_tol", "mass_scan")
     with pytest.raises(ValueError):
         ObjectiveSpec("x", "x", "1", "max", ("speed",), (("rigid", 1), ("flexible", 1)))
 
