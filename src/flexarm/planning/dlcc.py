@@ -185,6 +185,8 @@ class DLCCProblem(PlanningProblem):
             info["bracket"] = [lo, hi]
         elif windows:
             m_star = float(windows[-1][1])
+            k = min(int(m_star // w.step), self.mass_scan - 1)   # the scan cell refined
+            info["bracket"] = [k * w.step, min((k + 1) * w.step, top)]
         else:
             m_star = math.nan
         info.update(windows=windows, n_sim=self.n_sim - n0)
