@@ -46,9 +46,17 @@ def phases(t: np.ndarray, duration: float) -> np.ndarray:
     return np.where(t > duration * (1 + 1e-12) + 1e-12, "hold", "move")
 
 
-def write_timeseries(path: Path, resp, goal, duration: float) -> None:
-    """``timeseries.csv``: :func:`timeseries_table` with ``tip_error`` and a text
-    column ``phase`` (``move`` / ``hold``) last."""
+def write_timeseries(path: Path, resp, goal, duration: float, hold: bool) -> None:
+    """``timeseries.csv``: :func:`timeseries_table`; with a hold (``task.settle_time``
+    > 0) also ``tip_error`` and, last, a text column ``phase`` (``move`` / ``hold``).
+
+    Without a hold the file stays purely numeric (as before the hold existed); with
+    one, :func:`flexarm.io.read_timeseries` skips the ``phase`` column (pandas reads
+    it as text).
+    """
+    if not hold:
+        io.write_csv(path, *timeseries_table(resp))
+        return
     cols, data = timeseries_table(resp, goal)
     ph = phases(resp.t, duration)
     lines = [",".join(cols + ["phase"])]
@@ -74,7 +82,8 @@ def write_simulation(stage: Path, scenario, resp, result: dict, fmt: str = "png"
     """
     T = float(scenario.task.duration) if result.get("mode") == "prescribed" \
         else float(resp.t[-1])
-    write_timeseries(stage / "timeseries.csv", resp, scenario.task.goal, T)
+    write_timeseries(stage / "timeseries.csv", resp, scenario.task.goal, T,
+                     result.get("hold") is not None)
     io.write_json(stage / "result.json", result)
     io.atomic_write_text(stage / "config.toml", cfg.dump_toml(scenario))
     if plots:
@@ -97,7 +106,8 @@ def write_plan(stage: Path, result, fmt: str = "png", plots: bool = True) -> Non
     io.atomic_write_text(stage / "summary.txt", result.summary() + "\n")
     if result.response is not None:
         write_timeseries(stage / "timeseries.csv", result.response,
-                         result.scenario.task.goal, float(result.duration))
+                         result.scenario.task.goal, float(result.duration),
+                         result.hold is not None)
     if plots:
         from flexarm.report import plots as p
 
