@@ -443,7 +443,8 @@ class PlanningProblem:
 
         Over [0, T + S] with S = :attr:`settle_time` (joints at rest at the goal
         for t > T, :func:`~.settle.hold_trajectory`, spaced like the uniform
-        grid); the poses are those of :meth:`poses` at ``mass``.
+        grid but at least ``model.time_step``); the poses are those of
+        :meth:`poses` at ``mass``.
         """
         q0, q1 = self.poses(mass)
         pp = self.profile.pieces(np.atleast_2d(x), q0, q1)
@@ -455,7 +456,11 @@ class PlanningProblem:
         if S > 0:
             from .settle import hold_trajectory
 
-            traj, _ = hold_trajectory(traj, S, spacing=T * float(self.zeta[1] - self.zeta[0]))
+            # the uniform grid's spacing, but not below the model's time step: the
+            # integrator steps to every output sample, and a hold sampled finer than
+            # the step would cost steps without adding accuracy (bench/bench_settle.py)
+            h = max(T * float(self.zeta[1] - self.zeta[0]), self.scenario.model.time_step)
+            traj, _ = hold_trajectory(traj, S, spacing=h)
         return traj
 
     def _uncompensated_trajectory(self, x: np.ndarray, T: float) -> Trajectory:
