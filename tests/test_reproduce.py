@@ -43,6 +43,48 @@ def test_tables_hold_every_case_with_the_printed_paper_values(quick):
     assert [float(r["paper"]) for r in t5] == [0.8794, 0.9152, 1.5603, 1.6583, 1.7562, 2.2011]
 
 
+def test_physical_hold_column(quick):
+    for table in ("table4", "table5"):
+        for r in _rows(quick / f"{table}.csv"):
+            assert r["hold_model"] == ("large" if r["model"] == "rigid" else r["model"])
+            assert float(r["residual_amplitude"]) > 0
+            assert r["within_eps"] in ("True", "False")
+            assert (float(r["residual_amplitude"]) <= 0.02) == (r["within_eps"] == "True")
+    assert "0.5 s hold: residual" in (quick / "report.md").read_text()
+
+
+def test_physical_hold_against_a_hand_built_hold():
+    """physical_hold() against the raw model response of the motion and its hold,
+    sampled uniformly at 0.25 ms and built here by hand."""
+    import dataclasses
+
+    from flexarm import config as cfg
+    from flexarm.models import Trajectory, get_model
+    from flexarm.planning.api import plan
+    from flexarm.planning.problems import joint_endpoints
+    from flexarm.profiles import get_profile
+    from flexarm.report.reproduce import physical_hold
+
+    sc = cfg.load_preset("paper-table3", [("links.elements", 2)])
+    res = plan(sc, "dlcc", "trapezoid", optimizer="random", budget=20, seed=0)
+    got = physical_hold(res)
+    T, S, h = res.duration, 0.5, 2.5e-4
+    t = np.arange(0, round((T + S) / h) + 1) * h
+    z = np.minimum(t / T, 1.0)
+    q0, q1 = joint_endpoints(sc)
+    q, dq, ddq = get_profile("trapezoid", 2).evaluate(res.x[None], z, q0, q1)
+    move = (t <= T)[:, None]
+    traj = Trajectory(t=t, q=q[0], dq=np.where(move, dq[0] / T, 0.0),
+                      ddq=np.where(move, ddq[0] / T**2, 0.0))
+    opts = dataclasses.replace(sc.model, kind="large", kinematics="complete",
+                               rotary_inertia=True, axial_strain="none")
+    resp = get_model(opts).prescribed(sc.arm.with_payload(res.payload), traj)
+    err = np.linalg.norm(resp.tip - np.asarray(sc.task.goal), axis=1)
+    assert got["hold_model"] == "large"
+    assert got["residual_amplitude"] == pytest.approx(err[t >= T].max(), rel=2e-3)
+    assert got["within_eps"] == bool(err[t >= T].max() <= 0.02)
+
+
 def test_rigid_rows_respect_the_static_holding_limit(quick):
     # independent bound: the trapezoid starts at rest with zero acceleration, so joint 1
     # must hold the start pose statically: m <= (230 - 97.855) / 15.696 = 8.419 kg

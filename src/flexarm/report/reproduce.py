@@ -96,23 +96,84 @@ def _row(case: Case, res, scenario) -> dict[str, Any]:
     }
 
 
+#: The hold of the physical check of every optimum (s) and the physical model options.
+PHYSICAL_HOLD = 0.5
+PHYSICAL_OPTIONS = {"kinematics": "complete", "rotary_inertia": True, "axial_strain": "none"}
+
+
+def physical_hold(res, kind: str | None = None, settle_time: float = PHYSICAL_HOLD) -> dict:
+    """Residual vibration of an optimal motion under the arm's physics (issue 10 item 6).
+
+    The optimum's joint motion (design ``res.x``, its T and payload) is simulated
+    on a flexible model with the physical options :data:`PHYSICAL_OPTIONS`
+    (kinematics complete, rotary inertia, axial strain none; no damping) and
+    held at the goal for ``settle_time`` s (:mod:`flexarm.planning.settle`).
+
+    Parameters
+    ----------
+    res : PlanResult
+    kind : {"small", "large"}, optional
+        Model; default the row's own flexible model, "large" for a rigid row.
+    settle_time : float
+        Hold, s.
+
+    Returns
+    -------
+    dict
+        ``hold_model``, ``residual_amplitude`` (m), ``settling_time`` (s after T or
+        None), ``within_eps`` (residual <= epsilon over the whole hold),
+        ``torque_margin_physical`` (1 - max |tau| / tau_max over [0, T + S]).
+    """
+    from flexarm.simulation import simulate
+
+    sc = res.scenario
+    kind = kind or ("large" if sc.model.kind == "rigid" else sc.model.kind)
+    task = dataclasses.replace(sc.task, duration=float(res.duration),
+                               settle_time=float(settle_time))
+    model = dataclasses.replace(sc.model, kind=kind, **PHYSICAL_OPTIONS)
+    s2 = dataclasses.replace(sc, arm=sc.arm.with_payload(float(res.payload)), task=task,
+                             model=model)
+    sim = simulate(s2, res.profile, res.x, **res.profile_options)
+    hm = sim.hold
+    tq = {m.name: m for m in sim.margins}["torque"]
+    return {"hold_model": kind, "residual_amplitude": hm.residual_amplitude,
+            "settling_time": hm.settling_time,
+            "within_eps": bool(hm.residual_amplitude <= sc.task.tolerance),
+            "torque_margin_physical": tq.value}
+
+
 def _cell(v: Any) -> str:
+    if v is None:
+        return ""
     if isinstance(v, float):
         return f"{v:.6g}"
     return str(v)
 
 
+def _hold_cell(r: dict) -> str:
+    """The physical-hold cell of a row: residual / settling time / within eps / torque."""
+    amp = r.get("residual_amplitude", math.nan)
+    if amp is None or not math.isfinite(amp):
+        return "n/a"
+    ts = r.get("settling_time")
+    tss = "not settled" if ts is None else f"{ts:.3f}"
+    return (f"{r['hold_model']}: {1e3 * amp:.1f} / {tss} / "
+            f"{'yes' if r['within_eps'] else 'NO'} / {r['torque_margin_physical']:+.3f}")
+
+
 def _md_table(rows: list[dict], unit: str) -> str:
     head = (f"| profile | model | paper [{unit}] | flexarm [{unit}] | difference | feasible "
-            "| active constraint | design vector | evals | wall [s] |")
-    lines = [head, "|" + "---|" * 10]
+            "| active constraint | design vector | evals | wall [s] "
+            f"| physical, {PHYSICAL_HOLD:g} s hold: residual [mm] / settling time [s] / "
+            "within ε / torque margin |")
+    lines = [head, "|" + "---|" * 11]
     for r in rows:
         val = "n/a" if not math.isfinite(r["flexarm"]) else f"{r['flexarm']:.4f}"
         dif = "n/a" if not math.isfinite(r["difference"]) else \
             f"{r['difference']:+.4f} ({100 * r['relative_difference']:+.1f} %)"
         lines.append(f"| {r['profile']} | {r['model']} | {r['paper']:g} | {val} | {dif} | "
                      f"{'yes' if r['feasible'] else 'NO'} | {r['active']} | {r['x']} | "
-                     f"{r['nfev']} | {r['wall_s']:.1f} |")
+                     f"{r['nfev']} | {r['wall_s']:.1f} | {_hold_cell(r)} |")
     return "\n".join(lines)
 
 
@@ -169,6 +230,11 @@ def reproduce(out: Path, level: str = "quick", workers: int = 1, optimizer: str 
                        budget=budget, workers=workers, **kw)
             results[case.key] = res
             row = _row(case, res, sc)
+            if res.response is not None and math.isfinite(res.value):
+                row.update(physical_hold(res))
+            else:
+                row.update(hold_model="-", residual_amplitude=math.nan, settling_time=None,
+                           within_eps=False, torque_margin_physical=math.nan)
             rows[case.table].append(row)
             if echo is not None:
                 echo(f"{case.table} {case.profile:9s} {case.model:5s}: flexarm "
@@ -305,6 +371,15 @@ def _report(rows, validation, level, optimizer, seed, budgets, base, wall, figur
         f"{link.elements} elements per link, shear `{base.model.shear}`, kinematics "
         f"`{base.model.kinematics}`, rotary inertia {base.model.rotary_inertia}, time step "
         f"{base.model.time_step:g} s, start `{base.model.initial}`.",
+        "",
+        f"Last column: each optimal motion (its T and payload) simulated with the physical "
+        f"model options ({', '.join(f'{k} = {v}' for k, v in PHYSICAL_OPTIONS.items())}; no "
+        f"damping) on the row's flexible model (rigid rows: large model), joints held at "
+        f"the goal for {PHYSICAL_HOLD:g} s after T: the residual amplitude max |X_tip - "
+        "X_goal| over the hold, the settling time after T (band ε), whether the tip stays "
+        "within ε = "
+        f"{1e3 * base.task.tolerance:g} mm over the whole hold, and the torque margin "
+        "1 - max|τ|/τ_max over [0, T + S].",
         "",
         "## Table 4: maximum dynamic load carrying capacity at T = 2 s",
         "",
