@@ -596,6 +596,8 @@ class PlanningProblem:
         hm = self.hold(resp, T)
         if hm is not None:
             info["hold"] = hm.to_dict()
+        if tuple(self.con_names) != tuple(m.name for m in margins):
+            info["constraints"] = list(self.con_names)   # the margins imposed
         if self.scenario.task.compensate == "static" and self.kind != "rigid" \
                 and bm is not None:
             qa, qb = self.poses(mass)

@@ -140,7 +140,8 @@ class PlanResult:
         if sag is not None and sag > tol:
             return (f"static sag at the goal {sag:.4g} m exceeds epsilon = {tol:.4g} m "
                     "(no transfer time can meet the end-point accuracy)")
-        bad = [m for m in self.margins if m.value < 0]
+        imposed = info.get("constraints")     # the objective's constraints (None: all)
+        bad = [m for m in self.margins if m.value < 0 and (imposed is None or m.name in imposed)]
         if bad:
             worst = min(bad, key=lambda m: m.value)
             where = []
