@@ -96,3 +96,26 @@ def test_refine_one_end_only(refine):
     full = feasible_windows(mass_margin, 0.0, 4.0, n=16, xtol=1e-9)
     assert full.n_eval > w.n_eval
     assert not math.isnan(w.highest)
+
+
+def test_min_time_on_a_real_hold_with_two_feasible_windows():
+    """A real case: with a 0.5 s hold the end-point margin over the hold swings with the
+    phase of arrival, so with eps = 9 mm the feasible T form two windows on the small
+    model (table3-physical, 2 elements per link, m_tip = 1.5 kg). Reference: a
+    brute-force scan of phi(T) every 0.02 s."""
+    from flexarm import config as cfg
+
+    sc = cfg.load_preset("table3-physical", [("model.kind", "small"), ("links.elements", 2),
+                                             ("task.tolerance", 0.009)])
+    pb = make(sc, "min-time", "trapezoid", payload=1.5, problem_options={"time_tol": 1e-4})
+    x = np.array([0.5215, 0.5935, 0.4454, 0.4519])
+    Tk = float(max(pb.bands(x).T_v[0], pb.bands(x).T_A[0]))
+    Ts = np.arange(Tk, 1.7, 0.02)
+    feas = np.array([pb.phi(x, T, 1.5) >= 0 for T in Ts])
+    n_windows = int(feas[0]) + int(np.sum(np.diff(feas.astype(int)) == 1))
+    assert n_windows == 2                          # the construction: two windows
+    first = Ts[np.argmax(feas)]
+    T_star, info = pb.flexible_time(x)
+    assert first - 0.02 < T_star <= first + 1e-9
+    assert pb.phi(x, T_star, 1.5) >= 0
+    assert pb.phi(x, T_star - 2e-3, 1.5) < 0      # the lower end of the first window
