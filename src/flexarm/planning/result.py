@@ -217,6 +217,12 @@ class PlanResult:
         hold = self.hold
         if hold is not None:
             lines.append(hold_line(hold))
+        comp = self.info.get("compensated_poses")
+        if comp is not None:
+            lines.append("static deflection compensation: joint corrections start "
+                         + ", ".join(f"{v:+.4g}" for v in comp["correction_start"])
+                         + " rad, goal "
+                         + ", ".join(f"{v:+.4g}" for v in comp["correction_goal"]) + " rad")
         lines.append(f"optimizer {self.optimizer}: {self.nfev} evaluations, "
                      f"{self.n_model_evals} model evaluations, {self.wall_s:.2f} s"
                      + (f" ({self.message})" if self.message else ""))
