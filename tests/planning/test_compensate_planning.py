@@ -56,3 +56,16 @@ def test_simulate_compensated():
     res = simulate(sc, "trapezoid", X, samples=201)
     assert np.hypot(*(res.response.tip[0] - sc.task.start)) < 1e-6
     assert res.to_dict()["compensation"]["tip_error_goal"] < 1e-6
+
+
+def test_plan_reports_the_compensation():
+    from flexarm.planning.api import plan
+
+    sc = scenario("small")
+    res = plan(sc, "min-time", "trapezoid", optimizer="random", budget=1, payload=1.5)
+    comp = res.to_dict()["info"]["compensated_poses"]
+    assert np.allclose(np.array(comp["q_goal"]) - np.array(comp["correction_goal"]),
+                       make(sc, "min-time", "trapezoid", payload=1.5).q1)
+    assert "static deflection compensation" in res.summary()
+    # the motion ends at the compensated goal pose
+    assert np.allclose(res.trajectory.q[-1], comp["q_goal"])
