@@ -69,3 +69,18 @@ def test_plan_reports_the_compensation():
     assert "static deflection compensation" in res.summary()
     # the motion ends at the compensated goal pose
     assert np.allclose(res.trajectory.q[-1], comp["q_goal"])
+
+
+def test_min_time_kinematic_bound_on_the_compensated_motion():
+    """When the kinematic bound binds, T* is the exact bound of the motion actually run
+    (between the compensated poses): its acceleration margin is 0, not slack or < 0."""
+    sc = cfg.load_preset("table3-physical", [("model.kind", "small"), ("links.elements", 2),
+                                             ("task.compensate", "static"),
+                                             ("task.settle_time", 0.2)])
+    pb = make(sc, "min-time", "trapezoid", payload=1.5)
+    c = pb.candidate(np.array([0.3999, 0.6956, 0.3492, 0.6259]))
+    mg = {m.name: m for m in c.margins}
+    assert c.feasible and c.info["binding"] == "kinematic"
+    assert mg["acceleration"].value == pytest.approx(0.0, abs=1e-9)
+    assert mg["velocity"].value > 0
+    assert np.allclose(c.trajectory.q[0], pb.poses()[0])

@@ -348,8 +348,13 @@ class PlanningProblem:
         return self.profile.repair(np.atleast_2d(X))
 
     def pieces(self, X: np.ndarray):
-        """The profile of a batch as a PiecewisePoly, breaks (B, m, P + 1)."""
-        return self.profile.pieces(np.atleast_2d(X), self.q0, self.q1)
+        """The profile of a batch as a PiecewisePoly, breaks (B, m, P + 1).
+
+        Between :meth:`poses` at the problem's payload (the compensated poses with
+        ``task.compensate = "static"``; the DLCC search re-poses per mass in
+        :meth:`trajectory` and the candidate's margins).
+        """
+        return self.profile.pieces(np.atleast_2d(X), *self.poses())
 
     def path(self, X: np.ndarray, pp=None):
         """Profile on the adapted grid.

@@ -98,7 +98,7 @@ class DLCCProblem(PlanningProblem):
         """
         X = np.atleast_2d(X)
         T = self.duration
-        zeta, q, dq, ddq = with_rest_samples(*self.path(X), self.q0, self.q1)
+        zeta, q, dq, ddq = with_rest_samples(*self.path(X), *self.poses())
         arm = self.scenario.arm
         i0 = float(self.tip_inertia(0.0))
         i1 = float(self.tip_inertia(1.0)) - i0

@@ -85,7 +85,7 @@ class MinTimeProblem(PlanningProblem):
     def bands(self, X: np.ndarray) -> TimeBands:
         """Rigid time bands of a batch (eqs. 3.3-3.5) at the problem's tip mass."""
         pp = self.pieces(X)
-        _, q, dq, ddq = with_rest_samples(*self.path(X, pp), self.q0, self.q1)
+        _, q, dq, ddq = with_rest_samples(*self.path(X, pp), *self.poses())
         mass = self.payload
         h, Q = rigid_time_terms(self.scenario.arm, q, dq, ddq, payload_mass=mass,
                                 payload_inertia=float(self.tip_inertia(mass)))
