@@ -119,3 +119,27 @@ def test_min_time_on_a_real_hold_with_two_feasible_windows():
     assert first - 0.02 < T_star <= first + 1e-9
     assert pb.phi(x, T_star, 1.5) >= 0
     assert pb.phi(x, T_star - 2e-3, 1.5) < 0      # the lower end of the first window
+
+
+def test_dlcc_on_a_real_case_with_two_feasible_windows():
+    """A real case found by DE on the printed G = 1.6e6 with static compensation (small
+    model): the design is feasible for light payloads, infeasible between and feasible
+    again from ~4.8 kg (the payload detunes the first mode). Reference: a brute-force
+    scan of phi(m) every 0.25 kg."""
+    from flexarm import config as cfg
+
+    sc = cfg.load_preset("paper-table3", [("model.kind", "small"),
+                                          ("links.shear_modulus", 1.6e6),
+                                          ("task.compensate", "static")])
+    pb = make(sc, "dlcc", "trapezoid", problem_options={"mass_tol": 1e-3})
+    x = np.array([0.7594058009210118, 0.768100911256058, 0.5867950200479334,
+                  0.9440887027391036])
+    ms = np.arange(0.0, 7.01, 0.25)
+    feas = np.array([pb.phi(x, 2.0, m) >= 0 for m in ms])
+    n_windows = int(feas[0]) + int(np.sum(np.diff(feas.astype(int)) == 1))
+    assert n_windows == 2 and feas[0]        # the construction: two windows, one at 0
+    last = ms[len(ms) - 1 - np.argmax(feas[::-1])]
+    m_star, info = pb.flexible_mass(x)
+    assert last <= m_star < last + 0.25
+    assert pb.phi(x, 2.0, m_star) >= 0 and pb.phi(x, 2.0, m_star + 2e-3) < 0
+    assert len(info["windows"]) == 2
