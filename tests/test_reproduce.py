@@ -29,8 +29,8 @@ def quick(tmp_path_factory):
 
 
 def test_tables_hold_every_case_with_the_printed_paper_values(quick):
-    t4 = _rows(quick / "table4.csv")
-    t5 = _rows(quick / "table5.csv")
+    t4 = [r for r in _rows(quick / "table4.csv") if r["profile"] != "bspline"]
+    t5 = [r for r in _rows(quick / "table5.csv") if r["profile"] != "bspline"]
     assert len(t4) == 6 and len(t5) == 6
     for rows, paper in ((t4, PAPER_TABLE4), (t5, PAPER_TABLE5)):
         for r in rows:
@@ -41,6 +41,29 @@ def test_tables_hold_every_case_with_the_printed_paper_values(quick):
     # the printed paper values, verbatim (provenance: Tables 4 and 5 of the paper)
     assert [float(r["paper"]) for r in t4] == [8.4, 6.9, 5.6, 8.4, 3.3, 2.4]
     assert [float(r["paper"]) for r in t5] == [0.8794, 0.9152, 1.5603, 1.6583, 1.7562, 2.2011]
+
+
+def test_bspline_rows_and_the_bound_yardstick(quick):
+    """Issue 11 part 3: K = 8 bspline rows on all three models, and every row's gap to the
+    rigid optimal-control bound; no rigid row beats the bound (DLCC gap <= 0, min-time
+    gap >= 0), and the rigid bspline row is closer to it than the paper's families."""
+    rep = json.loads((quick / "reproduce.json").read_text())
+    assert rep["bound"]["dlcc"]["feasible"] and rep["bound"]["min-time"]["feasible"]
+    assert rep["bound"]["dlcc"]["value"] == pytest.approx(8.419, abs=2e-3)
+    assert rep["bound"]["min-time"]["value"] == pytest.approx(0.6405, abs=2e-3)
+    for table, sign in (("table4", -1), ("table5", +1)):
+        rows = _rows(quick / f"{table}.csv")
+        bs = [r for r in rows if r["profile"] == "bspline"]
+        assert [r["model"] for r in bs] == ["rigid", "small", "large"]
+        assert all(r["paper"] == "" or r["paper"] == "nan" for r in bs)
+        for r in rows:
+            gap = float(r["gap_to_bound_percent"])
+            if r["model"] == "rigid":
+                assert sign * gap >= -1e-6, r
+        rigid = {r["profile"]: sign * float(r["gap_to_bound_percent"]) for r in rows
+                 if r["model"] == "rigid"}
+        assert rigid["bspline"] < min(rigid["trapezoid"], rigid["spline"])
+    assert "gap to the rigid bound" in (quick / "report.md").read_text()
 
 
 def test_physical_hold_column(quick):

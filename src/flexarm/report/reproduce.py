@@ -23,6 +23,7 @@ from flexarm import io
 from flexarm.executors import Executor, get_executor, workers_label
 from flexarm.report.outputs import scenario_at
 from flexarm.report.progress import progress_bar
+from flexarm.report.yardstick import gap_percent, rigid_bounds
 
 __all__ = ["BUDGETS", "PAPER_TABLE4", "PAPER_TABLE5", "Case", "reproduce"]
 
@@ -47,6 +48,13 @@ BUDGETS: dict[str, dict[str, int]] = {
 
 PROFILES = ("trapezoid", "spline")
 MODELS = ("rigid", "small", "large")
+#: Profile families reported beside the paper's (no paper value): the yardstick rows of
+#: issue 11. The rigid bspline row is planned with exact-gradient SLSQP, the flexible rows
+#: are warm-started from the rigid bspline optimum (same budget as the other rows).
+EXTRA_PROFILES = ("bspline",)
+BSPLINE_CONTROL_POINTS = 8
+#: Transcription intervals of the rigid optimal-control bound (4 digits on paper-table3).
+BOUND_INTERVALS = 200
 
 
 @dataclasses.dataclass(frozen=True)
@@ -66,14 +74,14 @@ class Case:
 
 
 def cases() -> list[Case]:
-    """The twelve cases of Tables 4 and 5, in the paper's order."""
+    """The twelve cases of Tables 4 and 5 in the paper's order, then the bspline rows."""
     out = []
     for table, objective, paper, unit in (("table4", "dlcc", PAPER_TABLE4, "kg"),
                                           ("table5", "min-time", PAPER_TABLE5, "s")):
-        for profile in PROFILES:
+        for profile in PROFILES + EXTRA_PROFILES:
             for model in MODELS:
-                out.append(Case(table, objective, profile, model, paper[(profile, model)],
-                                unit))
+                out.append(Case(table, objective, profile, model,
+                                paper.get((profile, model), math.nan), unit))
     return out
 
 
@@ -85,6 +93,7 @@ def _row(case: Case, res, scenario) -> dict[str, Any]:
         "table": case.table, "profile": case.profile, "model": case.model,
         "paper": case.paper, "flexarm": value, "difference": diff,
         "relative_difference": diff / case.paper if math.isfinite(diff) else math.nan,
+        "bound": math.nan, "gap_to_bound_percent": math.nan,
         "unit": case.unit, "feasible": bool(res.feasible),
         "active": ";".join(res.active) or "-",
         "x": ";".join(f"{v:.6g}" for v in res.x),
@@ -163,16 +172,20 @@ def _hold_cell(r: dict) -> str:
 
 
 def _md_table(rows: list[dict], unit: str) -> str:
-    head = (f"| profile | model | paper [{unit}] | flexarm [{unit}] | difference | feasible "
+    head = (f"| profile | model | paper [{unit}] | flexarm [{unit}] | difference "
+            f"| gap to the rigid bound | feasible "
             "| active constraint | design vector | evals | wall [s] "
             f"| physical, {PHYSICAL_HOLD:g} s hold: residual [mm] / settling time [s] / "
             "within ε / torque margin |")
-    lines = [head, "|" + "---|" * 11]
+    lines = [head, "|" + "---|" * 12]
     for r in rows:
         val = "n/a" if not math.isfinite(r["flexarm"]) else f"{r['flexarm']:.4f}"
         dif = "n/a" if not math.isfinite(r["difference"]) else \
             f"{r['difference']:+.4f} ({100 * r['relative_difference']:+.1f} %)"
-        lines.append(f"| {r['profile']} | {r['model']} | {r['paper']:g} | {val} | {dif} | "
+        gap = r.get("gap_to_bound_percent", math.nan)
+        gaps = "n/a" if not math.isfinite(gap) else f"{gap:+.1f} %"
+        paper = "-" if not math.isfinite(r["paper"]) else f"{r['paper']:g}"
+        lines.append(f"| {r['profile']} | {r['model']} | {paper} | {val} | {dif} | {gaps} | "
                      f"{'yes' if r['feasible'] else 'NO'} | {r['active']} | {r['x']} | "
                      f"{r['nfev']} | {r['wall_s']:.1f} | {_hold_cell(r)} |")
     return "\n".join(lines)
@@ -221,6 +234,9 @@ def reproduce(out: Path, level: str = "quick", workers: int | str | Executor = 1
     rows: dict[str, list[dict]] = {"table4": [], "table5": []}
     all_cases = cases()
     bar = progress_bar(len(all_cases) + 1, "reproduce", "case", enabled=progress)
+    # the yardstick: the rigid optimal-control bound of both tables (issue 11)
+    bounds = rigid_bounds(base, duration=float(base.task.duration), payload=TABLE5_PAYLOAD,
+                          intervals=BOUND_INTERVALS)
     ex = get_executor(workers)  # one executor (pool, cluster) for every case
     try:
         for case in all_cases:
@@ -230,7 +246,16 @@ def reproduce(out: Path, level: str = "quick", workers: int | str | Executor = 1
             kw: dict[str, Any] = {}
             if case.objective == "min-time":
                 kw["payload"] = TABLE5_PAYLOAD
-            res = plan(sc, case.objective, case.profile, optimizer=optimizer, seed=seed,
+            opt_name = optimizer
+            if case.profile == "bspline":
+                kw["control_points"] = BSPLINE_CONTROL_POINTS
+                if case.model == "rigid":
+                    opt_name = "slsqp"    # exact gradients on the rigid model
+                else:
+                    warm = results.get(f"{case.table}-bspline-rigid")
+                    if warm is not None and np.all(np.isfinite(warm.x)):
+                        kw["x0"] = warm.x
+            res = plan(sc, case.objective, case.profile, optimizer=opt_name, seed=seed,
                        budget=budget, workers=ex, **kw)
             results[case.key] = res
             row = _row(case, res, sc)
@@ -239,6 +264,10 @@ def reproduce(out: Path, level: str = "quick", workers: int | str | Executor = 1
             else:
                 row.update(hold_model="-", residual_amplitude=math.nan, settling_time=None,
                            within_eps=False, torque_margin_physical=math.nan)
+            b = bounds[case.objective]
+            if b.feasible:
+                row["bound"] = float(b.value)
+                row["gap_to_bound_percent"] = gap_percent(row["flexarm"], float(b.value))
             rows[case.table].append(row)
             if echo is not None:
                 echo(f"{case.table} {case.profile:9s} {case.model:5s}: flexarm "
@@ -266,6 +295,7 @@ def reproduce(out: Path, level: str = "quick", workers: int | str | Executor = 1
             "workers": workers_label(workers),
             "budgets": budgets, "overrides": [list(o) for o in overrides or []],
             "table4": rows["table4"], "table5": rows["table5"],
+            "bound": {k: _bound_summary(b) for k, b in bounds.items()},
             "validation": {k: v for k, v in validation.items() if not k.startswith("_")},
             "wall_s": wall})
         io.atomic_write_text(stage / "config.toml", cfg.dump_toml(base))
@@ -274,7 +304,7 @@ def reproduce(out: Path, level: str = "quick", workers: int | str | Executor = 1
         figures = _figures(stage, base, results, validation, fmt)
         io.atomic_write_text(stage / "report.md", _report(rows, validation, level, optimizer,
                                                           seed, budgets, base, wall,
-                                                          figures))
+                                                          figures, bounds))
     return {"table4": rows["table4"], "table5": rows["table5"],
             "validation": {k: v for k, v in validation.items() if not k.startswith("_")},
             "wall_s": wall}
@@ -365,8 +395,17 @@ def _figures(stage: Path, base, results: dict, validation: dict, fmt: str) -> li
     return files
 
 
-def _report(rows, validation, level, optimizer, seed, budgets, base, wall, figures) -> str:
+def _bound_summary(b) -> dict[str, Any]:
+    return {"value": float(b.value), "unit": b.unit, "feasible": bool(b.feasible),
+            "intervals": int(b.intervals), "status": b.status, "solve_s": float(b.solve_s),
+            "duration": float(b.duration), "payload": float(b.payload),
+            "max_violation": float(b.max_violation)}
+
+
+def _report(rows, validation, level, optimizer, seed, budgets, base, wall, figures,
+            bounds) -> str:
     link = base.arm.links[0]
+    bd, bt = bounds["dlcc"], bounds["min-time"]
     lines = [
         "# flexarm: reproduction of Esfandiar & Korayem (2016)",
         "",
@@ -387,6 +426,14 @@ def _report(rows, validation, level, optimizer, seed, budgets, base, wall, figur
         "within ε = "
         f"{1e3 * base.task.tolerance:g} mm over the whole hold, and the torque margin "
         "1 - max|τ|/τ_max over [0, T + S].",
+        "",
+        "The yardstick (issue 11): the rigid optimal-control bound of `flexarm bound` "
+        f"({bd.intervals} intervals) is {bd.value:.4f} kg at T = {bd.duration:g} s and "
+        f"{bt.value:.4f} s at m_tip = {bt.payload:g} kg: no rigid motion under the same "
+        "constraints does better. The gap column compares every row with it (flexible rows "
+        f"only approximately: the bound is rigid). The bspline rows (K = "
+        f"{BSPLINE_CONTROL_POINTS} control points per joint) have no paper value; the rigid "
+        "one is planned with exact-gradient SLSQP, the flexible ones start from it.",
         "",
         "## Table 4: maximum dynamic load carrying capacity at T = 2 s",
         "",
