@@ -2,6 +2,7 @@
 command on the rigid model."""
 
 import csv
+import dataclasses
 import math
 
 import numpy as np
@@ -99,3 +100,29 @@ def test_pareto_errors(tmp_path, capsys, args, match):
     err = capsys.readouterr().err.strip()
     assert err.count("\n") == 0 and match in err
     assert not (tmp_path / "p").exists()
+
+
+def test_pareto_uses_the_settled_time_with_a_hold(tmp_path):
+    """With task.settle_time > 0 the front's time is T + settling time (min-settled-time).
+    The rigid arm settles at once, so its settled front equals its arrival front; on the
+    small model the settled time is the plan's T plus its settling time, and not shorter
+    than the arrival time."""
+    from flexarm.planning.api import plan
+
+    base = cfg.load_preset("paper-table3")
+    held = cfg.load_preset("paper-table3", [("task.settle_time", 0.3)])
+    kw = {"optimizer": "de", "budget": 40, "seed": 0}
+    a = run_pareto(base, ["rigid"], "trapezoid", np.array([1.5]), **kw)
+    b = run_pareto(held, ["rigid"], "trapezoid", np.array([1.5]), **kw)
+    assert a[0]["time_kind"] == "arrival" and b[0]["time_kind"] == "settled"
+    assert b[0]["min_time"] == pytest.approx(a[0]["min_time"], rel=1e-12)
+    small = run_pareto(held, ["small"], "trapezoid", np.array([1.5]), optimizer="de",
+                       budget=4, seed=0)[0]
+    assert small["feasible"]
+    res = plan(dataclasses.replace(held, model=dataclasses.replace(held.model,
+                                                                   kind="small")),
+               "min-settled-time", "trapezoid", optimizer="de", budget=4, seed=0,
+               payload=1.5)
+    assert small["min_time"] == pytest.approx(res.value, rel=1e-9)
+    assert small["arrival_time"] == pytest.approx(res.duration, rel=1e-9)
+    assert small["min_time"] >= small["arrival_time"]

@@ -1,5 +1,9 @@
 """Payload-time Pareto fronts: the minimum transfer time of each payload, per model.
 
+With a hold after arrival (``task.settle_time`` > 0) the time of the front is the
+settled time, T + settling time (objective ``min-settled-time``): the moment the
+payload is at the goal for good; otherwise the arrival time T.
+
 For each model and each requested payload m the min-time problem (eq. 3.6)
 gives T*(m).  With ``tighten`` the DLCC problem (eq. 3.2) is then solved at
 T = T*(m): its m*(T*) >= m (up to the optimizers' tolerance) is the largest
@@ -25,10 +29,17 @@ from flexarm import io
 from flexarm.arm import Scenario
 from flexarm.executors import Executor, executor_context
 
-__all__ = ["COLUMNS", "non_dominated", "run_pareto"]
+__all__ = ["COLUMNS", "non_dominated", "run_pareto", "time_objective"]
 
-COLUMNS = ["model", "payload_requested", "min_time", "feasible", "dlcc_at_min_time",
-           "payload", "on_front", "active", "wall_s", "error"]
+COLUMNS = ["model", "payload_requested", "min_time", "arrival_time", "time_kind", "feasible",
+           "dlcc_at_min_time", "payload", "on_front", "active", "wall_s", "error"]
+
+
+def time_objective(scenario: Scenario) -> str:
+    """The objective of the front's time: the settled time (T + settling time,
+    ``min-settled-time``) when the task has a hold (``task.settle_time`` > 0), else the
+    arrival time T (``min-time``, eq. 3.6)."""
+    return "min-settled-time" if scenario.task.settle_time > 0 else "min-time"
 
 
 def non_dominated(time_: np.ndarray, payload: np.ndarray) -> np.ndarray:
@@ -82,14 +93,17 @@ def _min_time_task(task: tuple) -> dict[str, Any]:
     from flexarm.planning.api import plan
 
     t0 = time.perf_counter()
-    row: dict[str, Any] = {"model": model, "payload_requested": float(payload)}
+    objective = time_objective(sc)
+    row: dict[str, Any] = {"model": model, "payload_requested": float(payload),
+                           "time_kind": "settled" if objective != "min-time" else "arrival"}
     try:
-        res = plan(_at(sc, model), "min-time", profile, optimizer=optimizer, seed=seed,
+        res = plan(_at(sc, model), objective, profile, optimizer=optimizer, seed=seed,
                    budget=budget, payload=float(payload), workers=1)
         row.update(min_time=float(res.value) if res.feasible else math.nan,
+                   arrival_time=float(res.duration) if res.feasible else math.nan,
                    feasible=bool(res.feasible), active="+".join(res.active), error="")
     except Exception as exc:  # noqa: BLE001 - a failed point is recorded, the study goes on
-        row.update(min_time=math.nan, feasible=False, active="",
+        row.update(min_time=math.nan, arrival_time=math.nan, feasible=False, active="",
                    error=f"{type(exc).__name__}: {exc}".replace("\n", " "))
     row["wall_s"] = time.perf_counter() - t0
     return row
@@ -148,8 +162,9 @@ def run_pareto(scenario: Scenario, models: Sequence[str], profile: str,
             r["dlcc_at_min_time"] = math.nan
             r["payload"] = r["payload_requested"] if r["feasible"] else math.nan
         if tighten:
+            # DLCC at the arrival time T* (with a hold, its margins cover the hold too)
             todo = [i for i, r in enumerate(rows) if math.isfinite(r["min_time"])]
-            extra = ex.map(_dlcc_task, [(scenario, rows[i]["model"], rows[i]["min_time"],
+            extra = ex.map(_dlcc_task, [(scenario, rows[i]["model"], rows[i]["arrival_time"],
                                          profile, optimizer, budget, seed) for i in todo])
             for i, (m_star, wall, err) in zip(todo, extra, strict=True):
                 r = rows[i]

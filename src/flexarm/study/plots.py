@@ -124,7 +124,9 @@ def pareto_figure(path: Path, rows: Sequence[dict]) -> Path:
         if dom:
             ax.plot([r["min_time"] for r in dom], [r["payload"] for r in dom], "x",
                     color=color, label=f"{model} dominated")
-    ax.set_xlabel("minimum transfer time T* [s]")
+    settled = any(r.get("time_kind") == "settled" for r in rows)
+    ax.set_xlabel("minimum settled time T* + settling time [s]" if settled
+                  else "minimum transfer time T* [s]")
     ax.set_ylabel("payload m_tip [kg]")
     ax.set_title("payload-time Pareto front")
     ax.grid(alpha=0.3)
