@@ -273,6 +273,9 @@ class PlanningProblem:
     per_piece : int
         Samples between consecutive break points of the adapted grid of the
         sampled margins (:data:`~.constraints.PER_PIECE`).
+    rigid_strategy : {"closed-form", "reference"}
+        Evaluation strategy on the rigid model: the fused compiled kernel
+        (default) or the numpy reference path (same F and G to 1e-9).
 
     Notes
     -----
@@ -288,7 +291,8 @@ class PlanningProblem:
 
     def __init__(self, scenario: Scenario, profile: Profile, *, duration: float | None = None,
                  payload: float | None = None, tip_inertia: TipInertia | None = None,
-                 min_samples: int = 2001, per_piece: int = PER_PIECE) -> None:
+                 min_samples: int = 2001, per_piece: int = PER_PIECE,
+                 rigid_strategy: str = "closed-form") -> None:
         if profile.n_joints != scenario.arm.n_links:
             raise ConfigError("profile", profile.n_joints,
                               f"needs {scenario.arm.n_links} joints")
@@ -312,6 +316,14 @@ class PlanningProblem:
         #: Use the rigid closed forms (bands, affine payload); False forces the
         #: simulation-based searches of the flexible models (also on "rigid").
         self.closed_form = self.kind == "rigid"
+        closed = tuple(k for k in self.strategies if k != "search")
+        if rigid_strategy not in closed:
+            raise ConfigError("rigid_strategy", rigid_strategy,
+                              "must be one of " + ", ".join(closed))
+        #: Closed-form strategy of the rigid model: "closed-form" (the fused kernel
+        #: where the objective has one) or "reference" (the numpy path it is checked
+        #: against).
+        self.rigid_strategy = rigid_strategy
         xl, xu = profile.bounds()
         if profile.n_params == 0:
             raise ConfigError("profile", type(profile).__name__,
@@ -423,6 +435,31 @@ class PlanningProblem:
         parts.update(order_margin(X, self.profile))
         return parts
 
+    def rigid_static_margins(self, X: np.ndarray, pp, T, sampled: dict) -> BatchMargins:
+        """Every margin of a batch on the rigid model, the sampled ones given.
+
+        The exact kinematic, singularity and order margins at time scale T and
+        the end-point margin, batched over the pieces (B, m, P), joined with
+        ``sampled`` (the torque margin from the fused kernel).
+
+        Parameters
+        ----------
+        X : array, shape (B, n_var)
+        pp : PiecewisePoly
+            ``self.pieces(X)``.
+        T : float or array, shape (B,)
+        sampled : dict
+            ``{"torque": (value, time, joint, quantity, limit)}``, arrays (B,).
+        """
+        B = X.shape[0]
+        T = np.broadcast_to(np.asarray(T, float), (B,))
+        parts = self._static_margins(X, pp, T)
+        tip = kinematics.forward(self.scenario.arm.lengths, pp.value(np.ones((B, 1)))[:, 0])
+        parts.update(endpoint_margin(tip, self.scenario.task.goal, self.scenario.task.tolerance,
+                                     T))
+        parts.update(sampled)
+        return BatchMargins.merge(parts)
+
     def rigid_margins(self, X: np.ndarray, T, mass) -> BatchMargins:
         """All margins of a batch on the rigid model at times T and masses (B,)."""
         X = np.atleast_2d(X)
@@ -474,8 +511,9 @@ class PlanningProblem:
 
     @property
     def strategy(self) -> EvaluationStrategy:
-        """The evaluation strategy in use: closed form if :attr:`closed_form`, else search."""
-        return self.strategies["closed-form" if self.closed_form else "search"](self)
+        """The evaluation strategy in use: :attr:`rigid_strategy` if :attr:`closed_form`,
+        else "search"."""
+        return self.strategies[self.rigid_strategy if self.closed_form else "search"](self)
 
     def evaluate(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Objective F (B,) to minimize and constraints G (B, n_con)."""

@@ -161,8 +161,15 @@ class DLCCProblem(PlanningProblem):
 
 
 
-class DLCCClosedForm(ClosedForm):
-    """Rigid closed form of :class:`DLCCProblem`."""
+class DLCCReference(ClosedForm):
+    """Rigid closed form of :class:`DLCCProblem`, numpy reference path.
+
+    Builds (rows, N, m) arrays over the adapted grid a few rows at a time; kept
+    callable (``rigid_strategy="reference"``) as the independent check of the
+    fused path :class:`DLCCClosedForm`.
+    """
+
+    name = "reference"
 
     def rows(self, X):
         pb = self.problem
@@ -181,6 +188,33 @@ class DLCCClosedForm(ClosedForm):
                 "mass_interval": [float(mb["m_lo"][0]), float(mb["m_hi"][0])],
                 "feasible": bool(ok)}
         return _finish(pb, m, info)
+
+
+class DLCCClosedForm(DLCCReference):
+    """Rigid closed form of :class:`DLCCProblem` through the fused kernel.
+
+    The mass interval and the torque margin at m* = max(m_hi, 0) come from one
+    compiled call over the batch (:func:`flexarm.planning._rigid_kernel.dlcc_batch`,
+    on the problem's adapted grid with the rest samples, eq. 3.2); the other
+    margins (exact kinematic, singularity, order, end point) are batched numpy
+    over the pieces (B, m, P), never over the grid. F and G equal
+    :class:`DLCCReference`'s to 1e-9 (``tests/planning/test_fused_strategy.py``).
+    """
+
+    name = "closed-form"
+
+    def evaluate(self, X):
+        from . import _rigid_kernel as rk
+
+        pb = self.problem
+        X = np.atleast_2d(X)
+        pp = pb.pieces(X)
+        tin = pb.tip_inertia
+        out = rk.dlcc_batch(pb.scenario.arm, pp.breaks, pp.coef, pb.per_piece, pb.duration,
+                            tin.constant, tin.radius, pb.mass_max)
+        bm = pb.rigid_static_margins(X, pp, pb.duration, {"torque": out["torque"]})
+        feasible = out["m_hi"] >= np.maximum(out["m_lo"], 0.0)
+        return -np.where(feasible, out["m_hi"], 0.0), bm.G(pb.con_names)
 
 
 class DLCCSearch(Search):
@@ -224,4 +258,5 @@ def _finish(pb: DLCCProblem, m: float, info: dict) -> tuple[float, float, float,
     return m, pb.duration, (m if math.isfinite(m) else 0.0), info
 
 
-DLCCProblem.strategies = {"closed-form": DLCCClosedForm, "search": DLCCSearch}
+DLCCProblem.strategies = {"closed-form": DLCCClosedForm, "reference": DLCCReference,
+                          "search": DLCCSearch}

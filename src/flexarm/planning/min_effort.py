@@ -110,4 +110,5 @@ class MinEffortSearch(Search):
         return float(F), pb.duration, pb.payload, {}
 
 
-MinEffortProblem.strategies = {"closed-form": MinEffortClosedForm, "search": MinEffortSearch}
+MinEffortProblem.strategies = {"closed-form": MinEffortClosedForm, "reference": MinEffortClosedForm,
+                              "search": MinEffortSearch}

@@ -144,8 +144,14 @@ class MinTimeProblem(PlanningProblem):
 
 
 
-class MinTimeClosedForm(ClosedForm):
-    """Rigid closed form of :class:`MinTimeProblem`."""
+class MinTimeReference(ClosedForm):
+    """Rigid closed form of :class:`MinTimeProblem`, numpy reference path.
+
+    Kept callable (``rigid_strategy="reference"``) as the independent check of
+    the fused path :class:`MinTimeClosedForm`.
+    """
+
+    name = "reference"
 
     def rows(self, X):
         pb = self.problem
@@ -174,6 +180,42 @@ class MinTimeClosedForm(ClosedForm):
                 "binding": tb.binding()[0], "feasible": ok,
                 "feasible_set": tb.sets()[0].to_list()}
         return T, T, pb.payload, info
+
+
+class MinTimeClosedForm(MinTimeReference):
+    """Rigid closed form of :class:`MinTimeProblem` through the fused kernel.
+
+    The torque bands (eqs. 3.4-3.6) and the torque margin at the evaluation
+    time come from one compiled call over the batch
+    (:func:`flexarm.planning._rigid_kernel.mintime_batch`, on the problem's
+    adapted grid with the rest samples), with the exact kinematic bound
+    max(T_v, T_A) of the pieces (eq. 3.3) as ``T_kin``; the other margins are
+    batched numpy over the pieces. F and G equal :class:`MinTimeReference`'s to
+    1e-9 (``tests/planning/test_fused_strategy.py``).
+    """
+
+    name = "closed-form"
+
+    def evaluate(self, X):
+        from . import _rigid_kernel as rk
+
+        pb = self.problem
+        X = np.atleast_2d(X)
+        pp = pb.pieces(X)
+        lim = pb.scenario.arm.limits
+        T_v, T_A = kinematic_times(pp, lim.velocity, lim.acceleration)
+        Tk = np.maximum(T_v, T_A)
+        out = rk.mintime_batch(pb.scenario.arm, pp.breaks, pp.coef, pb.per_piece, pb.payload,
+                               float(pb.tip_inertia(pb.payload)), T_kin=Tk)
+        T_min, T_eval = out["T_min"], out["T_eval"]
+        bm = pb.rigid_static_margins(X, pp, T_eval, {"torque": out["torque"]})
+        G = bm.G(pb.con_names)
+        finite = np.isfinite(T_min)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            g_t = np.where(finite, (T_min - out["T_upper"]) / T_min, 1.0 - out["torque"][0])
+        G[:, pb.con_names.index("torque")] = np.where(
+            finite & (g_t <= 0), np.maximum(np.minimum(g_t, 0), -1.0), np.maximum(g_t, 1e-12))
+        return T_eval, G
 
 
 class MinTimeSearch(Search):
@@ -205,4 +247,5 @@ class MinTimeSearch(Search):
         return T, T, pb.payload, info
 
 
-MinTimeProblem.strategies = {"closed-form": MinTimeClosedForm, "search": MinTimeSearch}
+MinTimeProblem.strategies = {"closed-form": MinTimeClosedForm, "reference": MinTimeReference,
+                             "search": MinTimeSearch}
