@@ -404,8 +404,8 @@ def plan(preset, config_file, sets, objective, model, profile, spline_param, dur
          no_plots, quiet, out) -> None:
     """Plan an optimal motion (DLCC, minimum time or minimum effort)."""
     from flexarm import io
-    from flexarm.planning.api import default_budget
     from flexarm.planning.api import plan as run_plan
+    from flexarm.planning.api import planned_evaluations
     from flexarm.report.outputs import write_plan
 
     if out is None:
@@ -427,7 +427,7 @@ def plan(preset, config_file, sets, objective, model, profile, spline_param, dur
     opt = _make_optimizer(optimizer, opt_settings)  # validates settings before running
     popts = _profile_options(profile, spline_param)
     workers = _cap_workers(workers, _useful_workers(opt, profile, sc))
-    total = budget or default_budget(objective, sc.model.kind)
+    total = planned_evaluations(sc, objective, budget)
     ckpt = Path(resume_dir if resume_dir is not None else out) / ".checkpoint"
     bar = _Progress(total, f"{optimizer} {objective} {sc.model.kind}", quiet)
     created = not Path(out).exists()

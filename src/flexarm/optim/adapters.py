@@ -250,6 +250,7 @@ class DifferentialEvolution(Optimizer):
                 rng=ctx.rng,
                 polish=False,
                 init=s.init,
+                x0=ctx.x0,
                 updating="deferred",
                 vectorized=True,
                 constraints=constraints,

@@ -173,6 +173,7 @@ def minimize(
     resume: bool = False,
     callback: Callback | None = None,
     fingerprint: Mapping[str, Any] | None = None,
+    x0: np.ndarray | None = None,
 ) -> OptimizeResult:
     """Minimize ``problem`` with ``optimizer`` within ``budget``.
 
@@ -208,6 +209,10 @@ def minimize(
         fingerprint, optimizer, settings, seed or bounds differ from this
         run's raises :class:`~.checkpoint.CheckpointError` naming the first
         difference; the budget may differ (see :mod:`.checkpoint`).
+    x0 : array, shape (n_var,), optional
+        Warm start: an initial guess inside the bounds, put in the first
+        population by the optimizers that support it ("de"); the others ignore
+        it. Part of the checkpoint's fingerprint when given.
 
     Returns
     -------
@@ -234,9 +239,18 @@ def minimize(
     if resume and checkpoint_dir is None:
         raise ConfigError("resume", resume, "requires checkpoint_dir")
 
+    if x0 is not None:
+        x0 = np.asarray(x0, dtype=float)
+        xl, xu = np.asarray(problem.xl, float), np.asarray(problem.xu, float)
+        if x0.shape != xl.shape or not np.all(np.isfinite(x0)) \
+                or np.any(x0 < xl) or np.any(x0 > xu):
+            raise ConfigError("x0", x0.tolist(),
+                              f"must be {xl.size} finite numbers inside the bounds")
+        fingerprint = {**dict(fingerprint or {}), "x0": x0.tolist()}
     ckpt_path = Path(checkpoint_dir) / CHECKPOINT_NAME if checkpoint_dir is not None else None
     with make_mapper(problem, int(workers)) as mapper:
         ctx = RunContext(problem, rng, budget, mapper, callback)
+        ctx.x0 = x0
         meta_extra: dict[str, Any] = {"seed": seed, "fingerprint": to_jsonable(
             dict(fingerprint or {}))}
         state = None

@@ -89,6 +89,9 @@ class RunContext:
     ) -> None:
         self.problem = problem
         self.rng = rng
+        #: Optional initial guess, shape (n_var,) (warm start; an optimizer that
+        #: supports it puts it in its first population, the others ignore it).
+        self.x0: np.ndarray | None = None
         self.budget = budget
         self.n_var = int(problem.n_var)
         self.n_con = int(problem.n_con)

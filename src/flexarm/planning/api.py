@@ -18,7 +18,7 @@ from .problems import OBJECTIVES, Candidate, PlanningProblem, TipInertia, make_p
 from .result import PlanResult
 
 __all__ = ["DEFAULT_BUDGETS", "default_budget", "evaluate_candidate", "make", "plan",
-           "run_fingerprint"]
+           "planned_evaluations", "run_fingerprint"]
 
 log = logging.getLogger(__name__)
 
@@ -102,7 +102,8 @@ def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", optimiz
          effort: str = "peak", optimizer_settings: dict | None = None,
          problem_options: dict | None = None, min_samples: int = 2001,
          after_optimize: Callable[[], Any] | None = None,
-         mass_max: float | None = None, **profile_options: Any) -> PlanResult:
+         mass_max: float | None = None, fidelity: str = "auto",
+         **profile_options: Any) -> PlanResult:
     """Plan an optimal point-to-point motion.
 
     Parameters
@@ -143,6 +144,13 @@ def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", optimiz
         DLCC only: upper end of the search for m*, kg (default 1000). If the
         optimum reaches it the result has ``status == "unbounded"`` and its
         value is the cap (a lower bound of m*).
+    fidelity : {"auto", "multi", "full"}
+        "multi": the multi-fidelity pipeline of :mod:`.multifidelity` (warm
+        start from the rigid optimum, the optimizer on a coarse model with
+        ``budget`` evaluations, a Nelder-Mead polish on the full model, the
+        optimum verified on the full model); "full": the optimizer on the full
+        model. "auto" (default): "multi" for DLCC and minimum time on a
+        flexible model, else "full".
     **profile_options
         Options of the profile family.
 
@@ -163,19 +171,33 @@ def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", optimiz
     problem = make(scenario, objective, profile, duration=duration, payload=payload,
                    tip_inertia=tip_inertia, effort=effort, problem_options=problem_options,
                    min_samples=min_samples, mass_max=mass_max, **profile_options)
+    if fidelity not in ("auto", "multi", "full"):
+        raise ConfigError("fidelity", fidelity, "must be one of auto, multi, full")
+    multi = _use_multifidelity(fidelity, objective, scenario)
     if budget is None:
-        budget = default_budget(objective, scenario.model.kind)
+        budget = (multi.screen_budget if multi is not None
+                  else default_budget(objective, scenario.model.kind))
     opt = get_optimizer(optimizer, **(optimizer_settings or {}))
     fingerprint = run_fingerprint(scenario, objective, profile, profile_options,
                                   duration=duration, payload=payload, tip_inertia=tip_inertia,
                                   effort=effort, problem_options=problem_options,
                                   min_samples=min_samples, grid_samples=int(problem.zeta.size))
-    res = minimize(problem, opt, budget=int(budget), seed=int(seed), workers=workers,
-                   checkpoint_dir=checkpoint_dir, resume=resume, callback=callback,
-                   fingerprint=fingerprint)
-    if after_optimize is not None:
-        after_optimize()
-    x = np.asarray(res.x, float)
+    multi = _use_multifidelity(fidelity, objective, scenario)
+    if multi is not None:
+        res, x, extra = _multifidelity(problem, scenario, objective, profile, multi, opt,
+                                       int(budget), int(seed), workers, checkpoint_dir, resume,
+                                       callback, fingerprint, after_optimize, duration=duration,
+                                       payload=payload, tip_inertia=tip_inertia,
+                                       problem_options=problem_options, mass_max=mass_max,
+                                       profile_options=profile_options)
+    else:
+        res = minimize(problem, opt, budget=int(budget), seed=int(seed), workers=workers,
+                       checkpoint_dir=checkpoint_dir, resume=resume, callback=callback,
+                       fingerprint=fingerprint)
+        if after_optimize is not None:
+            after_optimize()
+        x = np.asarray(res.x, float)
+        extra = {}
     if not np.all(np.isfinite(x)):
         if res.status.name == "INTERRUPTED":  # Ctrl-C before any evaluation: nothing to plan
             raise KeyboardInterrupt
@@ -183,7 +205,8 @@ def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", optimiz
     cand = problem.candidate(x)
     hist = problem.value_of(res.history_best)
     wall = time.perf_counter() - t0
-    n_model = problem.n_sim + (res.nfev if problem.rigid else 0)
+    n_model = (problem.n_sim + (res.nfev if problem.rigid else 0)
+               + extra.get("screen_n_sim", 0))
     settings = {
         "optimizer": res.optimizer, "optimizer_settings": res.settings, "seed": seed,
         "budget": int(budget), "workers": int(workers),
@@ -194,6 +217,9 @@ def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", optimiz
     for opt in problem.spec.options:      # the objective's extra options as used
         settings[opt.name] = getattr(problem, opt.name)
     settings["per_piece"] = int(problem.per_piece)
+    settings["fidelity"] = "multi" if multi is not None else "full"
+    if multi is not None:
+        settings["multifidelity"] = multi.to_dict()
     value = cand.value if cand.feasible else math.nan
     if not cand.feasible:
         status = "infeasible"
@@ -207,11 +233,98 @@ def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", optimiz
         profile_options=dict(profile_options), feasible=cand.feasible,
         margins=cand.margins, duration=cand.duration, payload=cand.payload,
         trajectory=cand.trajectory, response=cand.response, scenario=scenario,
-        nfev=int(res.nfev), n_model_evals=int(n_model), history_nfev=res.history_nfev,
+        nfev=int(res.nfev) + int(extra.get("polish_nfev", 0)), n_model_evals=int(n_model),
+        history_nfev=res.history_nfev,
         history_best=hist, wall_s=float(wall), optimizer=res.optimizer, settings=settings,
         info={**cand.info, "optimizer_value": float(problem.value_of(res.fun)),
-              "optimizer_status": res.status.name}, message=res.message, status=status,
+              "optimizer_status": res.status.name, **extra}, message=res.message,
+        status=status,
     )
+
+
+def planned_evaluations(scenario: Scenario, objective: str, budget: int | None = None,
+                        fidelity: str = "auto") -> int:
+    """Design vectors :func:`plan` evaluates (for a progress bar's total)."""
+    multi = _use_multifidelity(fidelity, objective, scenario)
+    if multi is None:
+        return int(budget or default_budget(objective, scenario.model.kind))
+    return int(budget or multi.screen_budget) + multi.polish_evals
+
+
+def _use_multifidelity(fidelity: str, objective: str, scenario: Scenario):
+    """The :class:`~.multifidelity.MultiFidelity` settings if the pipeline applies, else None."""
+    from .multifidelity import MultiFidelity
+
+    if fidelity == "full" or scenario.model.kind == "rigid":
+        return None
+    if objective not in ("dlcc", "min-time"):
+        if fidelity == "multi":
+            raise ConfigError("fidelity", fidelity, "multi applies to dlcc and min-time only")
+        return None
+    return MultiFidelity()
+
+
+def _multifidelity(problem, scenario, objective, profile, multi, opt, budget, seed, workers,
+                   checkpoint_dir, resume, callback, fingerprint, after_optimize, *,
+                   duration, payload, tip_inertia, problem_options, mass_max,
+                   profile_options):
+    """Warm start, screen on the coarse model, polish on the full one (:mod:`.multifidelity`).
+
+    Returns the screening's OptimizeResult, the design to verify and facts for ``info``.
+    """
+    from dataclasses import replace as dc_replace
+
+    from flexarm.optim import minimize
+
+    from . import multifidelity as mf
+
+    t0 = time.perf_counter()
+    rigid_sc = dc_replace(scenario, model=dc_replace(scenario.model, kind="rigid"))
+    rigid_pb = make(rigid_sc, objective, profile, duration=duration, payload=payload,
+                    tip_inertia=tip_inertia, problem_options=problem_options,
+                    mass_max=mass_max, **profile_options)
+    rres = minimize(rigid_pb, "de", budget=multi.rigid_budget, seed=seed)
+    x_rigid = np.clip(np.asarray(rres.x, float), problem.xl, problem.xu)
+    t1 = time.perf_counter()
+    fid = multi.fidelity
+    coarse_sc = mf.coarse_scenario(scenario, fid)
+    coarse = make(coarse_sc, objective, profile, duration=duration, payload=payload,
+                  tip_inertia=tip_inertia, problem_options=problem_options,
+                  min_samples=fid.grid, mass_max=mass_max, **profile_options)
+    screen = mf.ScreenProblem(coarse, fid.tol(objective))
+    fp = {**fingerprint, "multifidelity": multi.to_dict()}
+    res = minimize(screen, opt, budget=budget, seed=seed, workers=workers,
+                   checkpoint_dir=checkpoint_dir, resume=resume, callback=callback,
+                   fingerprint=fp, x0=x_rigid if np.all(np.isfinite(x_rigid)) else None)
+    t2 = time.perf_counter()
+    extra = {"rigid_x": x_rigid.tolist(), "screen_x": np.asarray(res.x, float).tolist(),
+             "screen_value": float(problem.value_of(res.fun)),
+             "screen_n_sim": int(coarse.n_sim)}
+    x = np.asarray(res.x, float)
+    if res.status.name == "INTERRUPTED" or not np.all(np.isfinite(x)):
+        if after_optimize is not None:
+            after_optimize()
+        return res, x, extra
+    n_done = int(res.nfev)
+
+    def tick(k):
+        if callback is not None:
+            callback(n_done + k, math.nan)
+
+    try:
+        xp, Fp, n_pol = mf.polish(problem, x, multi.polish_tol(objective), multi.polish_evals,
+                                  multi.polish_step, callback=tick)
+    except KeyboardInterrupt:
+        xp, Fp, n_pol = x, math.nan, 0
+        extra["polish_interrupted"] = True
+    if after_optimize is not None:
+        after_optimize()
+    t3 = time.perf_counter()
+    extra.update({"polish_x": np.asarray(xp).tolist(),
+                  "polish_value": float(problem.value_of(Fp)) if math.isfinite(Fp) else None,
+                  "polish_nfev": int(n_pol),
+                  "stage_wall_s": {"rigid": t1 - t0, "screen": t2 - t1, "polish": t3 - t2}})
+    return res, (np.asarray(xp, float) if math.isfinite(Fp) else x), extra
 
 
 def run_fingerprint(scenario: Scenario, objective: str, profile: str,

@@ -1,0 +1,79 @@
+"""Benchmark: a default flexible ``plan`` (multi-fidelity pipeline), issue 12 target 2.
+
+For each case (objective x model, paper-table3, trapezoid) and seed, runs
+``flexarm.planning.plan`` with the defaults (``fidelity="auto"``: rigid warm start,
+DE on the coarse screening model, Nelder-Mead polish and verification on the full
+model) on one core and prints the verified value, its gap to the best verified
+value (docs/paper_reproduction.md, updated in docs/performance.md) and the wall time.
+With ``--baseline`` it also runs ``fidelity="full"`` (the optimizer on the full model,
+default budget 600) for seed 0 of each case in the same run and prints the ratios.
+
+Targets: every seed within 0.2 % of the best verified value, in <= 30 s wall.
+
+Run: .venv/bin/python bench/bench_plan_flexible.py [--cases dlcc:large,min-time:small]
+     [--seeds 0,1,2,3,4] [--baseline]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+from dataclasses import replace
+
+os.environ.setdefault("NUMBA_NUM_THREADS", "1")
+
+from flexarm.config import load_preset  # noqa: E402
+from flexarm.planning import plan  # noqa: E402
+
+#: best verified values, paper-table3 trapezoid (kg, s); see docs/performance.md
+BEST = {("dlcc", "large"): 6.678, ("dlcc", "small"): 6.681,
+        ("min-time", "large"): 0.78334, ("min-time", "small"): 0.78334}
+
+
+def gap(obj: str, value: float, best: float) -> float:
+    """Relative shortfall against the best value, % (positive = worse)."""
+    return 100.0 * ((best - value) / best if obj == "dlcc" else (value - best) / best)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--cases", default="dlcc:large,dlcc:small,min-time:large,min-time:small")
+    ap.add_argument("--seeds", default="0,1,2,3,4")
+    ap.add_argument("--baseline", action="store_true")
+    a = ap.parse_args()
+    sc0 = load_preset("paper-table3")
+    seeds = [int(s) for s in a.seeds.split(",")]
+    print(f"load average at start {os.getloadavg()[0]:.1f} (2 cores)")
+    for case in a.cases.split(","):
+        obj, kind = case.split(":")
+        sc = replace(sc0, model=replace(sc0.model, kind=kind))
+        best = BEST[(obj, kind)]
+        rows = []
+        for seed in seeds:
+            t0 = time.perf_counter()
+            r = plan(sc, obj, "trapezoid", seed=seed)
+            w = time.perf_counter() - t0
+            st = r.info.get("stage_wall_s", {})
+            rows.append((r.value, w))
+            print(f"{obj:8s} {kind:5s} seed {seed}: {r.value:.5f} {r.unit} "
+                  f"(gap {gap(obj, r.value, best):+.3f} %) feasible={r.feasible} "
+                  f"wall {w:5.1f} s [rigid {st.get('rigid', 0):.1f}, screen "
+                  f"{st.get('screen', 0):.1f}, polish {st.get('polish', 0):.1f}] "
+                  f"screen {r.info.get('screen_value', float('nan')):.4f} "
+                  f"x={[round(v, 4) for v in r.x]}  load {os.getloadavg()[0]:.1f}", flush=True)
+        worst = max(gap(obj, v, best) for v, _ in rows)
+        slow = max(w for _, w in rows)
+        print(f"  -> worst gap {worst:+.3f} % (target <= 0.2 %), slowest {slow:.1f} s "
+              f"(target <= 30 s)")
+        if a.baseline:
+            t0 = time.perf_counter()
+            r = plan(sc, obj, "trapezoid", seed=seeds[0], fidelity="full")
+            w = time.perf_counter() - t0
+            print(f"  baseline fidelity=full seed {seeds[0]}: {r.value:.5f} (gap "
+                  f"{gap(obj, r.value, best):+.3f} %) wall {w:.1f} s; multi/full wall "
+                  f"{rows[0][1] / w:.2f}x", flush=True)
+
+
+if __name__ == "__main__":
+    main()

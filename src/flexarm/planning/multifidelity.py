@@ -1,0 +1,371 @@
+"""Multi-fidelity planning on the flexible models (issue 12, target 2).
+
+A flexible DLCC or minimum-time candidate costs a bracketed root search of
+~20-30 simulations of the full model (4 elements per link, 1 ms step, 2001
+samples). The multi-fidelity pipeline spends most of the budget where a
+simulation is cheap and reports only what the full model verified:
+
+1. **screen**: the optimizer runs on a *coarse* copy of the problem
+   (:class:`Fidelity`: by default the small-deformation model, 2 elements per
+   link, a 4 ms step and a 501-sample grid, about 10x cheaper per simulation
+   than the full large model) whose value per candidate comes from a short
+   false-position root search (:func:`fast_mass`, :func:`fast_time`; the torque
+   margin is nearly affine in the tip mass, so 3-6 simulations reach 1e-2 kg);
+2. **polish**: a bounded Nelder-Mead (scipy) on the *full* model from the best
+   screened design, each value from the same short root search at a tighter
+   tolerance;
+3. **verify**: the optimum is re-evaluated by the problem's own simulation-based
+   search (:class:`~.base.Search`) on the full model and every margin is checked
+   (:meth:`~.base.PlanningProblem.candidate`): the reported value and
+   feasibility are the full model's, never a screening estimate.
+
+A shortcut value is always the feasible end of an evaluated bracket (a
+``phi >= 0`` simulation), so screening and polish never count an infeasible
+candidate as feasible at the tolerance they were run at; the verification is
+the final word.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from flexarm.arm import Scenario
+from flexarm.errors import ConfigError
+
+from .base import PlanningProblem
+
+__all__ = ["Fidelity", "MultiFidelity", "ScreenProblem", "coarse_scenario", "estimate",
+           "fast_mass", "fast_time", "polish"]
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class Fidelity:
+    """The coarse model of the screening stage.
+
+    Attributes
+    ----------
+    kind : {"small", "large"} or None
+        Model of the screening (None: the target's own kind).
+    elements : int
+        Finite elements per link.
+    time_step : float
+        Integration step, s.
+    grid : int
+        Samples of the uniform grid (and the constraint grid's minimum).
+    mass_tol, time_tol : float
+        Tolerances of the screening root searches (kg for DLCC, s for min time).
+    """
+
+    kind: str | None = "small"
+    elements: int = 2
+    time_step: float = 4e-3
+    grid: int = 501
+    mass_tol: float = 1e-2
+    time_tol: float = 1e-3
+
+    def __post_init__(self) -> None:
+        if self.kind not in (None, "small", "large"):
+            raise ConfigError("fidelity.kind", self.kind, "must be small, large or None")
+        if isinstance(self.elements, bool) or not isinstance(self.elements, int) \
+                or self.elements < 1:
+            raise ConfigError("fidelity.elements", self.elements, "must be an integer >= 1")
+        if not (isinstance(self.time_step, (int, float)) and 0 < self.time_step <= 0.05):
+            raise ConfigError("fidelity.time_step", self.time_step, "must be in (0, 0.05] s")
+        if isinstance(self.grid, bool) or not isinstance(self.grid, int) or self.grid < 11:
+            raise ConfigError("fidelity.grid", self.grid, "must be an integer >= 11")
+        for name in ("mass_tol", "time_tol"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and v > 0):
+                raise ConfigError(f"fidelity.{name}", v, "must be > 0")
+
+    def tol(self, objective: str) -> float:
+        """Screening tolerance for ``objective``."""
+        return self.mass_tol if objective == "dlcc" else self.time_tol
+
+
+def coarse_scenario(scenario: Scenario, fid: Fidelity) -> Scenario:
+    """The scenario with the coarse model of ``fid`` (links' elements, step, grid)."""
+    links = tuple(replace(link, elements=min(link.elements, fid.elements))
+                  for link in scenario.arm.links)
+    model = replace(scenario.model, kind=fid.kind or scenario.model.kind,
+                    time_step=max(scenario.model.time_step, fid.time_step),
+                    grid=min(scenario.model.grid, fid.grid))
+    return replace(scenario, arm=replace(scenario.arm, links=links), model=model)
+
+
+def _false_position(phi, a: float, fa: float, b: float, fb: float, tol: float,
+                    maxit: int = 30) -> tuple[float, float, float, float]:
+    """Illinois false position on a bracket with fa >= 0 > fb; returns the bracket.
+
+    The returned ``a`` always has an evaluated ``phi(a) >= 0``.
+    """
+    side = 0
+    for _ in range(maxit):
+        if abs(b - a) <= tol:
+            break
+        c = b - fb * (b - a) / (fb - fa) if fb != fa else 0.5 * (a + b)
+        # keep the trial strictly inside, at least tol/2 from either end
+        lo, hi = min(a, b), max(a, b)
+        c = min(max(c, lo + 0.5 * tol), hi - 0.5 * tol)
+        fc = phi(c)
+        if fc >= 0:
+            a, fa = c, fc
+            if side == 1:
+                fb *= 0.5
+            side = 1
+        else:
+            b, fb = c, fc
+            if side == -1:
+                fa *= 0.5
+            side = -1
+    return a, fa, b, fb
+
+
+def fast_mass(pb, x: np.ndarray, tol: float) -> tuple[float, int]:
+    """Short estimate of the flexible m* of one DLCC candidate.
+
+    phi(m) = min(torque margin, end-point margin) (one simulation each) is
+    nearly affine in m; start from the rigid closed form, bracket, and refine
+    by Illinois false position until the bracket is narrower than ``tol``.
+
+    Returns
+    -------
+    m : float
+        The feasible end of the final bracket (phi(m) >= 0 was simulated); nan
+        if phi(0) < 0; ``pb.mass_max`` if still feasible there.
+    n_sim : int
+        Simulations used.
+    """
+    n0 = pb.n_sim
+    T = pb.duration
+
+    def phi(m):
+        return pb.phi(x, T, m)
+
+    f0 = phi(0.0)
+    if f0 < 0:
+        return math.nan, pb.n_sim - n0
+    g = float(pb.rigid_mass_bounds(x)["m_hi"][0])
+    g = min(max(g, 0.1), pb.mass_max)
+    a, fa = 0.0, f0
+    b, fb = g, phi(g)
+    while fb >= 0:
+        if b >= pb.mass_max:
+            return pb.mass_max, pb.n_sim - n0
+        # secant extrapolation of the (nearly affine) margin, at least 10 % further
+        step = fb * (b - a) / max(fa - fb, 1e-12)
+        a, fa = b, fb
+        b = min(pb.mass_max, max(b + step * 1.05, 1.1 * b))
+        fb = phi(b)
+    a, fa, b, fb = _false_position(phi, a, fa, b, fb, tol)
+    return a, pb.n_sim - n0
+
+
+def fast_time(pb, x: np.ndarray, tol: float) -> tuple[float, int]:
+    """Short estimate of the flexible T* of one min-time candidate.
+
+    The exact kinematic bound T_k first (one simulation); if phi(T_k) < 0,
+    bracket above it from the rigid T* and refine by false position.
+
+    Returns
+    -------
+    T : float
+        The feasible end of the final bracket; nan if none below ``time_max``.
+    n_sim : int
+    """
+    n0 = pb.n_sim
+    if pb.static_goal_error() > pb.scenario.task.tolerance:
+        return math.nan, pb.n_sim - n0
+    mass = pb.payload
+    tb = pb.bands(x)
+    Tk = float(max(tb.T_v[0], tb.T_A[0]))
+
+    def phi(T):
+        return pb.phi(x, T, mass)
+
+    fk = phi(Tk)
+    if fk >= 0:
+        return Tk, pb.n_sim - n0
+    Tr = float(tb.T_min[0]) if bool(tb.feasible[0]) else Tk
+    a, fa = Tk, fk                      # infeasible end
+    b = max(Tr, Tk * (1 + 1e-3)) * 1.02
+    fb = phi(b)
+    while fb < 0:
+        a, fa = b, fb
+        b *= 1.25
+        if b > pb.time_max:
+            return math.nan, pb.n_sim - n0
+        fb = phi(b)
+    # bracket with the feasible end first
+    b2, fb2, a2, fa2 = _false_position(phi, b, fb, a, fa, tol)
+    return b2, pb.n_sim - n0
+
+
+def _static_g(pb: PlanningProblem, x: np.ndarray, T: float) -> np.ndarray:
+    """G of the margins that need no simulation (kinematic, singularity, order) at T."""
+    X = x[None]
+    parts = pb._static_margins(X, pb.pieces(X), np.array([T]))
+    g = np.zeros(pb.n_con)
+    for i, k in enumerate(pb.con_names):
+        if k in parts:
+            v = parts[k][0][0]
+            g[i] = -1.0 if np.isposinf(v) else -v
+    return g
+
+
+def estimate(pb: PlanningProblem, x: np.ndarray, tol: float) -> tuple[float, np.ndarray, int]:
+    """(F, G, n_sim) of one candidate from the short root searches.
+
+    F is minimized (-m* for DLCC, T* for min time); a design that violates a
+    static margin or has no feasible m / T gets F of the objective's worst
+    value and a positive G.
+    """
+    objective = pb.objective
+    if objective == "dlcc":
+        g = _static_g(pb, x, pb.duration)
+        if np.any(g > 0):
+            return 0.0, g, 0
+        m, n = fast_mass(pb, x, tol)
+        if not math.isfinite(m):
+            g[pb.con_names.index("torque")] = 1.0
+            return 0.0, g, n
+        return -m, g, n
+    if objective == "min-time":
+        tb = pb.bands(x[None])
+        Tk = float(max(tb.T_v[0], tb.T_A[0]))
+        g = _static_g(pb, x, Tk)
+        if np.any(g > 0):
+            return Tk, g, 0
+        T, n = fast_time(pb, x, tol)
+        if not math.isfinite(T):
+            g[pb.con_names.index("torque")] = 1.0
+            return pb.time_max, g, n
+        return T, g, n
+    raise ConfigError("objective", objective, "multi-fidelity supports dlcc and min-time")
+
+
+class ScreenProblem:
+    """The optimizer's view of a (coarse) planning problem through :func:`estimate`.
+
+    Same bounds, repair, constraint names and sign of F as ``problem``.
+    Picklable (for ``workers > 1``).
+    """
+
+    def __init__(self, problem: PlanningProblem, tol: float) -> None:
+        self.problem = problem
+        self.tol = float(tol)
+        self.n_var = problem.n_var
+        self.n_con = problem.n_con
+        self.xl = problem.xl
+        self.xu = problem.xu
+        self.con_names = problem.con_names
+
+    def repair(self, X: np.ndarray) -> np.ndarray:
+        return self.problem.repair(X)
+
+    def evaluate(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        X = self.problem.repair(np.atleast_2d(X))
+        F = np.empty(X.shape[0])
+        G = np.empty((X.shape[0], self.n_con))
+        for b in range(X.shape[0]):
+            F[b], G[b], _ = estimate(self.problem, X[b], self.tol)
+        return F, G
+
+
+def polish(pb: PlanningProblem, x0: np.ndarray, tol: float, max_evals: int,
+           step: float = 0.02, callback=None) -> tuple[np.ndarray, float, int]:
+    """Bounded Nelder-Mead on ``pb`` (full model) from ``x0`` with :func:`estimate`.
+
+    Infeasible designs get F + 1e3 (a barrier the simplex walks away from).
+
+    Parameters
+    ----------
+    pb : PlanningProblem
+    x0 : array, shape (n_var,)
+    tol : float
+        Root-search tolerance of each value.
+    max_evals : int
+        Largest number of candidates evaluated.
+    step : float
+        Initial simplex edge (design-vector units).
+    callback : callable, optional
+        ``callback(k)`` after each evaluation (progress).
+
+    Returns
+    -------
+    x : array, shape (n_var,)
+        Best feasible design found (``x0`` repaired if none better).
+    F : float
+        Its estimated F.
+    n_eval : int
+    """
+    from scipy.optimize import minimize as sp_minimize
+
+    x0 = pb.repair(np.asarray(x0, float))[0]
+    best = {"x": x0, "F": math.inf}
+    count = [0]
+
+    def f(z):
+        if count[0] >= max_evals:
+            return best["F"] + 1e3
+        count[0] += 1
+        xr = pb.repair(z)[0]
+        F, G, _ = estimate(pb, xr, tol)
+        if callback is not None:
+            callback(count[0])
+        if np.all(G <= 0) and F < best["F"]:
+            best.update(x=xr, F=F)
+        return F if np.all(G <= 0) else F + 1e3
+
+    n = x0.size
+    simplex = np.vstack([x0] + [x0 + step * np.eye(n)[i] * (1 if x0[i] + step <= pb.xu[i]
+                                                             else -1) for i in range(n)])
+    sp_minimize(f, x0, method="Nelder-Mead",
+                options={"initial_simplex": simplex, "maxfev": int(max_evals),
+                         "xatol": 1e-4, "fatol": tol})
+    return best["x"], best["F"], count[0]
+
+
+@dataclass(frozen=True)
+class MultiFidelity:
+    """Settings of the multi-fidelity pipeline of :func:`flexarm.planning.plan`.
+
+    Attributes
+    ----------
+    fidelity : Fidelity
+        The screening model.
+    screen_budget : int
+        Default optimizer budget on the screening model (the ``budget`` of
+        :func:`~flexarm.planning.plan` overrides it).
+    rigid_budget : int
+        DE budget of the rigid warm start (closed form, ~1 s).
+    polish_evals : int
+        Nelder-Mead evaluations on the full model.
+    polish_step : float
+        Initial simplex edge of the polish.
+    polish_mass_tol, polish_time_tol : float
+        Root-search tolerances of the polish (kg, s).
+    """
+
+    fidelity: Fidelity = Fidelity()
+    screen_budget: int = 240
+    rigid_budget: int = 2000
+    polish_evals: int = 30
+    polish_step: float = 0.02
+    polish_mass_tol: float = 1e-3
+    polish_time_tol: float = 1e-4
+
+    def polish_tol(self, objective: str) -> float:
+        """Tolerance of the polish's root searches for ``objective``."""
+        return self.polish_mass_tol if objective == "dlcc" else self.polish_time_tol
+
+    def to_dict(self) -> dict:
+        """Plain JSON values."""
+        from dataclasses import asdict
+        return asdict(self)
