@@ -103,7 +103,7 @@ def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", optimiz
          problem_options: dict | None = None, min_samples: int = 2001,
          after_optimize: Callable[[], Any] | None = None,
          mass_max: float | None = None, fidelity: str = "auto",
-         **profile_options: Any) -> PlanResult:
+         multifidelity=None, **profile_options: Any) -> PlanResult:
     """Plan an optimal point-to-point motion.
 
     Parameters
@@ -151,6 +151,9 @@ def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", optimiz
         optimum verified on the full model); "full": the optimizer on the full
         model. "auto" (default): "multi" for DLCC and minimum time on a
         flexible model, else "full".
+    multifidelity : MultiFidelity, optional
+        Settings of the pipeline (:class:`~.multifidelity.MultiFidelity`;
+        default its defaults).
     **profile_options
         Options of the profile family.
 
@@ -173,7 +176,7 @@ def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", optimiz
                    min_samples=min_samples, mass_max=mass_max, **profile_options)
     if fidelity not in ("auto", "multi", "full"):
         raise ConfigError("fidelity", fidelity, "must be one of auto, multi, full")
-    multi = _use_multifidelity(fidelity, objective, scenario)
+    multi = _use_multifidelity(fidelity, objective, scenario, multifidelity)
     if budget is None:
         budget = (multi.screen_budget if multi is not None
                   else default_budget(objective, scenario.model.kind))
@@ -182,7 +185,6 @@ def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", optimiz
                                   duration=duration, payload=payload, tip_inertia=tip_inertia,
                                   effort=effort, problem_options=problem_options,
                                   min_samples=min_samples, grid_samples=int(problem.zeta.size))
-    multi = _use_multifidelity(fidelity, objective, scenario)
     if multi is not None:
         res, x, extra = _multifidelity(problem, scenario, objective, profile, multi, opt,
                                        int(budget), int(seed), workers, checkpoint_dir, resume,
@@ -251,9 +253,12 @@ def planned_evaluations(scenario: Scenario, objective: str, budget: int | None =
     return int(budget or multi.screen_budget) + multi.polish_evals
 
 
-def _use_multifidelity(fidelity: str, objective: str, scenario: Scenario):
+def _use_multifidelity(fidelity: str, objective: str, scenario: Scenario, settings=None):
     """The :class:`~.multifidelity.MultiFidelity` settings if the pipeline applies, else None."""
     from .multifidelity import MultiFidelity
+
+    if settings is not None and not isinstance(settings, MultiFidelity):
+        raise ConfigError("multifidelity", type(settings).__name__, "must be a MultiFidelity")
 
     if fidelity == "full" or scenario.model.kind == "rigid":
         return None
@@ -261,7 +266,7 @@ def _use_multifidelity(fidelity: str, objective: str, scenario: Scenario):
         if fidelity == "multi":
             raise ConfigError("fidelity", fidelity, "multi applies to dlcc and min-time only")
         return None
-    return MultiFidelity()
+    return MultiFidelity() if settings is None else settings
 
 
 def _multifidelity(problem, scenario, objective, profile, multi, opt, budget, seed, workers,

@@ -308,6 +308,9 @@ def polish(pb: PlanningProblem, x0: np.ndarray, tol: float, max_evals: int,
     from scipy.optimize import minimize as sp_minimize
 
     x0 = pb.repair(np.asarray(x0, float))[0]
+    if max_evals < 1:
+        F, G, _ = estimate(pb, x0, tol)
+        return x0, (F if np.all(G <= 0) else math.inf), 0
     best = {"x": x0, "F": math.inf}
     count = [0]
 
@@ -360,6 +363,18 @@ class MultiFidelity:
     polish_step: float = 0.02
     polish_mass_tol: float = 1e-3
     polish_time_tol: float = 1e-4
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.fidelity, Fidelity):
+            raise ConfigError("multifidelity.fidelity", self.fidelity, "must be a Fidelity")
+        for name, lo in (("screen_budget", 1), ("rigid_budget", 1), ("polish_evals", 0)):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < lo:
+                raise ConfigError(f"multifidelity.{name}", v, f"must be an integer >= {lo}")
+        for name in ("polish_step", "polish_mass_tol", "polish_time_tol"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise ConfigError(f"multifidelity.{name}", v, "must be a number > 0")
 
     def polish_tol(self, objective: str) -> float:
         """Tolerance of the polish's root searches for ``objective``."""

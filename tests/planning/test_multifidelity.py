@@ -1,0 +1,87 @@
+"""Multi-fidelity planning (issue 12, target 2): the short root searches agree with the
+problems' own Brent searches, and a multi-fidelity plan reports what the full model
+verified.
+
+Cheap models only (small model, 1 element per link, 4 ms step, 201 samples): the
+point is the agreement of two independent root searches and the verification, not
+the flexible physics.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from flexarm.config import load_preset
+from flexarm.errors import ConfigError
+from flexarm.planning import make, plan
+from flexarm.planning import multifidelity as mf
+
+DESIGNS = np.array([[0.643, 0.9078, 0.6766, 0.6768],     # near the flexible DLCC optimum
+                    [0.4954, 0.609, 0.4519, 0.452],      # near the min-time optimum
+                    [0.25, 0.75, 0.3, 0.8]])
+
+
+@pytest.fixture(scope="module")
+def cheap():
+    sc = load_preset("paper-table3")
+    sc = replace(sc, model=replace(sc.model, kind="small"))
+    return mf.coarse_scenario(sc, mf.Fidelity(elements=1, time_step=4e-3, grid=201))
+
+
+@pytest.mark.parametrize("i", range(len(DESIGNS)))
+def test_fast_mass_matches_brent(cheap, i):
+    x = DESIGNS[i]
+    ref = make(cheap, "dlcc", "trapezoid", min_samples=201, problem_options={"mass_tol": 1e-5})
+    m_ref, _ = ref.flexible_mass(x)
+    pb = make(cheap, "dlcc", "trapezoid", min_samples=201)
+    tol = 1e-3
+    m, n = mf.fast_mass(pb, x, tol)
+    assert m_ref - tol - 1e-5 <= m <= m_ref + 1e-5
+    assert pb.phi(x, pb.duration, m) >= 0          # the reported end is feasible
+    assert n < ref.n_sim                            # and cheaper
+
+
+@pytest.mark.parametrize("i", range(len(DESIGNS)))
+def test_fast_time_matches_brent(cheap, i):
+    x = DESIGNS[i]
+    ref = make(cheap, "min-time", "trapezoid", min_samples=201,
+               problem_options={"time_tol": 1e-6})
+    T_ref, _ = ref.flexible_time(x)
+    pb = make(cheap, "min-time", "trapezoid", min_samples=201)
+    tol = 1e-4
+    T, _ = mf.fast_time(pb, x, tol)
+    assert math.isfinite(T_ref) and math.isfinite(T)
+    assert T_ref - 1e-6 <= T <= T_ref + tol + 1e-6
+    assert pb.phi(x, T, pb.payload) >= 0
+
+
+@pytest.mark.parametrize("objective", ["dlcc", "min-time"])
+def test_multifidelity_plan_is_verified_on_the_full_model(cheap, objective):
+    settings = mf.MultiFidelity(fidelity=mf.Fidelity(elements=1, time_step=8e-3, grid=101),
+                                screen_budget=8, rigid_budget=200, polish_evals=4)
+    res = plan(cheap, objective, "trapezoid", seed=0, multifidelity=settings,
+               min_samples=201)
+    assert res.settings["fidelity"] == "multi"
+    assert {"screen_value", "polish_nfev", "rigid_x"} <= set(res.info)
+    assert res.nfev == 8 + res.info["polish_nfev"]
+    # an independent re-check of the reported design on the full (target) model
+    full = make(cheap, objective, "trapezoid", min_samples=201)
+    cand = full.candidate(res.x)
+    assert res.feasible and cand.feasible
+    assert res.value == pytest.approx(cand.value, rel=1e-12)
+    assert all(mg.value >= -1e-9 for mg in res.margins)
+
+
+def test_fidelity_options_rejected(cheap):
+    with pytest.raises(ConfigError, match="fidelity"):
+        plan(cheap, "dlcc", "trapezoid", fidelity="fast")
+    with pytest.raises(ConfigError, match="multi applies"):
+        plan(cheap, "min-effort", "trapezoid", fidelity="multi")
+    with pytest.raises(ConfigError, match="fidelity.elements"):
+        mf.Fidelity(elements=0)
+    with pytest.raises(ConfigError, match="multifidelity.screen_budget"):
+        mf.MultiFidelity(screen_budget=0)
