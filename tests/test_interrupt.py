@@ -117,7 +117,9 @@ def _popen(args, cwd):
 
 def test_sigint_to_rigid_plan_process(tmp_path):
     p = _popen(RIGID + ["--budget", "2000000", "--out", "run"], tmp_path)
-    time.sleep(3.0)
+    # numba's import (the fused rigid kernel) takes ~2.5 s under load: interrupt
+    # once the optimizer is surely running (2e6 evaluations take > 60 s)
+    time.sleep(6.0)
     p.send_signal(signal.SIGINT)
     _, err = p.communicate(timeout=60)
     assert p.returncode == 130, err

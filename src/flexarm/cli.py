@@ -396,12 +396,16 @@ def _profile_options(profile: str, spline_param: str | None) -> dict[str, Any]:
 @click.option("--format", "fmt", type=click.Choice(["png", "svg"]), default="png",
               show_default=True)
 @click.option("--no-plots", is_flag=True, help="Skip the figures.")
+@click.option("--fidelity", type=click.Choice(["auto", "multi", "full"]), default="auto",
+              show_default=True,
+              help="Flexible dlcc/min-time: multi = screen on a coarse model, polish and "
+                   "verify on the full one (auto); full = optimize on the full model.")
 @click.option("--quiet", "-q", is_flag=True, help="No progress bar, no summary.")
 @click.option("--out", default=None, type=click.Path(file_okay=False),
               help="Output directory (default: the --resume directory).")
 def plan(preset, config_file, sets, objective, model, profile, spline_param, duration, payload,
          elements, budget, workers, optimizer, seed, mass_max, opt_sets, resume_dir, fmt,
-         no_plots, quiet, out) -> None:
+         no_plots, fidelity, quiet, out) -> None:
     """Plan an optimal motion (DLCC, minimum time or minimum effort)."""
     from flexarm import io
     from flexarm.planning.api import plan as run_plan
@@ -427,7 +431,11 @@ def plan(preset, config_file, sets, objective, model, profile, spline_param, dur
     opt = _make_optimizer(optimizer, opt_settings)  # validates settings before running
     popts = _profile_options(profile, spline_param)
     workers = _cap_workers(workers, _useful_workers(opt, profile, sc))
-    total = planned_evaluations(sc, objective, budget)
+    if fidelity == "multi" and (sc.model.kind == "rigid"
+                                or objective not in ("dlcc", "min-time")):
+        raise ConfigError("--fidelity", fidelity,
+                          "multi applies to dlcc and min-time on a flexible model")
+    total = planned_evaluations(sc, objective, budget, fidelity)
     ckpt = Path(resume_dir if resume_dir is not None else out) / ".checkpoint"
     bar = _Progress(total, f"{optimizer} {objective} {sc.model.kind}", quiet)
     created = not Path(out).exists()
@@ -439,7 +447,7 @@ def plan(preset, config_file, sets, objective, model, profile, spline_param, dur
                                   budget=budget, payload=payload, workers=workers,
                                   checkpoint_dir=ckpt, resume=resume_dir is not None,
                                   callback=bar, duration=duration,
-                                  optimizer_settings=opt_settings,
+                                  optimizer_settings=opt_settings, fidelity=fidelity,
                                   after_optimize=guard.defer, **extra, **popts)
             finally:
                 bar.close()

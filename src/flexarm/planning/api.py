@@ -260,7 +260,11 @@ def _use_multifidelity(fidelity: str, objective: str, scenario: Scenario, settin
     if settings is not None and not isinstance(settings, MultiFidelity):
         raise ConfigError("multifidelity", type(settings).__name__, "must be a MultiFidelity")
 
-    if fidelity == "full" or scenario.model.kind == "rigid":
+    if fidelity == "full":
+        return None
+    if scenario.model.kind == "rigid":
+        if fidelity == "multi":
+            raise ConfigError("fidelity", fidelity, "multi applies to the flexible models only")
         return None
     if objective not in ("dlcc", "min-time"):
         if fidelity == "multi":

@@ -1,0 +1,50 @@
+"""Progress bar of a flexible plan (issue 12, target 5): ETA on a terminal, silent otherwise."""
+
+from __future__ import annotations
+
+import io
+import re
+import sys
+from dataclasses import replace
+
+from flexarm import cli as cli_mod
+from flexarm.config import load_preset
+from flexarm.planning.api import planned_evaluations
+from flexarm.planning.multifidelity import MultiFidelity
+from flexarm.report.progress import progress_bar
+
+
+class _Tty(io.StringIO):
+    def isatty(self) -> bool:
+        return True
+
+
+def test_bar_shows_eta_on_a_terminal(monkeypatch):
+    err = _Tty()
+    monkeypatch.setattr(sys, "stderr", err)
+    bar = cli_mod._Progress(50, "de dlcc large", quiet=False)
+    assert bar.bar is not None
+    bar(10, 6.5)
+    bar.bar.refresh()
+    bar.close()
+    text = err.getvalue()
+    assert "10/50" in text
+    assert re.search(r"\d\d:\d\d<\d\d:\d\d", text)      # elapsed<remaining (the ETA)
+    assert "best 6.5" in text
+
+
+def test_bar_silent_when_quiet_or_not_a_terminal(monkeypatch):
+    monkeypatch.setattr(sys, "stderr", _Tty())
+    assert cli_mod._Progress(10, "x", quiet=True).bar is None
+    monkeypatch.setattr(sys, "stderr", io.StringIO())
+    assert progress_bar(10, "x", "eval") is None
+
+
+def test_total_counts_the_polish():
+    sc = load_preset("paper-table3")
+    large = replace(sc, model=replace(sc.model, kind="large"))
+    mf = MultiFidelity()
+    assert planned_evaluations(large, "dlcc") == mf.screen_budget + mf.polish_evals
+    assert planned_evaluations(large, "dlcc", 100) == 100 + mf.polish_evals
+    assert planned_evaluations(large, "dlcc", 100, fidelity="full") == 100
+    assert planned_evaluations(sc, "dlcc") == 4000               # rigid: the optimizer alone
