@@ -44,7 +44,7 @@ def test_total_counts_the_polish():
     sc = load_preset("paper-table3")
     large = replace(sc, model=replace(sc.model, kind="large"))
     mf = MultiFidelity()
-    assert planned_evaluations(large, "dlcc") == mf.screen_budget + mf.polish_evals
-    assert planned_evaluations(large, "dlcc", 100) == 100 + mf.polish_evals
+    assert planned_evaluations(large, "dlcc") == mf.screen_budget + mf.rerank + mf.polish_evals
+    assert planned_evaluations(large, "dlcc", 100) == 100 + mf.rerank + mf.polish_evals
     assert planned_evaluations(large, "dlcc", 100, fidelity="full") == 100
     assert planned_evaluations(sc, "dlcc") == 4000               # rigid: the optimizer alone

@@ -67,7 +67,7 @@ def test_multifidelity_plan_is_verified_on_the_full_model(cheap, objective):
                min_samples=201)
     assert res.settings["fidelity"] == "multi"
     assert {"screen_value", "polish_nfev", "rigid_x"} <= set(res.info)
-    assert res.nfev == 8 + res.info["polish_nfev"]
+    assert res.nfev == 8 + res.info["polish_nfev"] + res.info.get("rerank_nfev", 0)
     # an independent re-check of the reported design on the full (target) model
     full = make(cheap, objective, "trapezoid", min_samples=201)
     cand = full.candidate(res.x)

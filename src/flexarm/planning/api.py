@@ -235,7 +235,8 @@ def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", optimiz
         profile_options=dict(profile_options), feasible=cand.feasible,
         margins=cand.margins, duration=cand.duration, payload=cand.payload,
         trajectory=cand.trajectory, response=cand.response, scenario=scenario,
-        nfev=int(res.nfev) + int(extra.get("polish_nfev", 0)), n_model_evals=int(n_model),
+        nfev=int(res.nfev) + int(extra.get("polish_nfev", 0)) + int(extra.get("rerank_nfev", 0)),
+        n_model_evals=int(n_model),
         history_nfev=res.history_nfev,
         history_best=hist, wall_s=float(wall), optimizer=res.optimizer, settings=settings,
         info={**cand.info, "optimizer_value": float(problem.value_of(res.fun)),
@@ -250,7 +251,7 @@ def planned_evaluations(scenario: Scenario, objective: str, budget: int | None =
     multi = _use_multifidelity(fidelity, objective, scenario)
     if multi is None:
         return int(budget or default_budget(objective, scenario.model.kind))
-    return int(budget or multi.screen_budget) + multi.polish_evals
+    return int(budget or multi.screen_budget) + multi.rerank + multi.polish_evals
 
 
 def _use_multifidelity(fidelity: str, objective: str, scenario: Scenario, settings=None):
@@ -315,6 +316,21 @@ def _multifidelity(problem, scenario, objective, profile, multi, opt, budget, se
             after_optimize()
         return res, x, extra
     n_done = int(res.nfev)
+    # re-rank the best distinct screened designs on the full model (the screening
+    # model's bias differs between basins), polish from the best
+    starts = [x] + [y for y in screen.top(multi.rerank) if np.max(np.abs(y - x)) >= 0.05]
+    starts = starts[:multi.rerank]
+    if len(starts) > 1:
+        scores = []
+        for y in starts:
+            F, G, _ = mf.estimate(problem, y, fid.tol(objective))
+            scores.append(F if np.all(G <= 0) else math.inf)
+        n_done += len(starts)
+        extra["rerank"] = [[float(v) for v in y] + [float(problem.value_of(f))]
+                           for y, f in zip(starts, scores, strict=True)]
+        extra["rerank_nfev"] = len(starts)
+        if np.isfinite(min(scores)):
+            x = starts[int(np.argmin(scores))]
 
     def tick(k):
         if callback is not None:

@@ -265,6 +265,9 @@ class ScreenProblem:
         self.xl = problem.xl
         self.xu = problem.xu
         self.con_names = problem.con_names
+        #: (x, F) of every feasible design evaluated in this process (for
+        #: :meth:`top`; empty where the evaluations ran in worker processes)
+        self.seen: list[tuple[np.ndarray, float]] = []
 
     def repair(self, X: np.ndarray) -> np.ndarray:
         return self.problem.repair(X)
@@ -275,7 +278,19 @@ class ScreenProblem:
         G = np.empty((X.shape[0], self.n_con))
         for b in range(X.shape[0]):
             F[b], G[b], _ = estimate(self.problem, X[b], self.tol)
+            if np.all(G[b] <= 0):
+                self.seen.append((X[b].copy(), float(F[b])))
         return F, G
+
+    def top(self, k: int, min_dist: float = 0.05) -> list[np.ndarray]:
+        """Up to k best feasible designs seen, pairwise >= ``min_dist`` apart (max norm)."""
+        out: list[np.ndarray] = []
+        for x, _ in sorted(self.seen, key=lambda r: r[1]):
+            if all(np.max(np.abs(x - y)) >= min_dist for y in out):
+                out.append(x)
+            if len(out) >= k:
+                break
+        return out
 
 
 def polish(pb: PlanningProblem, x0: np.ndarray, tol: float, max_evals: int,
@@ -350,6 +365,9 @@ class MultiFidelity:
         DE budget of the rigid warm start (closed form, ~1 s).
     polish_evals : int
         Nelder-Mead evaluations on the full model.
+    rerank : int
+        The best screened designs (pairwise >= 0.05 apart) re-estimated on the
+        full model before the polish, which starts from the best of them.
     polish_step : float
         Initial simplex edge of the polish.
     polish_mass_tol, polish_time_tol : float
@@ -360,6 +378,7 @@ class MultiFidelity:
     screen_budget: int = 240
     rigid_budget: int = 2000
     polish_evals: int = 30
+    rerank: int = 4
     polish_step: float = 0.02
     polish_mass_tol: float = 1e-3
     polish_time_tol: float = 1e-4
@@ -367,7 +386,8 @@ class MultiFidelity:
     def __post_init__(self) -> None:
         if not isinstance(self.fidelity, Fidelity):
             raise ConfigError("multifidelity.fidelity", self.fidelity, "must be a Fidelity")
-        for name, lo in (("screen_budget", 1), ("rigid_budget", 1), ("polish_evals", 0)):
+        for name, lo in (("screen_budget", 1), ("rigid_budget", 1), ("polish_evals", 0),
+                         ("rerank", 1)):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or v < lo:
                 raise ConfigError(f"multifidelity.{name}", v, f"must be an integer >= {lo}")
