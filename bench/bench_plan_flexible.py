@@ -4,7 +4,9 @@ For each case (objective x model, paper-table3, trapezoid) and seed, runs
 ``flexarm.planning.plan`` with the defaults (``fidelity="auto"``: rigid warm start,
 DE on the coarse screening model, Nelder-Mead polish and verification on the full
 model) on one core and prints the verified value, its gap to the best verified
-value (docs/paper_reproduction.md, updated in docs/performance.md) and the wall time.
+value (docs/paper_reproduction.md, updated in docs/performance.md), the wall time and
+the process CPU time (what one idle core would need; the machine is shared). Min time
+at m_tip = 1.5 kg (the paper's Table 5, as the best verified values).
 With ``--baseline`` it also runs ``fidelity="full"`` (the optimizer on the full model,
 default budget 600) for seed 0 of each case in the same run and prints the ratios.
 
@@ -26,9 +28,12 @@ os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 from flexarm.config import load_preset  # noqa: E402
 from flexarm.planning import plan  # noqa: E402
 
-#: best verified values, paper-table3 trapezoid (kg, s); see docs/performance.md
+#: best verified values, paper-table3 trapezoid (kg; s at m_tip = 1.5 kg, the paper's
+#: Table 5); docs/paper_reproduction.md section 4, updated in docs/performance.md
 BEST = {("dlcc", "large"): 6.678, ("dlcc", "small"): 6.681,
-        ("min-time", "large"): 0.78334, ("min-time", "small"): 0.78334}
+        ("min-time", "large"): 0.8389, ("min-time", "small"): 0.8391}
+#: tip mass of the min-time cases (Table 5 of the paper)
+PAYLOAD = {"dlcc": None, "min-time": 1.5}
 
 
 def gap(obj: str, value: float, best: float) -> float:
@@ -52,23 +57,26 @@ def main() -> None:
         rows = []
         for seed in seeds:
             t0 = time.perf_counter()
-            r = plan(sc, obj, "trapezoid", seed=seed)
+            c0 = time.process_time()
+            r = plan(sc, obj, "trapezoid", seed=seed, payload=PAYLOAD[obj])
+            cpu = time.process_time() - c0
             w = time.perf_counter() - t0
             st = r.info.get("stage_wall_s", {})
-            rows.append((r.value, w))
+            rows.append((r.value, w, cpu))
             print(f"{obj:8s} {kind:5s} seed {seed}: {r.value:.5f} {r.unit} "
                   f"(gap {gap(obj, r.value, best):+.3f} %) feasible={r.feasible} "
-                  f"wall {w:5.1f} s [rigid {st.get('rigid', 0):.1f}, screen "
+                  f"wall {w:5.1f} s (cpu {cpu:5.1f} s) [rigid {st.get('rigid', 0):.1f}, screen "
                   f"{st.get('screen', 0):.1f}, polish {st.get('polish', 0):.1f}] "
                   f"screen {r.info.get('screen_value', float('nan')):.4f} "
                   f"x={[round(v, 4) for v in r.x]}  load {os.getloadavg()[0]:.1f}", flush=True)
-        worst = max(gap(obj, v, best) for v, _ in rows)
-        slow = max(w for _, w in rows)
-        print(f"  -> worst gap {worst:+.3f} % (target <= 0.2 %), slowest {slow:.1f} s "
-              f"(target <= 30 s)")
+        worst = max(gap(obj, v, best) for v, _, _ in rows)
+        slow = max(w for _, w, _ in rows)
+        slow_cpu = max(c for _, _, c in rows)
+        print(f"  -> worst gap {worst:+.3f} % (target <= 0.2 %), slowest {slow:.1f} s wall, "
+              f"{slow_cpu:.1f} s cpu (target <= 30 s on one core)")
         if a.baseline:
             t0 = time.perf_counter()
-            r = plan(sc, obj, "trapezoid", seed=seeds[0], fidelity="full")
+            r = plan(sc, obj, "trapezoid", seed=seeds[0], fidelity="full", payload=PAYLOAD[obj])
             w = time.perf_counter() - t0
             print(f"  baseline fidelity=full seed {seeds[0]}: {r.value:.5f} (gap "
                   f"{gap(obj, r.value, best):+.3f} %) wall {w:.1f} s; multi/full wall "
