@@ -45,6 +45,7 @@ def test_total_counts_the_polish():
     large = replace(sc, model=replace(sc.model, kind="large"))
     mf = MultiFidelity()
     assert planned_evaluations(large, "dlcc") == mf.screen_budget + mf.rerank + mf.polish_evals
-    assert planned_evaluations(large, "dlcc", 100) == 100 + mf.rerank + mf.polish_evals
+    assert planned_evaluations(large, "dlcc", 100) == 100 + 3 + 12     # budget/30, budget/8
+    assert planned_evaluations(large, "dlcc", 16) == 16 + 1 + 2
     assert planned_evaluations(large, "dlcc", 100, fidelity="full") == 100
     assert planned_evaluations(sc, "dlcc") == 4000               # rigid: the optimizer alone

@@ -251,7 +251,8 @@ def planned_evaluations(scenario: Scenario, objective: str, budget: int | None =
     multi = _use_multifidelity(fidelity, objective, scenario)
     if multi is None:
         return int(budget or default_budget(objective, scenario.model.kind))
-    return int(budget or multi.screen_budget) + multi.rerank + multi.polish_evals
+    n = int(budget or multi.screen_budget)
+    return n + multi.rerank_for(n) + multi.polish_for(n)
 
 
 def _use_multifidelity(fidelity: str, objective: str, scenario: Scenario, settings=None):
@@ -318,8 +319,9 @@ def _multifidelity(problem, scenario, objective, profile, multi, opt, budget, se
     n_done = int(res.nfev)
     # re-rank the best distinct screened designs on the full model (the screening
     # model's bias differs between basins), polish from the best
-    starts = [x] + [y for y in screen.top(multi.rerank) if np.max(np.abs(y - x)) >= 0.05]
-    starts = starts[:multi.rerank]
+    n_rerank = multi.rerank_for(budget)
+    starts = [x] + [y for y in screen.top(n_rerank) if np.max(np.abs(y - x)) >= 0.05]
+    starts = starts[:n_rerank]
     if len(starts) > 1:
         scores = []
         for y in starts:
@@ -337,8 +339,8 @@ def _multifidelity(problem, scenario, objective, profile, multi, opt, budget, se
             callback(n_done + k, math.nan)
 
     try:
-        xp, Fp, n_pol = mf.polish(problem, x, multi.polish_tol(objective), multi.polish_evals,
-                                  multi.polish_step, callback=tick)
+        xp, Fp, n_pol = mf.polish(problem, x, multi.polish_tol(objective),
+                                  multi.polish_for(budget), multi.polish_step, callback=tick)
     except KeyboardInterrupt:
         xp, Fp, n_pol = x, math.nan, 0
         extra["polish_interrupted"] = True

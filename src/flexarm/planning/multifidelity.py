@@ -364,7 +364,8 @@ class MultiFidelity:
     rigid_budget : int
         DE budget of the rigid warm start (closed form, ~1 s).
     polish_evals : int
-        Nelder-Mead evaluations on the full model.
+        Nelder-Mead evaluations on the full model (at most budget / 8, see
+        :meth:`polish_for`).
     rerank : int
         The best screened designs (pairwise >= 0.05 apart) re-estimated on the
         full model before the polish, which starts from the best of them.
@@ -395,6 +396,15 @@ class MultiFidelity:
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise ConfigError(f"multifidelity.{name}", v, "must be a number > 0")
+
+    def polish_for(self, budget: int) -> int:
+        """Polish evaluations for a screening budget: ``polish_evals``, at most budget / 8
+        (a small budget, e.g. a quick look, gets a short polish), at least 2."""
+        return int(min(self.polish_evals, max(2, int(budget) // 8)))
+
+    def rerank_for(self, budget: int) -> int:
+        """Designs re-ranked for a screening budget: ``rerank``, at most budget / 30."""
+        return int(min(self.rerank, max(1, int(budget) // 30)))
 
     def polish_tol(self, objective: str) -> float:
         """Tolerance of the polish's root searches for ``objective``."""
