@@ -23,7 +23,10 @@ import os
 import time
 from dataclasses import replace
 
-os.environ.setdefault("NUMBA_NUM_THREADS", "1")
+# one core: numba and the BLAS thread pools (numpy's threaded BLAS otherwise spends
+# ~50 % more CPU time on the small linear solves of the integrator, for no wall time)
+for _var in ("NUMBA_NUM_THREADS", "OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
 
 from flexarm.config import load_preset  # noqa: E402
 from flexarm.planning import plan  # noqa: E402
