@@ -322,23 +322,23 @@ def _multifidelity(problem, scenario, objective, profile, multi, opt, budget, se
     n_rerank = multi.rerank_for(budget)
     starts = [x] + [y for y in screen.top(n_rerank) if np.max(np.abs(y - x)) >= 0.05]
     starts = starts[:n_rerank]
-    if len(starts) > 1:
-        scores = []
-        for y in starts:
-            F, G, _ = mf.estimate(problem, y, fid.tol(objective))
-            scores.append(F if np.all(G <= 0) else math.inf)
-        n_done += len(starts)
-        extra["rerank"] = [[float(v) for v in y] + [float(problem.value_of(f))]
-                           for y, f in zip(starts, scores, strict=True)]
-        extra["rerank_nfev"] = len(starts)
-        if np.isfinite(min(scores)):
-            x = starts[int(np.argmin(scores))]
 
     def tick(k):
         if callback is not None:
             callback(n_done + k, math.nan)
 
-    try:
+    try:   # Ctrl-C in the re-rank or the polish: verify the best design known so far
+        if len(starts) > 1:
+            scores = []
+            for y in starts:
+                F, G, _ = mf.estimate(problem, y, fid.tol(objective))
+                scores.append(F if np.all(G <= 0) else math.inf)
+            n_done += len(starts)
+            extra["rerank"] = [[float(v) for v in y] + [float(problem.value_of(f))]
+                               for y, f in zip(starts, scores, strict=True)]
+            extra["rerank_nfev"] = len(starts)
+            if np.isfinite(min(scores)):
+                x = starts[int(np.argmin(scores))]
         xp, Fp, n_pol = mf.polish(problem, x, multi.polish_tol(objective),
                                   multi.polish_for(budget), multi.polish_step, callback=tick)
     except KeyboardInterrupt:
