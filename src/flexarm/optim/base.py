@@ -266,6 +266,8 @@ def minimize(
 
     ckpt_path = Path(checkpoint_dir) / CHECKPOINT_NAME if checkpoint_dir is not None else None
     x0 = _check_x0(x0, problem)
+    if x0 is not None:  # a warm start is part of what defines the run
+        fingerprint = {**dict(fingerprint or {}), "x0": x0.tolist()}
     with make_mapper(problem, workers) as mapper:
         ctx = RunContext(problem, rng, budget, mapper, callback)
         ctx.x0 = x0

@@ -19,7 +19,7 @@ from .problems import OBJECTIVES, Candidate, PlanningProblem, TipInertia, make_p
 from .result import PlanResult
 
 __all__ = ["DEFAULT_BUDGETS", "default_budget", "evaluate_candidate", "make", "plan",
-           "run_fingerprint"]
+           "planned_evaluations", "run_fingerprint"]
 
 log = logging.getLogger(__name__)
 
@@ -105,6 +105,7 @@ def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", optimiz
          problem_options: dict | None = None, min_samples: int = 2001,
          after_optimize: Callable[[], Any] | None = None,
          mass_max: float | None = None, x0: np.ndarray | None = None,
+         fidelity: str = "auto", multifidelity=None,
          **profile_options: Any) -> PlanResult:
     """Plan an optimal point-to-point motion.
 
@@ -150,6 +151,18 @@ def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", optimiz
     x0 : array, shape (k, n_params) or (n_params,), optional
         Warm start: design vectors the optimizer evaluates first
         (:func:`flexarm.optim.minimize`), e.g. ``BSpline.fit`` of a known optimum.
+        With ``fidelity="auto"`` a warm start selects the plain pipeline ("full"),
+        which starts from it.
+    fidelity : {"auto", "multi", "full"}
+        "multi": the multi-fidelity pipeline of :mod:`.multifidelity` (warm
+        start from the rigid optimum, the optimizer on a coarse model with
+        ``budget`` evaluations, a Nelder-Mead polish on the full model, the
+        optimum verified on the full model); "full": the optimizer on the full
+        model. "auto" (default): "multi" for DLCC and minimum time on a
+        flexible model without ``x0``, else "full".
+    multifidelity : MultiFidelity, optional
+        Settings of the pipeline (:class:`~.multifidelity.MultiFidelity`;
+        default its defaults).
     **profile_options
         Options of the profile family.
 
@@ -170,8 +183,13 @@ def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", optimiz
     problem = make(scenario, objective, profile, duration=duration, payload=payload,
                    tip_inertia=tip_inertia, effort=effort, problem_options=problem_options,
                    min_samples=min_samples, mass_max=mass_max, **profile_options)
+    if fidelity not in ("auto", "multi", "full"):
+        raise ConfigError("fidelity", fidelity, "must be one of auto, multi, full")
+    multi = (None if (x0 is not None and fidelity == "auto")
+             else _use_multifidelity(fidelity, objective, scenario, multifidelity))
     if budget is None:
-        budget = default_budget(objective, scenario.model.kind)
+        budget = (multi.screen_budget if multi is not None
+                  else default_budget(objective, scenario.model.kind))
     opt = get_optimizer(optimizer, **(optimizer_settings or {}))
     x0v = None if x0 is None else problem.profile.validate(x0)
     fingerprint = run_fingerprint(scenario, objective, profile, profile_options,
@@ -184,12 +202,21 @@ def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", optimiz
                                                       else {"x0": x0v.tolist()})},
                                   min_samples=min_samples, grid_samples=int(problem.zeta.size),
                                   per_piece=int(problem.per_piece))
-    res = minimize(problem, opt, budget=int(budget), seed=int(seed), workers=workers,
-                   checkpoint_dir=checkpoint_dir, resume=resume, callback=callback,
-                   fingerprint=fingerprint, x0=x0v)
-    if after_optimize is not None:
-        after_optimize()
-    x = np.asarray(res.x, float)
+    if multi is not None:
+        res, x, extra = _multifidelity(problem, scenario, objective, profile, multi, opt,
+                                       int(budget), int(seed), workers, checkpoint_dir, resume,
+                                       callback, fingerprint, after_optimize, duration=duration,
+                                       payload=payload, tip_inertia=tip_inertia,
+                                       problem_options=problem_options, mass_max=mass_max,
+                                       profile_options=profile_options)
+    else:
+        res = minimize(problem, opt, budget=int(budget), seed=int(seed), workers=workers,
+                       checkpoint_dir=checkpoint_dir, resume=resume, callback=callback,
+                       fingerprint=fingerprint, x0=x0v)
+        if after_optimize is not None:
+            after_optimize()
+        x = np.asarray(res.x, float)
+        extra = {}
     if not np.all(np.isfinite(x)):
         if res.status.name == "INTERRUPTED":  # Ctrl-C before any evaluation: nothing to plan
             raise KeyboardInterrupt
@@ -197,7 +224,8 @@ def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", optimiz
     cand = problem.candidate(x)
     hist = problem.value_of(res.history_best)
     wall = time.perf_counter() - t0
-    n_model = problem.n_sim + (res.nfev if problem.rigid else 0)
+    n_model = (problem.n_sim + (res.nfev if problem.rigid else 0)
+               + extra.get("screen_n_sim", 0))
     settings = {
         "optimizer": res.optimizer, "optimizer_settings": res.settings, "seed": seed,
         "budget": int(budget),
@@ -209,6 +237,9 @@ def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", optimiz
     for opt in problem.spec.options:      # the objective's extra options as used
         settings[opt.name] = getattr(problem, opt.name)
     settings["per_piece"] = int(problem.per_piece)
+    settings["fidelity"] = "multi" if multi is not None else "full"
+    if multi is not None:
+        settings["multifidelity"] = multi.to_dict()
     value = cand.value if cand.feasible else math.nan
     if not cand.feasible:
         status = "infeasible"
@@ -222,11 +253,123 @@ def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", optimiz
         profile_options=dict(profile_options), feasible=cand.feasible,
         margins=cand.margins, duration=cand.duration, payload=cand.payload,
         trajectory=cand.trajectory, response=cand.response, scenario=scenario,
-        nfev=int(res.nfev), n_model_evals=int(n_model), history_nfev=res.history_nfev,
+        nfev=int(res.nfev) + int(extra.get("polish_nfev", 0)) + int(extra.get("rerank_nfev", 0)),
+        n_model_evals=int(n_model),
+        history_nfev=res.history_nfev,
         history_best=hist, wall_s=float(wall), optimizer=res.optimizer, settings=settings,
         info={**cand.info, "optimizer_value": float(problem.value_of(res.fun)),
-              "optimizer_status": res.status.name}, message=res.message, status=status,
+              "optimizer_status": res.status.name, **extra}, message=res.message,
+        status=status,
     )
+
+
+def planned_evaluations(scenario: Scenario, objective: str, budget: int | None = None,
+                        fidelity: str = "auto") -> int:
+    """Design vectors :func:`plan` evaluates (for a progress bar's total)."""
+    multi = _use_multifidelity(fidelity, objective, scenario)
+    if multi is None:
+        return int(budget or default_budget(objective, scenario.model.kind))
+    n = int(budget or multi.screen_budget)
+    return n + multi.rerank_for(n) + multi.polish_for(n)
+
+
+def _use_multifidelity(fidelity: str, objective: str, scenario: Scenario, settings=None):
+    """The :class:`~.multifidelity.MultiFidelity` settings if the pipeline applies, else None."""
+    from .multifidelity import MultiFidelity
+
+    if settings is not None and not isinstance(settings, MultiFidelity):
+        raise ConfigError("multifidelity", type(settings).__name__, "must be a MultiFidelity")
+
+    if fidelity == "full":
+        return None
+    if scenario.model.kind == "rigid":
+        if fidelity == "multi":
+            raise ConfigError("fidelity", fidelity, "multi applies to the flexible models only")
+        return None
+    if objective not in ("dlcc", "min-time"):
+        if fidelity == "multi":
+            raise ConfigError("fidelity", fidelity, "multi applies to dlcc and min-time only")
+        return None
+    return MultiFidelity() if settings is None else settings
+
+
+def _multifidelity(problem, scenario, objective, profile, multi, opt, budget, seed, workers,
+                   checkpoint_dir, resume, callback, fingerprint, after_optimize, *,
+                   duration, payload, tip_inertia, problem_options, mass_max,
+                   profile_options):
+    """Warm start, screen on the coarse model, polish on the full one (:mod:`.multifidelity`).
+
+    Returns the screening's OptimizeResult, the design to verify and facts for ``info``.
+    """
+    from dataclasses import replace as dc_replace
+
+    from flexarm.optim import minimize
+
+    from . import multifidelity as mf
+
+    t0 = time.perf_counter()
+    rigid_sc = dc_replace(scenario, model=dc_replace(scenario.model, kind="rigid"))
+    rigid_pb = make(rigid_sc, objective, profile, duration=duration, payload=payload,
+                    tip_inertia=tip_inertia, problem_options=problem_options,
+                    mass_max=mass_max, **profile_options)
+    rres = minimize(rigid_pb, "de", budget=multi.rigid_budget, seed=seed)
+    x_rigid = np.clip(np.asarray(rres.x, float), problem.xl, problem.xu)
+    t1 = time.perf_counter()
+    fid = multi.fidelity
+    coarse_sc = mf.coarse_scenario(scenario, fid)
+    coarse = make(coarse_sc, objective, profile, duration=duration, payload=payload,
+                  tip_inertia=tip_inertia, problem_options=problem_options,
+                  min_samples=fid.grid, mass_max=mass_max, **profile_options)
+    screen = mf.ScreenProblem(coarse, fid.tol(objective))
+    fp = {**fingerprint, "multifidelity": multi.to_dict()}
+    res = minimize(screen, opt, budget=budget, seed=seed, workers=workers,
+                   checkpoint_dir=checkpoint_dir, resume=resume, callback=callback,
+                   fingerprint=fp, x0=x_rigid if np.all(np.isfinite(x_rigid)) else None)
+    t2 = time.perf_counter()
+    extra = {"rigid_x": x_rigid.tolist(), "screen_x": np.asarray(res.x, float).tolist(),
+             "screen_value": float(problem.value_of(res.fun)),
+             "screen_n_sim": int(coarse.n_sim)}
+    x = np.asarray(res.x, float)
+    if res.status.name == "INTERRUPTED" or not np.all(np.isfinite(x)):
+        if after_optimize is not None:
+            after_optimize()
+        return res, x, extra
+    n_done = int(res.nfev)
+    # re-rank the best distinct screened designs on the full model (the screening
+    # model's bias differs between basins), polish from the best
+    n_rerank = multi.rerank_for(budget)
+    starts = [x] + [y for y in screen.top(n_rerank) if np.max(np.abs(y - x)) >= 0.05]
+    starts = starts[:n_rerank]
+
+    def tick(k):
+        if callback is not None:
+            callback(n_done + k, math.nan)
+
+    try:   # Ctrl-C in the re-rank or the polish: verify the best design known so far
+        if len(starts) > 1:
+            scores = []
+            for y in starts:
+                F, G, _ = mf.estimate(problem, y, fid.tol(objective))
+                scores.append(F if np.all(G <= 0) else math.inf)
+            n_done += len(starts)
+            extra["rerank"] = [[float(v) for v in y] + [float(problem.value_of(f))]
+                               for y, f in zip(starts, scores, strict=True)]
+            extra["rerank_nfev"] = len(starts)
+            if np.isfinite(min(scores)):
+                x = starts[int(np.argmin(scores))]
+        xp, Fp, n_pol = mf.polish(problem, x, multi.polish_tol(objective),
+                                  multi.polish_for(budget), multi.polish_step, callback=tick)
+    except KeyboardInterrupt:
+        xp, Fp, n_pol = x, math.nan, 0
+        extra["polish_interrupted"] = True
+    if after_optimize is not None:
+        after_optimize()
+    t3 = time.perf_counter()
+    extra.update({"polish_x": np.asarray(xp).tolist(),
+                  "polish_value": float(problem.value_of(Fp)) if math.isfinite(Fp) else None,
+                  "polish_nfev": int(n_pol),
+                  "stage_wall_s": {"rigid": t1 - t0, "screen": t2 - t1, "polish": t3 - t2}})
+    return res, (np.asarray(xp, float) if math.isfinite(Fp) else x), extra
 
 
 def run_fingerprint(scenario: Scenario, objective: str, profile: str,
