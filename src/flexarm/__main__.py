@@ -1,7 +1,5 @@
 """``python -m flexarm`` runs the command line."""
 
-import sys
+from flexarm.cli import run
 
-from flexarm.cli import main
-
-sys.exit(main())
+run()

@@ -657,7 +657,25 @@ def main(argv: list[str] | None = None) -> int:
     return rc if isinstance(rc, int) else 0
 
 
-if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())
+def run() -> None:
+    """Process entry point (console script and ``python -m flexarm``): exit with the code
+    of :func:`main`.
 
-__all__ = ["cli", "main"]
+    Once the command has returned, its output is complete (or absent); a Ctrl-C that
+    lands during interpreter shutdown would otherwise kill the process by the signal
+    (exit -2 instead of the command's code), so SIGINT is ignored from then on.
+    """
+    import signal
+
+    code = main()
+    try:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+    except KeyboardInterrupt:  # landed between the return and the line above: output is done
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+    sys.exit(code)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    run()
+
+__all__ = ["cli", "main", "run"]

@@ -1,4 +1,4 @@
-"""minimize(x0=...): the warm start is in DE's first population (issue 12, target 2)."""
+"""minimize(x0=...): the warm start is in DE's first population and HS's first memory."""
 
 from __future__ import annotations
 
@@ -38,9 +38,11 @@ def test_x0_rejected(x0):
         minimize(Rastrigin(n=2), "de", budget=10, seed=0, x0=np.array(x0))
 
 
-def test_x0_ignored_by_other_optimizers_but_same_run():
-    """HS ignores x0: same result with and without it (the hook is optional)."""
+def test_hs_x0_in_first_memory():
+    """HS puts x0 in its initial memory: with x0 at Rastrigin's minimum the best is x0."""
     pb = Rastrigin(n=2)
-    a = minimize(pb, "hs", budget=50, seed=1)
-    b = minimize(pb, "hs", budget=50, seed=1, x0=np.zeros(2))
-    assert a.fun == b.fun
+    res = minimize(pb, "hs", budget=50, seed=1, x0=pb.x_opt)
+    assert res.fun == 0.0
+    np.testing.assert_array_equal(res.x, pb.x_opt)
+    cold = minimize(pb, "hs", budget=50, seed=1)
+    assert cold.fun > 0.0

@@ -146,7 +146,7 @@ class IterativeOptimizer(Optimizer):
 
 
 def _check_x0(x0, problem: Problem) -> np.ndarray | None:
-    """Warm-start points as an array (k, n_var) clipped to the bounds (or None)."""
+    """Warm-start points as an array (k, n_var) inside the bounds (or None)."""
     if x0 is None:
         return None
     n = int(problem.n_var)
@@ -158,7 +158,10 @@ def _check_x0(x0, problem: Problem) -> np.ndarray | None:
         raise ConfigError("x0", np.shape(X), f"finite numbers of shape (k, {n}), k >= 1")
     xl = np.asarray(problem.xl, dtype=float)
     xu = np.asarray(problem.xu, dtype=float)
-    return np.clip(X, xl, xu)
+    if np.any(X < xl) or np.any(X > xu):
+        raise ConfigError("x0", X.tolist(), "must lie inside the bounds [xl, xu] (repair it "
+                          "first, e.g. with the problem's repair())")
+    return X
 
 
 def _check_problem(problem: Problem) -> None:
@@ -223,8 +226,8 @@ def minimize(
         ``callback(nfev, best_feasible)`` after every evaluated batch; a
         truthy return value stops the run (status ``CALLBACK``).
     x0 : array, shape (k, n_var) or (n_var,), optional
-        Warm start: points the optimizer evaluates first (clipped to the
-        bounds). HS/IHS/GHS put them in the initial memory (k <= hms rows
+        Warm start: points the optimizer evaluates first (inside the bounds,
+        else a ConfigError). HS/IHS/GHS put them in the initial memory (k <= hms rows
         replace the first random rows), DE in its initial population (the
         first k members, k <= population), SLSQP starts from them before its
         random starts, random search evaluates them first. HS, SLSQP and

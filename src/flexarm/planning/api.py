@@ -191,7 +191,8 @@ def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", optimiz
         budget = (multi.screen_budget if multi is not None
                   else default_budget(objective, scenario.model.kind))
     opt = get_optimizer(optimizer, **(optimizer_settings or {}))
-    x0v = None if x0 is None else problem.profile.validate(x0)
+    # the profile validates the warm start and the problem repairs it into its box
+    x0v = None if x0 is None else problem.repair(problem.profile.validate(x0))
     fingerprint = run_fingerprint(scenario, objective, profile, profile_options,
                                   duration=duration, payload=payload, tip_inertia=tip_inertia,
                                   effort=effort,
