@@ -15,6 +15,8 @@ import numpy as np
 
 from flexarm import config as cfg
 from flexarm.arm import Scenario
+from flexarm.cli_choices import RegistryChoice as _RegistryChoice
+from flexarm.cli_choices import registry_names as _registry_names
 from flexarm.errors import ConfigError, FlexarmError
 
 EXIT_USAGE = 2
@@ -75,49 +77,6 @@ def _common_overrides(model: str | None, duration: float | None, payload: float 
 def _echo(quiet: bool, text: str) -> None:
     if not quiet:
         click.echo(text)
-
-
-def _registry_names(kind: str) -> list[str]:
-    """The names the CLI offers, read from the library's registries.
-
-    ``kind`` is "model" (:data:`flexarm.models.MODELS`), "profile"
-    (:data:`flexarm.profiles.PROFILES`), "plan-profile" (the profiles with a
-    design vector to optimize), "objective" (:data:`flexarm.planning.problems.PROBLEMS`)
-    or "optimizer" (:data:`flexarm.optim.OPTIMIZERS`). The one place to repoint when
-    a registry moves.
-    """
-    if kind == "model":
-        from flexarm.models import model_names
-
-        return model_names()
-    if kind in ("profile", "plan-profile"):
-        from flexarm.profiles import PROFILES, get_profile
-
-        if kind == "profile":
-            return list(PROFILES)
-        return [name for name in PROFILES if get_profile(name, 2).n_params > 0]
-    if kind == "objective":
-        from flexarm.planning.problems import PROBLEMS
-
-        return list(PROBLEMS)
-    if kind == "optimizer":
-        from flexarm.optim import OPTIMIZERS
-
-        return sorted(OPTIMIZERS)
-    raise ValueError(f"unknown registry {kind!r}")  # pragma: no cover - programming error
-
-
-class _RegistryChoice(click.Choice):
-    """A ``click.Choice`` whose choices are read from a registry when first needed,
-    so that ``flexarm presets`` and ``--help`` do not import the whole library."""
-
-    def __init__(self, kind: str) -> None:  # no super().__init__: choices is a property
-        self.kind = kind
-        self.case_sensitive = True
-
-    @property
-    def choices(self) -> tuple[str, ...]:  # type: ignore[override]
-        return tuple(_registry_names(self.kind))
 
 
 def _check_out(out: str | None) -> None:
@@ -188,6 +147,20 @@ _scenario_options = [
 ]
 
 
+def output_options(func):
+    """The options of a command that writes one output directory: --format, --no-plots,
+    --quiet, --out."""
+    for opt in reversed([
+            click.option("--format", "fmt", type=click.Choice(["png", "svg"]), default="png",
+                         show_default=True, help="Plot file format."),
+            click.option("--no-plots", is_flag=True, help="Skip the figures."),
+            click.option("--quiet", "-q", is_flag=True, help="Print nothing on success."),
+            click.option("--out", required=True, type=click.Path(file_okay=False),
+                         help="Output directory.")]):
+        func = opt(func)
+    return func
+
+
 def scenario_options(func):
     for opt in reversed(_scenario_options):
         func = opt(func)
@@ -216,12 +189,7 @@ def scenario_options(func):
               help="Open loop: CSV with columns t,tau1..taum replayed from the start pose.")
 @click.option("--samples", type=int, default=None,
               help="Output samples over [0, T] (default: the config's model.grid).")
-@click.option("--format", "fmt", type=click.Choice(["png", "svg"]), default="png",
-              show_default=True, help="Plot file format.")
-@click.option("--no-plots", is_flag=True, help="Skip the figures.")
-@click.option("--quiet", "-q", is_flag=True, help="Print nothing on success.")
-@click.option("--out", required=True, type=click.Path(file_okay=False),
-              help="Output directory.")
+@output_options
 def simulate(preset, config_file, sets, model, profile, spline_param, control_points,
              smooth_ends, params, duration, payload, elements, torques_file, samples, fmt,
              no_plots, quiet, out) -> None:

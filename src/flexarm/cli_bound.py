@@ -11,7 +11,13 @@ import dataclasses
 import click
 import numpy as np
 
-from flexarm.cli import _common_overrides, _echo, _load_scenario, scenario_options
+from flexarm.cli import (
+    _common_overrides,
+    _echo,
+    _load_scenario,
+    output_options,
+    scenario_options,
+)
 
 __all__ = ["bound", "write_bound"]
 
@@ -67,12 +73,7 @@ def write_bound(stage, result, fmt: str = "png", plots: bool = True) -> None:
 @click.option("--max-iter", type=int, default=3000, show_default=True,
               help="IPOPT iteration limit.")
 @click.option("--verbose", is_flag=True, help="Show IPOPT's output.")
-@click.option("--format", "fmt", type=click.Choice(["png", "svg"]), default="png",
-              show_default=True, help="Plot file format.")
-@click.option("--no-plots", is_flag=True, help="Skip the figures.")
-@click.option("--quiet", "-q", is_flag=True, help="Print nothing on success.")
-@click.option("--out", required=True, type=click.Path(file_okay=False),
-              help="Output directory.")
+@output_options
 def bound(preset, config_file, sets, objective, model, payload, duration, intervals, jerk,
           max_iter, verbose, fmt, no_plots, quiet, out) -> None:
     """Best rigid motion of any shape (optimal control, CasADi/IPOPT): the yardstick."""

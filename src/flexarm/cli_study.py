@@ -11,11 +11,10 @@ from pathlib import Path
 import click
 import numpy as np
 
+from flexarm.cli_choices import RegistryChoice
 from flexarm.errors import ConfigError
 
 __all__ = ["pareto", "register", "sweep"]
-
-_OBJECTIVES = ["dlcc", "min-time", "min-effort"]
 
 
 def _source(preset: str | None, config_file: str | None) -> str:
@@ -67,7 +66,7 @@ def _executor(workers: str, scheduler: str | None):
 @click.option("--plan", "mode", flag_value="plan", help="Plan an optimal motion at each point.")
 @click.option("--simulate", "mode", flag_value="simulate",
               help="Simulate the motion of --params at each point.")
-@click.option("--objective", type=click.Choice(_OBJECTIVES), default=None,
+@click.option("--objective", type=RegistryChoice("objective"), default=None,
               help="Objective of --plan.")
 @click.option("--model", type=click.Choice(["rigid", "small", "large"]), default=None,
               help="Dynamics model (default: the config's model.kind).")

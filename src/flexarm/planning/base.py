@@ -516,6 +516,19 @@ class PlanningProblem:
         parts.update(order_margin(X, self.profile))
         return parts
 
+
+    def static_g(self, x: np.ndarray, T: float) -> np.ndarray:
+        """Constraint values g = -margin (n_con,) of the margins that need no simulation
+        (exact kinematic, singularity, order) of one design at time scale T; 0 for the
+        others, -1 where a margin cannot bind."""
+        X = np.asarray(x, dtype=float)[None]
+        parts = self._static_margins(X, self.pieces(X), np.array([T]))
+        g = np.zeros(self.n_con)
+        for i, k in enumerate(self.con_names):
+            if k in parts:
+                v = parts[k][0][0]
+                g[i] = -1.0 if np.isposinf(v) else -v
+        return g
     def rigid_static_margins(self, X: np.ndarray, pp, T, sampled: dict) -> BatchMargins:
         """Every margin of a batch on the rigid model, the sampled ones given.
 

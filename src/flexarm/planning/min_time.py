@@ -234,12 +234,7 @@ class MinTimeSearch(Search):
         X = x[None]
         tb = pb.bands(X)
         Tk = float(max(tb.T_v[0], tb.T_A[0]))
-        parts = pb._static_margins(X, pb.pieces(X), np.array([Tk]))
-        g = np.zeros(pb.n_con)
-        for i, k in enumerate(pb.con_names):
-            if k in parts:
-                v = parts[k][0][0]
-                g[i] = -1.0 if np.isposinf(v) else -v
+        g = pb.static_g(x, Tk)
         if np.any(g > 0):
             return Tk, g
         T_star, info = pb.flexible_time(x)

@@ -207,18 +207,6 @@ def fast_time(pb, x: np.ndarray, tol: float) -> tuple[float, int]:
     return b2, pb.n_sim - n0
 
 
-def _static_g(pb: PlanningProblem, x: np.ndarray, T: float) -> np.ndarray:
-    """G of the margins that need no simulation (kinematic, singularity, order) at T."""
-    X = x[None]
-    parts = pb._static_margins(X, pb.pieces(X), np.array([T]))
-    g = np.zeros(pb.n_con)
-    for i, k in enumerate(pb.con_names):
-        if k in parts:
-            v = parts[k][0][0]
-            g[i] = -1.0 if np.isposinf(v) else -v
-    return g
-
-
 def estimate(pb: PlanningProblem, x: np.ndarray, tol: float) -> tuple[float, np.ndarray, int]:
     """(F, G, n_sim) of one candidate from the short root searches.
 
@@ -228,7 +216,7 @@ def estimate(pb: PlanningProblem, x: np.ndarray, tol: float) -> tuple[float, np.
     """
     objective = pb.objective
     if objective == "dlcc":
-        g = _static_g(pb, x, pb.duration)
+        g = pb.static_g(x, pb.duration)
         if np.any(g > 0):
             return 0.0, g, 0
         m, n = fast_mass(pb, x, tol)
@@ -239,7 +227,7 @@ def estimate(pb: PlanningProblem, x: np.ndarray, tol: float) -> tuple[float, np.
     if objective == "min-time":
         tb = pb.bands(x[None])
         Tk = float(max(tb.T_v[0], tb.T_A[0]))
-        g = _static_g(pb, x, Tk)
+        g = pb.static_g(x, Tk)
         if np.any(g > 0):
             return Tk, g, 0
         T, n = fast_time(pb, x, tol)
