@@ -16,6 +16,7 @@ import numpy as np
 from flexarm import config as cfg
 from flexarm.arm import Scenario
 from flexarm.cli_choices import RegistryChoice as _RegistryChoice
+from flexarm.cli_choices import output_options, scenario_options
 from flexarm.cli_choices import registry_names as _registry_names
 from flexarm.errors import ConfigError, FlexarmError
 
@@ -90,16 +91,10 @@ def _check_out(out: str | None) -> None:
 def _workers_spec(workers: str | int, scheduler: str | None) -> int | str:
     """``--workers`` / ``--scheduler`` as one executor spec: an int (local processes), a
     normalized ``"dask[:N]"`` or the scheduler address (:mod:`flexarm.executors`)."""
-    from flexarm.executors import check_address, parse_workers
+    from flexarm.executors import parse_executor
 
-    spec = parse_workers(workers)
-    if scheduler is None:
-        return spec
-    check_address(scheduler)
-    if spec != 1:
-        raise ConfigError("--scheduler", scheduler, "give either --workers or --scheduler, "
-                          "not both")
-    return scheduler
+    spec, address = parse_executor(workers, scheduler)
+    return spec if address is None else address
 
 
 def _cap_workers(workers: int | str, useful: int | None = None) -> int | str:
@@ -135,36 +130,6 @@ def presets() -> None:
     """List the bundled presets."""
     for name, desc in cfg.list_presets().items():
         click.echo(f"{name:14s} {desc}")
-
-
-_scenario_options = [
-    click.option("--preset", help="Bundled preset name (see `flexarm presets`)."),
-    click.option("--config", "config_file", type=click.Path(dir_okay=False),
-                 help="TOML file describing arm, task and model."),
-    click.option("--set", "sets", multiple=True, metavar="KEY=VALUE",
-                 help="Override a config key, e.g. task.elbow=-1 or links.shear_modulus=1.6e10"
-                      " (repeatable)."),
-]
-
-
-def output_options(func):
-    """The options of a command that writes one output directory: --format, --no-plots,
-    --quiet, --out."""
-    for opt in reversed([
-            click.option("--format", "fmt", type=click.Choice(["png", "svg"]), default="png",
-                         show_default=True, help="Plot file format."),
-            click.option("--no-plots", is_flag=True, help="Skip the figures."),
-            click.option("--quiet", "-q", is_flag=True, help="Print nothing on success."),
-            click.option("--out", required=True, type=click.Path(file_okay=False),
-                         help="Output directory.")]):
-        func = opt(func)
-    return func
-
-
-def scenario_options(func):
-    for opt in reversed(_scenario_options):
-        func = opt(func)
-    return func
 
 
 @cli.command()

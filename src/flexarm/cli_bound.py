@@ -11,13 +11,8 @@ import dataclasses
 import click
 import numpy as np
 
-from flexarm.cli import (
-    _common_overrides,
-    _echo,
-    _load_scenario,
-    output_options,
-    scenario_options,
-)
+from flexarm.cli import _common_overrides, _echo, _load_scenario
+from flexarm.cli_choices import output_options, scenario_options
 
 __all__ = ["bound", "write_bound"]
 

@@ -1,14 +1,14 @@
-"""Choices of the command line read lazily from the library's registries.
-
-Shared by :mod:`flexarm.cli` and the commands registered on it (:mod:`flexarm.cli_study`),
-so that ``flexarm presets`` and ``--help`` do not import the whole library.
+"""Pieces of the command line shared by :mod:`flexarm.cli` and the commands registered
+on it (:mod:`flexarm.cli_bound`, :mod:`flexarm.cli_study`): the choices read lazily from
+the library's registries (so that ``flexarm presets`` and ``--help`` do not import the
+whole library) and the option groups every command has.
 """
 
 from __future__ import annotations
 
 import click
 
-__all__ = ["RegistryChoice", "registry_names"]
+__all__ = ["RegistryChoice", "output_options", "registry_names", "scenario_options"]
 
 
 def registry_names(kind: str) -> list[str]:
@@ -52,3 +52,34 @@ class RegistryChoice(click.Choice):
     @property
     def choices(self) -> tuple[str, ...]:  # type: ignore[override]
         return tuple(registry_names(self.kind))
+
+
+_scenario_options = [
+    click.option("--preset", help="Bundled preset name (see `flexarm presets`)."),
+    click.option("--config", "config_file", type=click.Path(dir_okay=False),
+                 help="TOML file describing arm, task and model."),
+    click.option("--set", "sets", multiple=True, metavar="KEY=VALUE",
+                 help="Override a config key, e.g. task.elbow=-1 or links.shear_modulus=1.6e10"
+                      " (repeatable)."),
+]
+
+
+def output_options(func):
+    """The options of a command that writes one output directory: --format, --no-plots,
+    --quiet, --out."""
+    for opt in reversed([
+            click.option("--format", "fmt", type=click.Choice(["png", "svg"]), default="png",
+                         show_default=True, help="Plot file format."),
+            click.option("--no-plots", is_flag=True, help="Skip the figures."),
+            click.option("--quiet", "-q", is_flag=True, help="Print nothing on success."),
+            click.option("--out", required=True, type=click.Path(file_okay=False),
+                         help="Output directory.")]):
+        func = opt(func)
+    return func
+
+
+def scenario_options(func):
+    """The options that select a scenario: --preset or --config, and --set."""
+    for opt in reversed(_scenario_options):
+        func = opt(func)
+    return func

@@ -11,8 +11,9 @@ from pathlib import Path
 import click
 import numpy as np
 
-from flexarm.cli_choices import RegistryChoice
+from flexarm.cli_choices import RegistryChoice, scenario_options
 from flexarm.errors import ConfigError
+from flexarm.executors import parse_executor
 
 __all__ = ["pareto", "register", "sweep"]
 
@@ -42,24 +43,8 @@ def _executor_options(func):
     return func
 
 
-def _executor(workers: str, scheduler: str | None):
-    from flexarm.executors import check_address, parse_workers
-
-    spec = parse_workers(workers)
-    if scheduler is not None:
-        check_address(scheduler)
-        if spec != 1:
-            raise ConfigError("--scheduler", scheduler, "give either --workers or "
-                              "--scheduler, not both")
-    return spec, scheduler
-
-
 @click.command()
-@click.option("--preset", help="Bundled preset name (see `flexarm presets`).")
-@click.option("--config", "config_file", type=click.Path(dir_okay=False),
-              help="TOML file describing arm, task and model.")
-@click.option("--set", "sets", multiple=True, metavar="KEY=VALUE",
-              help="Base override of a config key (repeatable).")
+@scenario_options
 @click.option("--vary", "varies", multiple=True, metavar="KEY=V1,V2,...|KEY=LO:HI:N",
               help="Varied key (any --set key, or duration, payload); repeatable: the "
                    "points are the Cartesian product.")
@@ -70,7 +55,7 @@ def _executor(workers: str, scheduler: str | None):
               help="Objective of --plan.")
 @click.option("--model", type=click.Choice(["rigid", "small", "large"]), default=None,
               help="Dynamics model (default: the config's model.kind).")
-@click.option("--profile", type=click.Choice(["trapezoid", "spline", "quintic"]),
+@click.option("--profile", type=RegistryChoice("profile"),
               default="trapezoid", show_default=True)
 @click.option("--params", default=None, help="Design vector of --simulate, e.g. "
                                              "0.25,0.75,0.25,0.75.")
@@ -127,7 +112,7 @@ def sweep(preset, config_file, sets, varies, mode, objective, model, profile, pa
                                                                     varies),
                      mode=mode, objective=objective, profile=profile, params=x,
                      optimizer=optimizer, budget=budget, seed=seed)
-    ex_spec, scheduler = _executor(workers, scheduler)
+    ex_spec, scheduler = parse_executor(workers, scheduler)
     bar = None
     if not quiet:
         from flexarm.report.progress import progress_bar
@@ -155,14 +140,10 @@ def sweep(preset, config_file, sets, varies, mode, objective, model, profile, pa
 
 
 @click.command()
-@click.option("--preset", help="Bundled preset name (see `flexarm presets`).")
-@click.option("--config", "config_file", type=click.Path(dir_okay=False),
-              help="TOML file describing arm, task and model.")
-@click.option("--set", "sets", multiple=True, metavar="KEY=VALUE",
-              help="Override a config key (repeatable).")
+@scenario_options
 @click.option("--model", "models", default=None, metavar="KIND[,KIND...]",
               help="Models, e.g. rigid or rigid,small,large (default: the config's).")
-@click.option("--profile", type=click.Choice(["trapezoid", "spline"]), default="trapezoid",
+@click.option("--profile", type=RegistryChoice("plan-profile"), default="trapezoid",
               show_default=True)
 @click.option("--payloads", required=True, metavar="LO:HI:N",
               help="Tip masses, kg: N values from LO to HI, or a list V1,V2,...")
@@ -206,7 +187,7 @@ def pareto(preset, config_file, sets, models, profile, payloads, tighten, optimi
     if budget is not None and budget < 1:
         raise ConfigError("--budget", budget, "must be a positive integer")
     get_optimizer(optimizer)
-    ex_spec, scheduler = _executor(workers, scheduler)
+    ex_spec, scheduler = parse_executor(workers, scheduler)
     res = run_pareto(sc, kinds, profile, np.asarray(masses, float), tighten=tighten,
                      optimizer=optimizer, budget=budget, seed=seed, workers=ex_spec,
                      scheduler=scheduler, out=Path(out), plots=not no_plots, fmt=fmt)

@@ -42,8 +42,9 @@ __all__ = [
     "ProcessExecutor",
     "SerialExecutor",
     "get_executor",
-    "workers_label",
+    "parse_executor",
     "parse_workers",
+    "workers_label",
 ]
 
 CONNECT_TIMEOUT = 5.0
@@ -330,6 +331,26 @@ def parse_workers(text: str | int) -> int | str:
     if value < 1:
         raise ConfigError("--workers", text, "must be a positive integer, 'dask' or 'dask:N'")
     return value
+
+
+def parse_executor(workers: str | int, scheduler: str | None) -> tuple[int | str, str | None]:
+    """Read the ``--workers`` / ``--scheduler`` pair of a command.
+
+    Returns
+    -------
+    workers : int or str
+        :func:`parse_workers` of ``workers``.
+    scheduler : str or None
+        The validated address (:func:`check_address`), if given; then ``workers``
+        must be left at 1.
+    """
+    spec = parse_workers(workers)
+    if scheduler is not None:
+        check_address(scheduler)
+        if spec != 1:
+            raise ConfigError("--scheduler", scheduler, "give either --workers or "
+                              "--scheduler, not both")
+    return spec, scheduler
 
 
 def get_executor(workers: int | str | Executor = 1, scheduler: str | None = None) -> Executor:
