@@ -253,14 +253,14 @@ def plan_options(func):
 
 
 def _plan_scenario(preset, config_file, sets, objective, model, payload, duration, elements,
-                   budget, workers) -> Scenario:
+                   budget) -> Scenario:
     """Check the planning options and load the scenario (payload fixed for min-time)."""
-    _check_plan_args(objective, payload, duration, budget, workers)
+    _check_plan_args(objective, payload, duration, budget)
     return _load_scenario(preset, config_file, sets,
                           _common_overrides(model, None, payload, elements))
 
 
-def _check_plan_args(objective, payload, duration, budget, workers) -> None:
+def _check_plan_args(objective, payload, duration, budget) -> None:
     from flexarm.planning.problems import OBJECTIVES
 
     fixes = OBJECTIVES[objective].spec.fixes
@@ -398,7 +398,7 @@ def plan(preset, config_file, sets, objective, model, profile, spline_param, con
     _check_out(out)
     extra = _mass_max_option(objective, mass_max)
     sc = _plan_scenario(preset, config_file, sets, objective, model, payload, duration, elements,
-                        budget, workers)
+                        budget)
     opt_settings = dict(_parse_opt(o) for o in opt_sets)
     opt = _make_optimizer(optimizer, opt_settings)  # validates settings before running
     popts = _profile_options(profile, spline_param, control_points, smooth_ends)
@@ -473,7 +473,7 @@ def compare(preset, config_file, sets, objective, model, profile, spline_param, 
                               + ", ".join(known))
     _check_out(out)
     sc = _plan_scenario(preset, config_file, sets, objective, model, payload, duration, elements,
-                        budget, workers)
+                        budget)
     workers = _cap_workers(_workers_spec(workers, scheduler))
     table = run_compare(sc, objective, profile, names, list(range(seeds)), budget=budget,
                         payload=payload, duration=duration,
