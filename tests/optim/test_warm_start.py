@@ -46,3 +46,17 @@ def test_hs_x0_in_first_memory():
     np.testing.assert_array_equal(res.x, pb.x_opt)
     cold = minimize(pb, "hs", budget=50, seed=1)
     assert cold.fun > 0.0
+
+
+def test_resume_with_another_x0_is_refused(tmp_path):
+    """The warm start is part of the run's fingerprint (one place: minimize)."""
+    from flexarm.optim import CheckpointError
+
+    pb = Rastrigin(n=2)
+    minimize(pb, "de", budget=60, seed=0, x0=np.zeros(2), checkpoint_dir=tmp_path)
+    with pytest.raises(CheckpointError, match="x0"):
+        minimize(pb, "de", budget=120, seed=0, x0=np.full(2, 0.5), checkpoint_dir=tmp_path,
+                 resume=True)
+    res = minimize(pb, "de", budget=120, seed=0, x0=np.zeros(2), checkpoint_dir=tmp_path,
+                   resume=True)
+    assert res.nfev >= 60

@@ -198,9 +198,7 @@ def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", optimiz
                                   effort=effort,
                                   problem_options={**(problem_options or {}),
                                                    **({} if mass_max is None
-                                                      else {"mass_max": mass_max}),
-                                                   **({} if x0v is None
-                                                      else {"x0": x0v.tolist()})},
+                                                      else {"mass_max": mass_max})},
                                   min_samples=min_samples, grid_samples=int(problem.zeta.size),
                                   per_piece=int(problem.per_piece))
     if multi is not None:
