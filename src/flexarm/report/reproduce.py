@@ -270,8 +270,10 @@ def reproduce(out: Path, level: str = "quick", workers: int | str | Executor = 1
                 row["gap_to_bound_percent"] = gap_percent(row["flexarm"], float(b.value))
             rows[case.table].append(row)
             if echo is not None:
+                paper = (f"paper {case.paper:g}" if math.isfinite(case.paper)
+                         else "no paper value")
                 echo(f"{case.table} {case.profile:9s} {case.model:5s}: flexarm "
-                     f"{row['flexarm']:.4f} {case.unit} (paper {case.paper:g}), "
+                     f"{row['flexarm']:.4f} {case.unit} ({paper}), "
                      f"active {row['active']}, {row['wall_s']:.1f} s")
             if bar is not None:
                 bar.update(1)
