@@ -69,7 +69,8 @@ def main() -> None:
             print(f"{obj:8s} {kind:5s} seed {seed}: {r.value:.5f} {r.unit} "
                   f"(gap {gap(obj, r.value, best):+.3f} %) feasible={r.feasible} "
                   f"wall {w:5.1f} s (cpu {cpu:5.1f} s) [rigid {st.get('rigid', 0):.1f}, screen "
-                  f"{st.get('screen', 0):.1f}, polish {st.get('polish', 0):.1f}] "
+                  f"{st.get('screen', 0):.1f}, local {st.get('local', 0):.1f}, "
+                  f"polish {st.get('polish', 0):.1f}] "
                   f"screen {r.info.get('screen_value', float('nan')):.4f} "
                   f"x={[round(v, 4) for v in r.x]}  load {os.getloadavg()[0]:.1f}", flush=True)
         worst = max(gap(obj, v, best) for v, _, _ in rows)

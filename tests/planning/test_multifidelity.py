@@ -62,12 +62,13 @@ def test_fast_time_matches_brent(cheap, i):
 @pytest.mark.parametrize("objective", ["dlcc", "min-time"])
 def test_multifidelity_plan_is_verified_on_the_full_model(cheap, objective):
     settings = mf.MultiFidelity(fidelity=mf.Fidelity(elements=1, time_step=8e-3, grid=101),
-                                screen_budget=8, rigid_budget=200, polish_evals=4)
+                                screen_budget=8, rigid_budget=200, ridge=3, starts=2,
+                                local_evals=4, polish_evals=4)
     res = plan(cheap, objective, "trapezoid", seed=0, multifidelity=settings,
                min_samples=201)
     assert res.settings["fidelity"] == "multi"
     assert {"screen_value", "polish_nfev", "rigid_x"} <= set(res.info)
-    assert res.nfev == 8 + res.info["polish_nfev"] + res.info.get("rerank_nfev", 0)
+    assert res.nfev == 8 + res.info["polish_nfev"] + res.info.get("local_nfev", 0)
     # an independent re-check of the reported design on the full (target) model
     full = make(cheap, objective, "trapezoid", min_samples=201)
     cand = full.candidate(res.x)

@@ -252,7 +252,7 @@ def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", optimiz
         profile_options=dict(profile_options), feasible=cand.feasible,
         margins=cand.margins, duration=cand.duration, payload=cand.payload,
         trajectory=cand.trajectory, response=cand.response, scenario=scenario,
-        nfev=int(res.nfev) + int(extra.get("polish_nfev", 0)) + int(extra.get("rerank_nfev", 0)),
+        nfev=int(res.nfev) + int(extra.get("polish_nfev", 0)) + int(extra.get("local_nfev", 0)),
         n_model_evals=int(n_model),
         history_nfev=res.history_nfev,
         history_best=hist, wall_s=float(wall), optimizer=res.optimizer, settings=settings,
@@ -268,8 +268,7 @@ def planned_evaluations(scenario: Scenario, objective: str, budget: int | None =
     multi = _use_multifidelity(fidelity, objective, scenario)
     if multi is None:
         return int(budget or default_budget(objective, scenario.model.kind))
-    n = int(budget or multi.screen_budget)
-    return n + multi.rerank_for(n) + multi.polish_for(n)
+    return multi.planned(int(budget or multi.screen_budget))
 
 
 def _use_multifidelity(fidelity: str, objective: str, scenario: Scenario, settings=None):
@@ -311,13 +310,16 @@ def _multifidelity(problem, scenario, objective, profile, multi, opt, budget, se
     rigid_pb = make(rigid_sc, objective, profile, duration=duration, payload=payload,
                     tip_inertia=tip_inertia, problem_options=problem_options,
                     mass_max=mass_max, **profile_options)
-    rres = minimize(rigid_pb, "de", budget=multi.rigid_budget, seed=seed)
+    rigid_rec = mf.Archive(rigid_pb)
+    rres = minimize(rigid_rec, "de", budget=multi.rigid_budget, seed=seed)
     x_rigid = np.clip(np.asarray(rres.x, float), problem.xl, problem.xu)
+    ridge = rigid_rec.top(multi.ridge) if multi.ridge else []
     t1 = time.perf_counter()
     fid = multi.fidelity
     coarse_sc = mf.coarse_scenario(scenario, fid)
     coarse = make(coarse_sc, objective, profile, duration=duration, payload=payload,
-                  tip_inertia=tip_inertia, problem_options=problem_options,
+                  tip_inertia=tip_inertia,
+                  problem_options={**(problem_options or {}), "per_piece": fid.per_piece},
                   min_samples=fid.grid, mass_max=mass_max, **profile_options)
     screen = mf.ScreenProblem(coarse, fid.tol(objective))
     fp = {**fingerprint, "multifidelity": multi.to_dict()}
@@ -334,40 +336,65 @@ def _multifidelity(problem, scenario, objective, profile, multi, opt, budget, se
             after_optimize()
         return res, x, extra
     n_done = int(res.nfev)
-    # re-rank the best distinct screened designs on the full model (the screening
-    # model's bias differs between basins), polish from the best
-    n_rerank = multi.rerank_for(budget)
-    starts = [x] + [y for y in screen.top(n_rerank) if np.max(np.abs(y - x)) >= 0.05]
-    starts = starts[:n_rerank]
+    n_starts, n_local, n_polish = multi.scaled(budget)
+    ltol = multi.polish_tol(objective)
 
     def tick(k):
         if callback is not None:
             callback(n_done + k, math.nan)
 
-    try:   # Ctrl-C in the re-rank or the polish: verify the best design known so far
-        if len(starts) > 1:
-            scores = []
-            for y in starts:
-                F, G, _ = mf.estimate(problem, y, fid.tol(objective))
-                scores.append(F if np.all(G <= 0) else math.inf)
-            n_done += len(starts)
-            extra["rerank"] = [[float(v) for v in y] + [float(problem.value_of(f))]
-                               for y, f in zip(starts, scores, strict=True)]
-            extra["rerank_nfev"] = len(starts)
-            if np.isfinite(min(scores)):
-                x = starts[int(np.argmin(scores))]
-        xp, Fp, n_pol = mf.polish(problem, x, multi.polish_tol(objective),
-                                  multi.polish_for(budget), multi.polish_step, callback=tick)
+    xp, Fp, n_pol, n_extra = x, math.nan, 0, 0
+    t3 = t2
+    try:   # Ctrl-C in the later stages: verify the best design known so far
+        # starts: the best ridge design (rigid optima, estimated on the coarse model)
+        # and the best others of the ridge and the screening, pairwise distinct
+        ridge_rec = mf.ScreenProblem(coarse, fid.tol(objective))
+        if ridge:
+            ridge_rec.evaluate(np.array(ridge))
+            n_done += len(ridge)
+            n_extra += len(ridge)
+            tick(0)
+        pool = mf.Archive(coarse)
+        pool.seen = list(ridge_rec.seen) + list(screen.seen)
+        if math.isfinite(res.fun) and res.feasible:
+            pool.seen.append((screen.repair(x[None])[0], float(res.fun)))
+        starts = ridge_rec.top(1) + [y for y in pool.top(n_starts + 1)
+                                     if all(np.max(np.abs(y - z)) >= 0.05
+                                            for z in ridge_rec.top(1))]
+        starts = starts[:n_starts] or [x]
+        local = []
+        for y in starts:
+            xl_, Fl, n = mf.polish(coarse, y, ltol, n_local, multi.local_step, callback=tick)
+            n_done += n
+            n_extra += n
+            local.append(xl_)
+        extra["local"] = [[float(v) for v in y] for y in local]
+        t3 = time.perf_counter()
+        # re-rank the local results on the full model, polish the best
+        scores = []
+        for y in local:
+            F, G, _ = mf.estimate(problem, y, ltol)
+            scores.append(F if np.all(G <= 0) else math.inf)
+        n_done += len(local)
+        n_extra += len(local)
+        tick(0)
+        extra["rerank"] = [[float(v) for v in y] + [float(problem.value_of(f))]
+                           for y, f in zip(local, scores, strict=True)]
+        if np.isfinite(min(scores)):
+            x = local[int(np.argmin(scores))]
+        xp, Fp, n_pol = mf.polish(problem, x, ltol, n_polish, multi.polish_step,
+                                  callback=tick)
     except KeyboardInterrupt:
-        xp, Fp, n_pol = x, math.nan, 0
+        xp, Fp = x, math.nan
         extra["polish_interrupted"] = True
     if after_optimize is not None:
         after_optimize()
-    t3 = time.perf_counter()
+    t4 = time.perf_counter()
     extra.update({"polish_x": np.asarray(xp).tolist(),
                   "polish_value": float(problem.value_of(Fp)) if math.isfinite(Fp) else None,
-                  "polish_nfev": int(n_pol),
-                  "stage_wall_s": {"rigid": t1 - t0, "screen": t2 - t1, "polish": t3 - t2}})
+                  "polish_nfev": int(n_pol), "local_nfev": int(n_extra),
+                  "stage_wall_s": {"rigid": t1 - t0, "screen": t2 - t1, "local": t3 - t2,
+                                   "polish": t4 - t3}})
     return res, (np.asarray(xp, float) if math.isfinite(Fp) else x), extra
 
 

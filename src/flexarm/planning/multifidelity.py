@@ -2,19 +2,25 @@
 
 A flexible DLCC or minimum-time candidate costs a bracketed root search of
 ~20-30 simulations of the full model (4 elements per link, 1 ms step, 2001
-samples). The multi-fidelity pipeline spends most of the budget where a
-simulation is cheap and reports only what the full model verified:
+samples plus the adapted grid). The pipeline spends most of its evaluations
+where a simulation is cheap, starts where good flexible designs are found, and
+reports only what the full model verified:
 
-1. **screen**: the optimizer runs on a *coarse* copy of the problem
-   (:class:`Fidelity`: by default the small-deformation model, 2 elements per
-   link, a 4 ms step and a 501-sample grid, about 10x cheaper per simulation
-   than the full large model) whose value per candidate comes from a short
-   false-position root search (:func:`fast_mass`, :func:`fast_time`; the torque
-   margin is nearly affine in the tip mass, so 3-6 simulations reach 1e-2 kg);
-2. **polish**: a bounded Nelder-Mead (scipy) on the *full* model from the best
-   screened design, each value from the same short root search at a tighter
-   tolerance;
-3. **verify**: the optimum is re-evaluated by the problem's own simulation-based
+1. **rigid global stage**: DE on the rigid closed form (~20,000 candidates/s);
+   its distinct best designs (:class:`Archive`) lie along the ridge of rigid
+   optima, near which the flexible optima are (a short global search on a
+   flexible model rarely gets there: measured in ``docs/performance.md``);
+2. **screen**: the chosen optimizer runs on a *coarse* copy of the problem
+   (:class:`Fidelity`: the target's own model kind, 2 elements per link, a 4 ms
+   step, a 501-sample grid and 32 samples per piece, 3-5x cheaper per
+   simulation) whose value per candidate comes from a short false-position root
+   search (:func:`fast_mass`, :func:`fast_time`; the torque margin is nearly
+   affine in the tip mass, so 3-6 simulations reach 1e-2 kg);
+3. **local searches**: bounded Nelder-Mead (:func:`polish`) on the coarse model
+   from the best ridge design and the best other ridge and screened designs;
+4. **polish**: the local results are re-estimated on the *full* model and a
+   short Nelder-Mead on the full model starts from the best;
+5. **verify**: the optimum is re-evaluated by the problem's own simulation-based
    search (:class:`~.base.Search`) on the full model and every margin is checked
    (:meth:`~.base.PlanningProblem.candidate`): the reported value and
    feasibility are the full model's, never a screening estimate.
@@ -38,7 +44,7 @@ from flexarm.errors import ConfigError
 
 from .base import PlanningProblem
 
-__all__ = ["Fidelity", "MultiFidelity", "ScreenProblem", "coarse_scenario", "estimate",
+__all__ = ["Archive", "Fidelity", "MultiFidelity", "ScreenProblem", "coarse_scenario", "estimate",
            "fast_mass", "fast_time", "polish"]
 
 log = logging.getLogger(__name__)
@@ -51,21 +57,28 @@ class Fidelity:
     Attributes
     ----------
     kind : {"small", "large"} or None
-        Model of the screening (None: the target's own kind).
+        Model of the screening (None, the default: the target's own kind; the
+        small-deformation model screening a large-deformation target is 0.4 %
+        off at the DLCC optimum, the target's own kind with 2 elements 0.03 %).
     elements : int
         Finite elements per link.
     time_step : float
         Integration step, s.
     grid : int
         Samples of the uniform grid (and the constraint grid's minimum).
+    per_piece : int
+        Samples per piece of the adapted constraint grid (the full model uses
+        :data:`~.constraints.PER_PIECE`); the integrator steps to every sample,
+        so this sets most of a coarse simulation's cost.
     mass_tol, time_tol : float
         Tolerances of the screening root searches (kg for DLCC, s for min time).
     """
 
-    kind: str | None = "small"
+    kind: str | None = None
     elements: int = 2
     time_step: float = 4e-3
     grid: int = 501
+    per_piece: int = 32
     mass_tol: float = 1e-2
     time_tol: float = 1e-3
 
@@ -79,6 +92,9 @@ class Fidelity:
             raise ConfigError("fidelity.time_step", self.time_step, "must be in (0, 0.05] s")
         if isinstance(self.grid, bool) or not isinstance(self.grid, int) or self.grid < 11:
             raise ConfigError("fidelity.grid", self.grid, "must be an integer >= 11")
+        if isinstance(self.per_piece, bool) or not isinstance(self.per_piece, int) \
+                or self.per_piece < 1:
+            raise ConfigError("fidelity.per_piece", self.per_piece, "must be an integer >= 1")
         for name in ("mass_tol", "time_tol"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and v > 0):
@@ -238,47 +254,74 @@ def estimate(pb: PlanningProblem, x: np.ndarray, tol: float) -> tuple[float, np.
     raise ConfigError("objective", objective, "multi-fidelity supports dlcc and min-time")
 
 
-class ScreenProblem:
-    """The optimizer's view of a (coarse) planning problem through :func:`estimate`.
+class Archive:
+    """A problem seen through a record of its feasible evaluations.
 
+    Delegates ``evaluate`` to ``problem`` and keeps (x, F) of every feasible
+    design evaluated in this process, for :meth:`top` (distinct good designs,
+    e.g. the rigid optima along a ridge as starts of flexible local searches).
     Same bounds, repair, constraint names and sign of F as ``problem``.
-    Picklable (for ``workers > 1``).
+    Picklable (for ``workers > 1``; the evaluations in worker processes are
+    then not recorded).
     """
 
-    def __init__(self, problem: PlanningProblem, tol: float) -> None:
+    def __init__(self, problem) -> None:
         self.problem = problem
-        self.tol = float(tol)
         self.n_var = problem.n_var
         self.n_con = problem.n_con
         self.xl = problem.xl
         self.xu = problem.xu
         self.con_names = problem.con_names
-        #: (x, F) of every feasible design evaluated in this process (for
-        #: :meth:`top`; empty where the evaluations ran in worker processes)
+        #: (x, F) of every feasible design evaluated in this process
         self.seen: list[tuple[np.ndarray, float]] = []
 
     def repair(self, X: np.ndarray) -> np.ndarray:
         return self.problem.repair(X)
 
+    def _evaluate(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return self.problem.evaluate(X)
+
     def evaluate(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         X = self.problem.repair(np.atleast_2d(X))
-        F = np.empty(X.shape[0])
-        G = np.empty((X.shape[0], self.n_con))
+        F, G = self._evaluate(X)
         for b in range(X.shape[0]):
-            F[b], G[b], _ = estimate(self.problem, X[b], self.tol)
-            if np.all(G[b] <= 0):
+            if np.all(G[b] <= 0) and math.isfinite(F[b]):
                 self.seen.append((X[b].copy(), float(F[b])))
         return F, G
 
     def top(self, k: int, min_dist: float = 0.05) -> list[np.ndarray]:
         """Up to k best feasible designs seen, pairwise >= ``min_dist`` apart (max norm)."""
-        out: list[np.ndarray] = []
-        for x, _ in sorted(self.seen, key=lambda r: r[1]):
-            if all(np.max(np.abs(x - y)) >= min_dist for y in out):
-                out.append(x)
+        return [x for x, _ in self.ranked(k, min_dist)]
+
+    def ranked(self, k: int, min_dist: float = 0.05) -> list[tuple[np.ndarray, float]]:
+        """(x, F) of :meth:`top`."""
+        out: list[tuple[np.ndarray, float]] = []
+        for x, f in sorted(self.seen, key=lambda r: r[1]):
+            if all(np.max(np.abs(x - y)) >= min_dist for y, _ in out):
+                out.append((x, f))
             if len(out) >= k:
                 break
         return out
+
+
+class ScreenProblem(Archive):
+    """The optimizer's view of a (coarse) planning problem through :func:`estimate`.
+
+    Same bounds, repair, constraint names and sign of F as ``problem``; the
+    feasible designs evaluated in this process are recorded (:class:`Archive`).
+    Picklable (for ``workers > 1``).
+    """
+
+    def __init__(self, problem: PlanningProblem, tol: float) -> None:
+        super().__init__(problem)
+        self.tol = float(tol)
+
+    def _evaluate(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        F = np.empty(X.shape[0])
+        G = np.empty((X.shape[0], self.n_con))
+        for b in range(X.shape[0]):
+            F[b], G[b], _ = estimate(self.problem, X[b], self.tol)
+        return F, G
 
 
 def polish(pb: PlanningProblem, x0: np.ndarray, tol: float, max_evals: int,
@@ -348,54 +391,75 @@ class MultiFidelity:
         The screening model.
     screen_budget : int
         Default optimizer budget on the screening model (the ``budget`` of
-        :func:`~flexarm.planning.plan` overrides it).
+        :func:`~flexarm.planning.plan` overrides it); the later stages scale
+        with ``budget / screen_budget`` up to their settings (:meth:`scaled`).
     rigid_budget : int
-        DE budget of the rigid warm start (closed form, ~1 s).
+        DE budget of the rigid global stage (closed form, ~1 s).
+    ridge : int
+        Distinct best rigid designs (pairwise >= 0.05 apart) estimated on the
+        screening model as starts of the local searches: the flexible optima lie
+        near the rigid ones, which a short global search on a flexible model
+        rarely reaches.
+    starts : int
+        Local searches on the screening model: from the best ridge design and the
+        best others of the ridge and the screening (pairwise >= 0.05 apart).
+    local_evals : int
+        Nelder-Mead evaluations of each local search on the screening model.
+    local_step : float
+        Initial simplex edge of the local searches.
     polish_evals : int
-        Nelder-Mead evaluations on the full model (at most budget / 8, see
-        :meth:`polish_for`).
-    rerank : int
-        The best screened designs (pairwise >= 0.05 apart) re-estimated on the
-        full model before the polish, which starts from the best of them.
+        Nelder-Mead evaluations on the full model, from the best local result
+        re-estimated on the full model.
     polish_step : float
         Initial simplex edge of the polish.
     polish_mass_tol, polish_time_tol : float
-        Root-search tolerances of the polish (kg, s).
+        Root-search tolerances of the local searches and the polish (kg, s).
     """
 
     fidelity: Fidelity = Fidelity()
-    screen_budget: int = 240
+    screen_budget: int = 60
     rigid_budget: int = 2000
-    polish_evals: int = 30
-    rerank: int = 4
-    polish_step: float = 0.02
+    ridge: int = 6
+    starts: int = 3
+    local_evals: int = 40
+    local_step: float = 0.03
+    polish_evals: int = 40
+    polish_step: float = 0.01
     polish_mass_tol: float = 1e-3
     polish_time_tol: float = 1e-4
 
     def __post_init__(self) -> None:
         if not isinstance(self.fidelity, Fidelity):
             raise ConfigError("multifidelity.fidelity", self.fidelity, "must be a Fidelity")
-        for name, lo in (("screen_budget", 1), ("rigid_budget", 1), ("polish_evals", 0),
-                         ("rerank", 1)):
+        for name, lo in (("screen_budget", 1), ("rigid_budget", 1), ("ridge", 0),
+                         ("starts", 1), ("local_evals", 0), ("polish_evals", 0)):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or v < lo:
                 raise ConfigError(f"multifidelity.{name}", v, f"must be an integer >= {lo}")
-        for name in ("polish_step", "polish_mass_tol", "polish_time_tol"):
+        for name in ("local_step", "polish_step", "polish_mass_tol", "polish_time_tol"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise ConfigError(f"multifidelity.{name}", v, "must be a number > 0")
 
-    def polish_for(self, budget: int) -> int:
-        """Polish evaluations for a screening budget: ``polish_evals``, at most budget / 8
-        (a small budget, e.g. a quick look, gets a short polish), at least 2."""
-        return int(min(self.polish_evals, max(2, int(budget) // 8)))
+    def scaled(self, budget: int) -> tuple[int, int, int]:
+        """(starts, local_evals, polish_evals) for a screening budget.
 
-    def rerank_for(self, budget: int) -> int:
-        """Designs re-ranked for a screening budget: ``rerank``, at most budget / 30."""
-        return int(min(self.rerank, max(1, int(budget) // 30)))
+        The settings at ``budget >= screen_budget``; a smaller budget (a quick
+        look) shrinks them in proportion, to at least 1 start and 2 evaluations.
+        """
+        f = min(1.0, int(budget) / self.screen_budget)
+        starts = max(1, min(self.starts, round(self.starts * f)))
+        local = max(2, round(self.local_evals * f)) if self.local_evals else 0
+        pol = max(2, round(self.polish_evals * f)) if self.polish_evals else 0
+        return int(starts), int(local), int(pol)
+
+    def planned(self, budget: int) -> int:
+        """Design vectors the pipeline evaluates beyond the rigid stage, at most."""
+        starts, local, pol = self.scaled(budget)
+        return int(budget) + self.ridge + starts * local + starts + pol
 
     def polish_tol(self, objective: str) -> float:
-        """Tolerance of the polish's root searches for ``objective``."""
+        """Tolerance of the local searches' and the polish's root searches."""
         return self.polish_mass_tol if objective == "dlcc" else self.polish_time_tol
 
     def to_dict(self) -> dict:
