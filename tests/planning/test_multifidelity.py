@@ -69,6 +69,16 @@ def test_multifidelity_plan_is_verified_on_the_full_model(cheap, objective):
     assert res.settings["fidelity"] == "multi"
     assert {"screen_value", "polish_nfev", "rigid_x"} <= set(res.info)
     assert res.nfev == 8 + res.info["polish_nfev"] + res.info.get("local_nfev", 0)
+    # the local searches ran from distinct starts, their results were re-ranked on the
+    # full model, and the polish started from the best of them: the verified value
+    # (Brent, 1e-4 kg / 1e-5 s) is no worse than that start's estimate (1e-3 / 1e-4)
+    assert 1 <= len(res.info["local"]) <= 2
+    ranked = [r[-1] for r in res.info["rerank"]]
+    tol = settings.polish_tol(objective)
+    if objective == "dlcc":
+        assert res.value >= max(ranked) - tol - 1e-4
+    else:
+        assert res.value <= min(ranked) + tol + 1e-5
     # an independent re-check of the reported design on the full (target) model
     full = make(cheap, objective, "trapezoid", min_samples=201)
     cand = full.candidate(res.x)
@@ -86,3 +96,31 @@ def test_fidelity_options_rejected(cheap):
         mf.Fidelity(elements=0)
     with pytest.raises(ConfigError, match="multifidelity.screen_budget"):
         mf.MultiFidelity(screen_budget=0)
+
+
+class _Quadratic:
+    """A problem with a known landscape: F = |x - c|^2, feasible where x0 <= 0.5."""
+
+    n_var, n_con = 2, 1
+    xl, xu = np.zeros(2), np.ones(2)
+    con_names = ["g"]
+
+    def repair(self, X):
+        return np.clip(np.atleast_2d(X), 0, 1)
+
+    def evaluate(self, X):
+        X = np.atleast_2d(X)
+        return (np.sum((X - 0.3) ** 2, axis=1), (X[:, :1] - 0.5))
+
+
+def test_archive_keeps_the_distinct_best_feasible_designs():
+    a = mf.Archive(_Quadratic())
+    X = np.array([[0.3, 0.3], [0.31, 0.3], [0.9, 0.3], [0.45, 0.3], [0.3, 1.2]])
+    F, G = a.evaluate(X)
+    # the infeasible design (x0 = 0.9) is not kept; the out-of-box one is repaired to (0.3, 1)
+    assert [x.tolist() for x, _ in a.seen] == [[0.3, 0.3], [0.31, 0.3], [0.45, 0.3], [0.3, 1.0]]
+    top = a.top(3, min_dist=0.05)
+    # (0.31, 0.3) is within 0.05 of the better (0.3, 0.3): skipped
+    assert [x.tolist() for x in top] == [[0.3, 0.3], [0.45, 0.3], [0.3, 1.0]]
+    assert [f for _, f in a.ranked(2)] == pytest.approx([0.0, 0.0225])
+    assert a.top(1, 0.05)[0].tolist() == [0.3, 0.3]
