@@ -32,9 +32,10 @@ from flexarm.config import load_preset  # noqa: E402
 from flexarm.planning import plan  # noqa: E402
 
 #: best verified values, paper-table3 trapezoid (kg; s at m_tip = 1.5 kg, the paper's
-#: Table 5); docs/paper_reproduction.md section 4, updated in docs/performance.md
-BEST = {("dlcc", "large"): 6.678, ("dlcc", "small"): 6.681,
-        ("min-time", "large"): 0.8389, ("min-time", "small"): 0.8391}
+#: Table 5), each re-checked by ``evaluate_candidate`` on the full model with every
+#: margin (docs/performance.md, "Best verified values"; 2026-12-17)
+BEST = {("dlcc", "large"): 6.72384, ("dlcc", "small"): 6.71323,
+        ("min-time", "large"): 0.83894, ("min-time", "small"): 0.83886}
 #: tip mass of the min-time cases (Table 5 of the paper)
 PAYLOAD = {"dlcc": None, "min-time": 1.5}
 
