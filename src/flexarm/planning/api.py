@@ -358,9 +358,9 @@ def _multifidelity(problem, scenario, objective, profile, multi, opt, budget, se
         pool.seen = list(ridge_rec.seen) + list(screen.seen)
         if math.isfinite(res.fun) and res.feasible:
             pool.seen.append((screen.repair(x[None])[0], float(res.fun)))
-        starts = ridge_rec.top(1) + [y for y in pool.top(n_starts + 1)
-                                     if all(np.max(np.abs(y - z)) >= 0.05
-                                            for z in ridge_rec.top(1))]
+        first = ridge_rec.top(1)
+        starts = first + [y for y in pool.top(n_starts + 1, multi.spacing)
+                          if all(np.max(np.abs(y - z)) >= multi.spacing for z in first)]
         starts = starts[:n_starts] or [x]
         local = []
         for y in starts:

@@ -403,6 +403,8 @@ class MultiFidelity:
     starts : int
         Local searches on the screening model: from the best ridge design and the
         best others of the ridge and the screening (pairwise >= 0.05 apart).
+    spacing : float
+        Least distance (max norm, design-vector units) between two starts.
     local_evals : int
         Nelder-Mead evaluations of each local search on the screening model.
     local_step : float
@@ -421,6 +423,7 @@ class MultiFidelity:
     rigid_budget: int = 2000
     ridge: int = 6
     starts: int = 3
+    spacing: float = 0.05
     local_evals: int = 40
     local_step: float = 0.03
     polish_evals: int = 40
@@ -436,7 +439,8 @@ class MultiFidelity:
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or v < lo:
                 raise ConfigError(f"multifidelity.{name}", v, f"must be an integer >= {lo}")
-        for name in ("local_step", "polish_step", "polish_mass_tol", "polish_time_tol"):
+        for name in ("spacing", "local_step", "polish_step", "polish_mass_tol",
+                     "polish_time_tol"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise ConfigError(f"multifidelity.{name}", v, "must be a number > 0")
