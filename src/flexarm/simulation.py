@@ -336,7 +336,12 @@ def simulate(scenario: Scenario, profile: str = "trapezoid", params: Any = None,
         The simulation diverged or overflowed (open loop: naming the table's row).
     """
     from flexarm.models import get_model
-    from flexarm.planning.constraints import motion_margins, profile_trajectory, response_margins
+    from flexarm.planning.constraints import (
+        motion_margins,
+        profile_trajectory,
+        response_margins,
+        rest_holding_torques,
+    )
     from flexarm.planning.problems import joint_endpoints
     from flexarm.profiles import get_profile
 
@@ -405,7 +410,11 @@ def simulate(scenario: Scenario, profile: str = "trapezoid", params: Any = None,
         wall = time.perf_counter() - started
         # kinematic margins exact from the profile's pieces; torque incl. the rest poses
         # and the hold; the end point the worst over [T, T + S]
-        margins = motion_margins(scenario, prof, x, resp, T, poses=(q0, q1)).record(0)
+        # the rest poses' holding torques from the same model as the motion
+        holding = rest_holding_torques(mdl, scenario.arm, np.stack([q0, q1]),
+                                       scenario.model.time_step)
+        margins = motion_margins(scenario, prof, x, resp, T, holding=holding,
+                                 poses=(q0, q1)).record(0)
     hold = None
     if task.settle_time > 0:
         from flexarm.planning.settle import hold_metrics, rigid_hold

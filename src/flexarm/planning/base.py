@@ -43,6 +43,7 @@ from .constraints import (
     exact_kinematic_margins,
     motion_margins,
     order_margin,
+    rest_holding_torques,
     simulation_grid,
     torque_margin,
     with_rest_samples,
@@ -401,21 +402,11 @@ class PlanningProblem:
         mass = float(mass)
         cache = self.__dict__.setdefault("_holding", {})
         if mass not in cache:
-            arm = self.arm_with(mass)
             poses = np.stack(self.poses(mass))
-            if self.kind == "rigid":
-                cache[mass] = rigid.gravity(arm, poses)
-            else:
-                rows = []
-                dt = self.scenario.model.time_step
-                for q in poses:
-                    qq = np.broadcast_to(q, (3, q.size)).copy()
-                    z = np.zeros_like(qq)
-                    resp = self.model.prescribed(arm, Trajectory(t=np.arange(3) * dt, q=qq,
-                                                                 dq=z, ddq=z))
-                    self.n_sim += 1
-                    rows.append(np.asarray(resp.tau[0], float))
-                cache[mass] = np.stack(rows)
+            cache[mass] = rest_holding_torques(self.model, self.arm_with(mass), poses,
+                                               self.scenario.model.time_step)
+            if self.kind != "rigid":
+                self.n_sim += len(poses)
         return cache[mass]
 
     def arm_with(self, mass: float) -> Arm:

@@ -77,6 +77,7 @@ __all__ = [
     "exact_kinematic_margins",
     "hold_endpoint_margin",
     "motion_margins",
+    "rest_holding_torques",
     "profile_trajectory",
     "simulation_grid",
     "with_rest_samples",
@@ -615,6 +616,41 @@ def hold_endpoint_margin(t: np.ndarray, tip: np.ndarray, goal: np.ndarray, toler
                          np.full(1, -1), np.array([e]), np.full(1, float(tolerance)))}
 
 
+def rest_holding_torques(model, arm, poses: np.ndarray, time_step: float) -> np.ndarray:
+    """Joint torques that hold the arm at rest at each pose, shape (P, m), N m.
+
+    Rigid model (``model.name == "rigid"``): the gravity torques
+    (:func:`flexarm.dynamics.rigid.gravity`). Flexible models: the joint torque of
+    the arm held still in its static equilibrium, from a three-sample rest
+    simulation of ``model.prescribed`` (its initial state is the static
+    deflection, so the torque includes the gravity of the deflected links).
+
+    Parameters
+    ----------
+    model : Model
+    arm : Arm
+        With the payload.
+    poses : array, shape (P, m)
+        Joint angles, rad.
+    time_step : float
+        Spacing of the rest samples, s.
+    """
+    from flexarm.dynamics import rigid
+    from flexarm.dynamics.protocol import Trajectory
+
+    poses = np.atleast_2d(np.asarray(poses, dtype=float))
+    if getattr(model, "name", None) == "rigid":
+        return rigid.gravity(arm, poses)
+    rows = []
+    for q in poses:
+        qq = np.broadcast_to(q, (3, q.size)).copy()
+        z = np.zeros_like(qq)
+        resp = model.prescribed(arm, Trajectory(t=np.arange(3) * float(time_step), q=qq,
+                                                dq=z, ddq=z))
+        rows.append(np.asarray(resp.tau[0], float))
+    return np.stack(rows)
+
+
 def motion_margins(scenario, profile, x: np.ndarray, resp, duration: float | None = None,
                    holding: np.ndarray | None = None,
                    poses: tuple[np.ndarray, np.ndarray] | None = None) -> BatchMargins:
@@ -632,7 +668,8 @@ def motion_margins(scenario, profile, x: np.ndarray, resp, duration: float | Non
         T (default the last sample time).
     holding : array, shape (2, m), optional
         Static holding torques at the start and goal poses (default: the rigid
-        gravity torques of ``scenario.arm`` with its payload).
+        gravity torques of ``scenario.arm`` with its payload; a flexible model's
+        are :func:`rest_holding_torques`).
     poses : (array (m,), array (m,)), optional
         Start and goal joint angles of the motion (default the inverse
         kinematics of the task's points; compensated poses otherwise).
