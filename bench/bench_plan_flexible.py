@@ -35,7 +35,7 @@ from flexarm.planning import plan  # noqa: E402
 #: Table 5), each re-checked by ``evaluate_candidate`` on the full model with every
 #: margin (docs/performance.md, "Best verified values"; 2026-12-17)
 BEST = {("dlcc", "large"): 6.72384, ("dlcc", "small"): 6.71323,
-        ("min-time", "large"): 0.83894, ("min-time", "small"): 0.83886}
+        ("min-time", "large"): 0.83894, ("min-time", "small"): 0.83867}
 #: tip mass of the min-time cases (Table 5 of the paper)
 PAYLOAD = {"dlcc": None, "min-time": 1.5}
 
