@@ -44,8 +44,28 @@ def _perp(v: np.ndarray) -> np.ndarray:
     return np.stack([-v[..., 1], v[..., 0]], axis=-1)
 
 
+def _mul(a, b):
+    """a * b; complex by complex in real arithmetic, so the result is reproducible.
+
+    numpy's complex multiply (and square) has a SIMD loop that rounds
+    ``re*im' + im*re'`` with a fused multiply-add and a scalar loop that does not,
+    and picks one per call by a conservative address-range overlap test of the
+    operands: the last bit of a product then depends on where the heap placed
+    the arrays. The complex-step derivatives (imaginary parts) of
+    :mod:`flexarm.planning.smooth` inherited that, and SLSQP amplified it into
+    different iterates from run to run. Real operands are multiplied as before.
+    """
+    if not (np.iscomplexobj(a) and np.iscomplexobj(b)):
+        return a * b
+    ar, ai, br, bi = np.real(a), np.imag(a), np.real(b), np.imag(b)
+    out = np.empty(np.broadcast_shapes(np.shape(a), np.shape(b)), dtype=np.result_type(a, b))
+    out.real = ar * br - ai * bi
+    out.imag = ar * bi + ai * br
+    return out
+
+
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+    return _mul(a[..., 0], b[..., 1]) - _mul(a[..., 1], b[..., 0])
 
 
 def inverse_dynamics(arm: Arm, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray,
@@ -75,6 +95,7 @@ def inverse_dynamics(arm: Arm, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray,
     dt = np.result_type(*(np.asarray(a) for a in (q, dq, ddq)), float)
     q, dq, ddq = np.broadcast_arrays(*(np.asarray(a, dtype=dt) for a in (q, dq, ddq)))
     m = q.shape[-1]
+    complex_in = np.iscomplexobj(q)
     phi = np.cumsum(q, -1)
     om = np.cumsum(dq, -1)
     al = np.cumsum(ddq, -1)
@@ -86,10 +107,11 @@ def inverse_dynamics(arm: Arm, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray,
     a_com = []
     for i in range(m):
         r = lengths[i] * e[..., i, :]
-        w2 = om[..., i, None] ** 2
+        w2 = om[..., i, None] ** 2 if not complex_in else _mul(om[..., i, None],
+                                                                  om[..., i, None])
         a_joint.append(a)
-        a_com.append(a + al[..., i, None] * _perp(0.5 * r) - w2 * 0.5 * r)
-        a = a + al[..., i, None] * _perp(r) - w2 * r
+        a_com.append(a + _mul(al[..., i, None], _perp(0.5 * r)) - _mul(w2 * 0.5, r))
+        a = a + _mul(al[..., i, None], _perp(r)) - _mul(w2, r)
     a_tip = a
     # backward pass: force and moment transmitted through each joint
     f = mt[..., None] * a_tip                            # force on the payload

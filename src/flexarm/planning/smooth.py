@@ -53,6 +53,15 @@ NLP_PER_PIECE = 32
 
 _H = 1e-30
 
+MARGIN = 1e-9
+"""Initial back-off of the normalized kinematic and linear constraints of the NLP.
+
+SLSQP meets its constraints to ~1e-12, from either side; the problem's exact
+kinematic check has no tolerance, so an iterate on an active limit could be
+rejected as infeasible by 1e-12 (which side is down to rounding). The NLP keeps
+its kinematic constraints this far inside the limits instead.
+"""
+
 
 @dataclass
 class _AffinePath:
@@ -147,11 +156,12 @@ class EpigraphNLP:
         self.path = path
         self.per_piece = int(per_piece)
         self._path0 = path
-        #: amounts subtracted from the normalized kinematic constraints by :meth:`refine`
-        self.backoff = {"velocity": 0.0, "acceleration": 0.0, "linear": 0.0}
+        #: amounts subtracted from the normalized kinematic constraints (:data:`MARGIN`,
+        #: raised by :meth:`refine`)
+        self.backoff = dict.fromkeys(("velocity", "acceleration", "linear"), MARGIN)
         self._setup()
 
-    def refine(self, y: np.ndarray, tol: float = 1e-9) -> bool:
+    def refine(self, y: np.ndarray, tol: float = 0.0) -> bool:
         """Exchange step: add the exact extrema of q, q', q'' of ``design(y)`` to the grid.
 
         The kinematic limits hold on the NLP's samples only; where the problem's
@@ -192,7 +202,7 @@ class EpigraphNLP:
 
     def reset(self) -> None:
         """Back to the initial samples (before any :meth:`refine`)."""
-        self.backoff = {"velocity": 0.0, "acceleration": 0.0, "linear": 0.0}
+        self.backoff = dict.fromkeys(("velocity", "acceleration", "linear"), MARGIN)
         if self.path is not self._path0:
             self.path = self._path0
             self._setup()
