@@ -161,3 +161,63 @@ def test_full_reproduction_reaches_the_verified_rigid_optima(tmp_path):
                 assert rigid >= small and rigid >= large
             else:                       # and time
                 assert rigid <= small and rigid <= large
+
+
+# ------------------------------------------------------------- cases over the executor
+TINY = {"rigid": 40, "flexible": 10, "effort": 30}
+TINY_SETS = [("links.elements", 2)]
+
+
+def _tiny(out, workers, monkeypatch):
+    from flexarm.report import reproduce as rep
+
+    monkeypatch.setitem(rep.BUDGETS, "tiny", TINY)
+    lines: list[str] = []
+    rep.reproduce(out, level="tiny", workers=workers, overrides=TINY_SETS, echo=lines.append)
+    return lines
+
+
+def _without_wall(d):
+    if isinstance(d, dict):
+        return {k: _without_wall(v) for k, v in d.items()
+                if k not in ("wall_s", "solve_s", "workers")}
+    if isinstance(d, list):
+        return [_without_wall(v) for v in d]
+    return d
+
+
+def test_reproduce_over_two_workers_gives_the_serial_tables(tmp_path, monkeypatch):
+    """Each case is one task of the executor (two rounds: the rigid bspline rows first);
+    the tables, their order and every value are those of the serial run, only the wall
+    times and the order of the echo lines differ."""
+    lines1 = _tiny(tmp_path / "w1", 1, monkeypatch)
+    lines2 = _tiny(tmp_path / "w2", 2, monkeypatch)
+    for table in ("table4", "table5"):
+        a, b = _rows(tmp_path / "w1" / f"{table}.csv"), _rows(tmp_path / "w2" / f"{table}.csv")
+        assert [(r["profile"], r["model"]) for r in a] == [
+            (p, m) for p in ("trapezoid", "spline", "bspline") for m in ("rigid", "small", "large")]
+        assert [{k: v for k, v in r.items() if k != "wall_s"} for r in a] == \
+            [{k: v for k, v in r.items() if k != "wall_s"} for r in b]
+    ja = json.loads((tmp_path / "w1" / "reproduce.json").read_text())
+    jb = json.loads((tmp_path / "w2" / "reproduce.json").read_text())
+    assert _without_wall(ja) == _without_wall(jb)
+    assert (ja["workers"], jb["workers"]) == (1, 2)
+    assert len(lines1) == len(lines2) == 19
+    # the rigid bspline rows come first (the flexible ones start from them)
+    assert all("bspline   rigid" in s for s in lines1[:2] + lines2[:2])
+
+
+def test_interrupted_parallel_reproduce_leaves_nothing(tmp_path):
+    """Ctrl-C while the cases run: KeyboardInterrupt propagates, no output directory."""
+    from flexarm.executors import Executor
+    from flexarm.report.reproduce import reproduce
+
+    class Interrupted(Executor):
+        workers = 2
+
+        def _map(self, fn, items, on_result):
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        reproduce(tmp_path / "out", level="quick", workers=Interrupted())
+    assert not (tmp_path / "out").exists()

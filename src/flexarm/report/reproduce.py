@@ -152,6 +152,71 @@ def physical_hold(res, kind: str | None = None, settle_time: float = PHYSICAL_HO
             "torque_margin_physical": tq.value}
 
 
+#: Order in which the cases are handed to the executor (longest first, so that the
+#: workers finish together): the full-pipeline flexible bspline rows (warm-started, 400
+#: full-model evaluations), the flexible rows of the multi-fidelity pipeline (large before
+#: small), the Table-2 validation case (and the bounds), then the rigid rows.
+def _cost_rank(job: tuple) -> int:
+    kind = job[0]
+    if kind != "case":
+        return 3                                     # the validation case, the bounds
+    case = job[1]
+    if case.model == "rigid":
+        return 4
+    if case.profile in EXTRA_PROFILES:
+        return 0
+    return 1 if case.model == "large" else 2
+
+
+def run_job(job: tuple) -> Any:
+    """One independent piece of ``reproduce`` (in a worker of the executor).
+
+    ``("case", Case, scenario, optimizer, seed, budget, plan_kw)``: the case's plan
+    (``workers=1``: the executor parallelizes over cases) and the physical hold of its
+    optimum; returns ``(PlanResult, row)``, the row without the bound columns.
+    ``("bounds", scenario)``: :func:`rigid_bounds` of both tables.
+    ``("validation", budget, optimizer, seed, overrides)``: :func:`_validation`.
+    """
+    kind = job[0]
+    if kind == "bounds":
+        base = job[1]
+        return rigid_bounds(base, duration=float(base.task.duration), payload=TABLE5_PAYLOAD,
+                            intervals=BOUND_INTERVALS)
+    if kind == "validation":
+        return _validation(*job[1:])
+    from flexarm.planning.api import plan
+
+    _, case, sc, optimizer, seed, budget, kw = job
+    res = plan(sc, case.objective, case.profile, optimizer=optimizer, seed=seed,
+               budget=budget, workers=1, **kw)
+    row = _row(case, res, sc)
+    if res.response is not None and math.isfinite(res.value):
+        row.update(physical_hold(res))
+    else:
+        row.update(hold_model="-", residual_amplitude=math.nan, settling_time=None,
+                   within_eps=False, torque_margin_physical=math.nan)
+    return res, row
+
+
+def _case_job(case: Case, base, budgets: dict, optimizer: str, seed: int,
+              results: dict) -> tuple:
+    sc = dataclasses.replace(base, model=dataclasses.replace(base.model, kind=case.model))
+    budget = budgets["rigid" if case.model == "rigid" else "flexible"]
+    kw: dict[str, Any] = {}
+    if case.objective == "min-time":
+        kw["payload"] = TABLE5_PAYLOAD
+    opt_name = optimizer
+    if case.profile == "bspline":
+        kw["control_points"] = BSPLINE_CONTROL_POINTS
+        if case.model == "rigid":
+            opt_name = "slsqp"    # exact gradients on the rigid model
+        else:
+            warm = results.get(f"{case.table}-bspline-rigid")
+            if warm is not None and np.all(np.isfinite(warm.x)):
+                kw["x0"] = warm.x
+    return ("case", case, sc, opt_name, seed, budget, kw)
+
+
 def _cell(v: Any) -> str:
     if v is None:
         return ""
@@ -205,15 +270,17 @@ def reproduce(out: Path, level: str = "quick", workers: int | str | Executor = 1
     level : {"quick", "full"}
         Budget level, see :data:`BUDGETS`.
     workers : int, str or Executor
-        Executor of the evaluation batches (:func:`flexarm.executors.get_executor`),
-        made once for all cases.
+        Executor of the cases (:func:`flexarm.executors.get_executor`), made once for
+        all of them: each case is one task (its plan runs with ``workers=1``), in two
+        rounds (the rigid bspline rows and the bound, then the rest, longest first).
+        The tables do not depend on it; the echo lines come in completion order.
     optimizer : str
         Optimizer of every case (the paper uses Harmony Search, "hs").
     seed : int
     overrides : list of (key, value), optional
         Config overrides applied to both presets (e.g. links.shear_modulus).
     echo : callable, optional
-        Receives one line per finished case.
+        Receives one line per finished case (in completion order).
     progress : bool
         Show a progress bar over the cases.
 
@@ -223,7 +290,6 @@ def reproduce(out: Path, level: str = "quick", workers: int | str | Executor = 1
         ``{"table4": rows, "table5": rows, "validation": {...}, "wall_s": ...}``.
     """
     from flexarm.errors import ConfigError
-    from flexarm.planning.api import plan
 
     if level not in BUDGETS:
         raise ConfigError("--budget", level, "must be 'quick' or 'full'")
@@ -231,63 +297,64 @@ def reproduce(out: Path, level: str = "quick", workers: int | str | Executor = 1
     started = time.perf_counter()
     base = cfg.load_preset("paper-table3", overrides or [])
     results: dict[str, Any] = {}
-    rows: dict[str, list[dict]] = {"table4": [], "table5": []}
+    case_rows: dict[str, dict] = {}
     all_cases = cases()
     bar = progress_bar(len(all_cases) + 1, "reproduce", "case", enabled=progress)
-    # the yardstick: the rigid optimal-control bound of both tables (issue 11)
-    bounds = rigid_bounds(base, duration=float(base.task.duration), payload=TABLE5_PAYLOAD,
-                          intervals=BOUND_INTERVALS)
-    ex = get_executor(workers)  # one executor (pool, cluster) for every case
-    try:
-        for case in all_cases:
-            sc = dataclasses.replace(base, model=dataclasses.replace(base.model,
-                                                                     kind=case.model))
-            budget = budgets["rigid" if case.model == "rigid" else "flexible"]
-            kw: dict[str, Any] = {}
-            if case.objective == "min-time":
-                kw["payload"] = TABLE5_PAYLOAD
-            opt_name = optimizer
-            if case.profile == "bspline":
-                kw["control_points"] = BSPLINE_CONTROL_POINTS
-                if case.model == "rigid":
-                    opt_name = "slsqp"    # exact gradients on the rigid model
-                else:
-                    warm = results.get(f"{case.table}-bspline-rigid")
-                    if warm is not None and np.all(np.isfinite(warm.x)):
-                        kw["x0"] = warm.x
-            res = plan(sc, case.objective, case.profile, optimizer=opt_name, seed=seed,
-                       budget=budget, workers=ex, **kw)
-            results[case.key] = res
-            row = _row(case, res, sc)
-            if res.response is not None and math.isfinite(res.value):
-                row.update(physical_hold(res))
-            else:
-                row.update(hold_model="-", residual_amplitude=math.nan, settling_time=None,
-                           within_eps=False, torque_margin_physical=math.nan)
-            b = bounds[case.objective]
-            if b.feasible:
-                row["bound"] = float(b.value)
-                row["gap_to_bound_percent"] = gap_percent(row["flexarm"], float(b.value))
-            rows[case.table].append(row)
+    out_of: dict[str, Any] = {}
+
+    def finished(job: tuple, value: Any) -> None:
+        """Collect one job's result (in the calling process, completion order)."""
+        kind = job[0]
+        if kind == "bounds":
+            out_of["bounds"] = value
+            return
+        if kind == "validation":
+            out_of["validation"] = value
+            if echo is not None:
+                echo(f"table2 validation: min-effort {value['value']:.4f} "
+                     f"(peak |tau|/tau_max), {value['wall_s']:.1f} s")
+        else:
+            case = job[1]
+            res, row = value
+            results[case.key], case_rows[case.key] = res, row
             if echo is not None:
                 paper = (f"paper {case.paper:g}" if math.isfinite(case.paper)
                          else "no paper value")
                 echo(f"{case.table} {case.profile:9s} {case.model:5s}: flexarm "
                      f"{row['flexarm']:.4f} {case.unit} ({paper}), "
                      f"active {row['active']}, {row['wall_s']:.1f} s")
-            if bar is not None:
-                bar.update(1)
-        validation = _validation(budgets["effort"], optimizer, seed, ex, overrides)
-        if echo is not None:
-            echo(f"table2 validation: min-effort {validation['value']:.4f} "
-                 f"(peak |tau|/tau_max), {validation['wall_s']:.1f} s")
         if bar is not None:
             bar.update(1)
+
+    def run_round(jobs: list[tuple]) -> None:
+        jobs = sorted(jobs, key=_cost_rank)          # stable: the paper's order within a rank
+        ex.map(run_job, jobs, on_result=lambda i, v: finished(jobs[i], v))
+
+    ex = get_executor(workers)  # one executor (pool, cluster) for every case
+    try:
+        # round 1: what others depend on: the rigid bspline rows (the flexible bspline rows
+        # start from their optimum) and the yardstick, the rigid optimal-control bound
+        first = [c for c in all_cases if c.profile in EXTRA_PROFILES and c.model == "rigid"]
+        run_round([("bounds", base)] + [_case_job(c, base, budgets, optimizer, seed, results)
+                                        for c in first])
+        # round 2: every other case and the Table-2 validation, longest first
+        run_round([_case_job(c, base, budgets, optimizer, seed, results)
+                   for c in all_cases if c not in first]
+                  + [("validation", budgets["effort"], optimizer, seed, overrides)])
     finally:
         if ex is not workers:
             ex.close()
         if bar is not None:
             bar.close()
+    bounds, validation = out_of["bounds"], out_of["validation"]
+    rows: dict[str, list[dict]] = {"table4": [], "table5": []}
+    for case in all_cases:                          # the paper's order, whatever the workers
+        row = case_rows[case.key]
+        b = bounds[case.objective]
+        if b.feasible:
+            row["bound"] = float(b.value)
+            row["gap_to_bound_percent"] = gap_percent(row["flexarm"], float(b.value))
+        rows[case.table].append(row)
     wall = time.perf_counter() - started
     with io.output_dir(out) as stage:
         io.write_rows(stage / "table4.csv", rows["table4"], cell=_cell)
@@ -312,8 +379,7 @@ def reproduce(out: Path, level: str = "quick", workers: int | str | Executor = 1
             "wall_s": wall}
 
 
-def _validation(budget: int, optimizer: str, seed: int, workers: int | Executor,
-                overrides) -> dict[str, Any]:
+def _validation(budget: int, optimizer: str, seed: int, overrides) -> dict[str, Any]:
     """Table-2 case: min-effort plan on the rigid model, replayed on small and large.
 
     The optimal joint motion is prescribed to the flexible arms (their torques
@@ -326,8 +392,7 @@ def _validation(budget: int, optimizer: str, seed: int, workers: int | Executor,
     t0 = time.perf_counter()
     sc = cfg.load_preset("paper-table2", [o for o in overrides or []
                                           if not o[0].startswith("links.")])
-    res = plan(sc, "min-effort", "trapezoid", optimizer=optimizer, seed=seed, budget=budget,
-               workers=workers)
+    res = plan(sc, "min-effort", "trapezoid", optimizer=optimizer, seed=seed, budget=budget)
     traj = res.trajectory
     prescribed = {"rigid": res.response}
     open_loop = {}
