@@ -15,7 +15,14 @@ is printed with its ratio against the baseline measured in the same run:
   ``evaluate`` adds is the difference).
 
 Target: >= 10,000 candidates/s end to end. Run: .venv/bin/python bench/bench_rigid.py
-(about 20 s).
+(about 40 s).
+
+A second table is the one-row call (B = 1), what Harmony Search makes (one harmony per
+``evaluate``, 20,000 calls in a ``reproduce --budget full`` rigid row): calls/s of the
+default ``evaluate``, of the same with the kinematic margins in numpy (the path before
+the compiled margins of :mod:`flexarm.planning._margin_kernel`, switched back on with
+``MAX_DEGREE = -1``; identical F and G, bitwise) and of the reference path, with the
+ratios; all measured in the same run.
 """
 
 from __future__ import annotations
@@ -28,6 +35,7 @@ os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 import numpy as np  # noqa: E402
 
 from flexarm.config import load_preset  # noqa: E402
+from flexarm.planning import _margin_kernel as mk  # noqa: E402
 from flexarm.planning import _rigid_kernel as rk  # noqa: E402
 from flexarm.planning import make  # noqa: E402
 
@@ -80,6 +88,36 @@ def bench_case(sc, obj: str, prof: str, rows: list) -> None:
     rows.append((obj, prof, rate, base))
 
 
+def bench_one_row(sc, obj: str, prof: str, n: int = 200) -> None:
+    """Calls/s of one-row ``evaluate`` calls: default, numpy margins, reference."""
+    kw = {"payload": 1.5} if obj == "min-time" else {}
+    fast = make(sc, obj, prof, **kw)
+    ref = make(sc, obj, prof, problem_options={"rigid_strategy": "reference"}, **kw)
+    X = fast.repair(fast.xl + np.random.default_rng(1).random((n, fast.n_var))
+                    * (fast.xu - fast.xl))
+
+    def calls(pb):
+        def run():
+            for i in range(n):
+                pb.evaluate(X[i:i + 1])
+        return run
+
+    def numpy_margins():
+        saved = mk.MAX_DEGREE
+        mk.MAX_DEGREE = -1
+        try:
+            calls(fast)()
+        finally:
+            mk.MAX_DEGREE = saved
+
+    new = n / best_of(calls(fast), 5, 1.0)
+    old = n / best_of(numpy_margins, 5, 1.0)
+    base = n / best_of(calls(ref), 2)
+    print(f"{obj:8s} {prof:9s} B=1: reference {base:6.0f} calls/s   numpy margins "
+          f"{old:6.0f} calls/s   default {new:6.0f} calls/s ({1e6 / new:4.0f} us/call; "
+          f"x{new / base:5.1f} vs reference, x{new / old:4.2f} vs numpy margins)")
+
+
 def main() -> None:
     t_start = time.perf_counter()
     sc = load_preset("paper-table3")
@@ -94,6 +132,10 @@ def main() -> None:
     for prof in ("trapezoid", "spline"):
         for obj in ("dlcc", "min-time"):
             bench_case(sc, obj, prof, rows)
+    print("\none-row calls (Harmony Search), best of repeats of 200 calls:")
+    for prof in ("trapezoid", "spline"):
+        for obj in ("dlcc", "min-time"):
+            bench_one_row(sc, obj, prof)
     worst = min(r[2] for r in rows)
     print(f"\nslowest fused evaluate: {worst:.0f}/s (target {TARGET:.0f}/s, "
           f"{'met' if worst >= TARGET else 'NOT met'}); "

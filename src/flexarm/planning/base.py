@@ -554,6 +554,49 @@ class PlanningProblem:
         parts.update(sampled)
         return BatchMargins.merge(parts)
 
+    def rigid_static_G(self, X: np.ndarray, pp, T, torque: np.ndarray,
+                       kin: dict | None = None) -> np.ndarray | None:
+        """``rigid_static_margins(X, pp, T, {"torque": ...}).G(self.con_names)``, faster.
+
+        Only the margin values enter G, so the times, joints and quantities are not
+        computed: the exact kinematic values come from one compiled pass
+        (:func:`._margin_kernel.static_values`, bitwise the numpy values), the order and
+        end-point margins from the same numpy functions.
+
+        Parameters
+        ----------
+        X, pp, T
+            As :meth:`rigid_static_margins`.
+        torque : array, shape (B,)
+            Value of the torque margin.
+        kin : dict, optional
+            ``static_values(pp, T, ...)`` if already computed (T-independent values
+            only are read then when the problem has no velocity or acceleration margin).
+
+        Returns
+        -------
+        array, shape (B, n_con), or None
+            None if the profile's pieces are beyond the compiled pass (the caller
+            then uses :meth:`rigid_static_margins`).
+        """
+        from ._margin_kernel import static_values
+
+        X = np.atleast_2d(X)
+        B = X.shape[0]
+        T = np.broadcast_to(np.asarray(T, float), (B,))
+        if kin is None:
+            kin = static_values(pp, T, self.scenario.arm.limits, self.scenario.task)
+            if kin is None:
+                return None
+        task = self.scenario.task
+        tip = kinematics.forward(self.scenario.arm.lengths, kin["q_end"])
+        values = {"order": order_margin(X, self.profile)["order"][0],
+                  "endpoint": endpoint_margin(tip, task.goal, task.tolerance, T)["endpoint"][0],
+                  "torque": torque}
+        g = -np.stack([np.asarray(values[k] if k in values else kin[k])
+                       for k in self.con_names], axis=-1)
+        return np.where(np.isposinf(-g), -1.0, g)
+
     def rigid_margins(self, X: np.ndarray, T, mass) -> BatchMargins:
         """All margins of a batch on the rigid model at times T and masses (B,)."""
         X = np.atleast_2d(X)

@@ -206,18 +206,27 @@ class MinTimeClosedForm(MinTimeReference):
 
     def evaluate(self, X):
         from . import _rigid_kernel as rk
+        from ._margin_kernel import static_values
 
         pb = self.problem
         X = np.atleast_2d(X)
         pp = pb.pieces(X)
         lim = pb.scenario.arm.limits
-        T_v, T_A = kinematic_times(pp, lim.velocity, lim.acceleration)
+        # the kinematic times and the T-independent margins (position, singularity) in
+        # one compiled pass; min time has no velocity or acceleration margin
+        kin = (static_values(pp, 1.0, lim, pb.scenario.task)
+               if not {"velocity", "acceleration"} & set(pb.con_names) else None)
+        if kin is not None:
+            T_v, T_A = kin["T_v"], kin["T_A"]
+        else:
+            T_v, T_A = kinematic_times(pp, lim.velocity, lim.acceleration)
         Tk = np.maximum(T_v, T_A)
         out = rk.mintime_batch(pb.scenario.arm, pp.breaks, pp.coef, pb.per_piece, pb.payload,
                                float(pb.tip_inertia(pb.payload)), T_kin=Tk)
         T_min, T_eval = out["T_min"], out["T_eval"]
-        bm = pb.rigid_static_margins(X, pp, T_eval, {"torque": out["torque"]})
-        G = bm.G(pb.con_names)
+        G = None if kin is None else pb.rigid_static_G(X, pp, T_eval, out["torque"][0], kin)
+        if G is None:      # pieces beyond the compiled margins: the numpy path
+            G = pb.rigid_static_margins(X, pp, T_eval, {"torque": out["torque"]}).G(pb.con_names)
         finite = np.isfinite(T_min)
         with np.errstate(invalid="ignore", divide="ignore"):
             g_t = np.where(finite, (T_min - out["T_upper"]) / T_min, 1.0 - out["torque"][0])
