@@ -14,6 +14,8 @@ leading axes (time samples, candidates). M, C and Q are obtained from it.
 
 from __future__ import annotations
 
+import operator
+
 import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.interpolate import CubicSpline
@@ -45,15 +47,16 @@ def _perp(v: np.ndarray) -> np.ndarray:
 
 
 def _mul(a, b):
-    """a * b; complex by complex in real arithmetic, so the result is reproducible.
+    """a * b, complex by complex in real arithmetic, so that the result is reproducible.
 
     numpy's complex multiply (and square) has a SIMD loop that rounds
     ``re*im' + im*re'`` with a fused multiply-add and a scalar loop that does not,
     and picks one per call by a conservative address-range overlap test of the
-    operands: the last bit of a product then depends on where the heap placed
-    the arrays. The complex-step derivatives (imaginary parts) of
-    :mod:`flexarm.planning.smooth` inherited that, and SLSQP amplified it into
-    different iterates from run to run. Real operands are multiplied as before.
+    operands (an output allocated right after an input counts as overlapping): the
+    last bit of a product then depends on where the heap placed the arrays. The
+    complex-step derivatives (imaginary parts) of :mod:`flexarm.planning.smooth`
+    inherited that, and SLSQP amplified it into different iterates from run to run.
+    A real operand is multiplied as is (its zero imaginary part makes both loops exact).
     """
     if not (np.iscomplexobj(a) and np.iscomplexobj(b)):
         return a * b
@@ -64,8 +67,8 @@ def _mul(a, b):
     return out
 
 
-def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    return _mul(a[..., 0], b[..., 1]) - _mul(a[..., 1], b[..., 0])
+def _cross(a: np.ndarray, b: np.ndarray, mul=operator.mul) -> np.ndarray:
+    return mul(a[..., 0], b[..., 1]) - mul(a[..., 1], b[..., 0])
 
 
 def inverse_dynamics(arm: Arm, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray,
@@ -95,7 +98,7 @@ def inverse_dynamics(arm: Arm, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray,
     dt = np.result_type(*(np.asarray(a) for a in (q, dq, ddq)), float)
     q, dq, ddq = np.broadcast_arrays(*(np.asarray(a, dtype=dt) for a in (q, dq, ddq)))
     m = q.shape[-1]
-    complex_in = np.iscomplexobj(q)
+    mul = _mul if np.iscomplexobj(q) else operator.mul
     phi = np.cumsum(q, -1)
     om = np.cumsum(dq, -1)
     al = np.cumsum(ddq, -1)
@@ -107,11 +110,11 @@ def inverse_dynamics(arm: Arm, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray,
     a_com = []
     for i in range(m):
         r = lengths[i] * e[..., i, :]
-        w2 = om[..., i, None] ** 2 if not complex_in else _mul(om[..., i, None],
-                                                                  om[..., i, None])
+        w2 = om[..., i, None] ** 2 if mul is operator.mul else mul(om[..., i, None],
+                                                                     om[..., i, None])
         a_joint.append(a)
-        a_com.append(a + _mul(al[..., i, None], _perp(0.5 * r)) - _mul(w2 * 0.5, r))
-        a = a + _mul(al[..., i, None], _perp(r)) - _mul(w2, r)
+        a_com.append(a + mul(al[..., i, None], _perp(0.5 * r)) - mul(w2 * 0.5, r))
+        a = a + mul(al[..., i, None], _perp(r)) - mul(w2, r)
     a_tip = a
     # backward pass: force and moment transmitted through each joint
     f = mt[..., None] * a_tip                            # force on the payload
@@ -122,7 +125,7 @@ def inverse_dynamics(arm: Arm, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray,
         rc = 0.5 * r
         inertia_c = masses[i] * lengths[i] ** 2 / 12.0
         fi = masses[i] * a_com[i]
-        n = n + inertia_c * al[..., i] + _cross(rc, fi) + _cross(r, f)
+        n = n + inertia_c * al[..., i] + _cross(rc, fi, mul) + _cross(r, f, mul)
         f = f + fi
         tau[..., i] = n
     return tau
