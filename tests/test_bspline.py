@@ -229,7 +229,7 @@ def test_small_model_plan_tiny_budget():
     z = np.linspace(0, 1, 201)
     x0 = pb.profile.fit(z, Quintic(2).evaluate(None, z, pb.q0, pb.q1)[0][0], pb.q0, pb.q1)
     r = plan(sc, "dlcc", "bspline", optimizer="random", budget=1, seed=0, control_points=3,
-             x0=x0, optimizer_settings={"batch_size": 1})
+             x0=x0, optimizer_settings={"batch_size": 1}, fidelity="full")
     np.testing.assert_array_equal(r.x, x0)            # the warm start is what was evaluated
     assert r.feasible and 0 < r.value < 10 and r.n_model_evals > 3
     rigid_m = pb.solve(x0)[0]

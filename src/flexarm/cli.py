@@ -493,8 +493,9 @@ def compare(preset, config_file, sets, objective, model, profile, spline_param, 
               help="Local processes, or 'dask[:N]' for a Dask LocalCluster.")
 @click.option("--scheduler", default=None, metavar="tcp://HOST:PORT",
               help="Run the cases on an existing Dask cluster.")
-@click.option("--optimizer", type=_RegistryChoice("optimizer"), default="hs", show_default=True,
-              help="Optimizer of every case (the paper uses Harmony Search).")
+@click.option("--optimizer", type=_RegistryChoice("optimizer"), default="de", show_default=True,
+              help="Optimizer of every case ('hs': the paper's Harmony Search, HMS 10, "
+                   "HMCR 0.75, PAR 0.25).")
 @click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True)
 @click.option("--set", "sets", multiple=True, metavar="KEY=VALUE",
               help="Override a key of the paper-table3 preset (repeatable).")

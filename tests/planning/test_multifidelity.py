@@ -87,6 +87,21 @@ def test_multifidelity_plan_is_verified_on_the_full_model(cheap, objective):
     assert all(mg.value >= -1e-9 for mg in res.margins)
 
 
+def test_warm_start_is_a_start_of_the_local_searches(cheap):
+    """plan(x0=...) keeps the pipeline: the warm start seeds the screening and is the
+    first start of the local searches; the result is verified on the full model."""
+    settings = mf.MultiFidelity(fidelity=mf.Fidelity(elements=1, time_step=8e-3, grid=101),
+                                screen_budget=8, rigid_budget=200, ridge=3, starts=2,
+                                local_evals=4, polish_evals=4)
+    x0 = np.array([0.3, 0.8, 0.35, 0.75])
+    res = plan(cheap, "dlcc", "trapezoid", seed=0, multifidelity=settings, min_samples=201,
+               x0=x0)
+    assert res.settings["fidelity"] == "multi"
+    assert res.info["starts"][0] == pytest.approx(x0.tolist(), abs=0)
+    cand = make(cheap, "dlcc", "trapezoid", min_samples=201).candidate(res.x)
+    assert res.feasible and res.value == pytest.approx(cand.value, rel=1e-12)
+
+
 def test_fidelity_options_rejected(cheap):
     with pytest.raises(ConfigError, match="fidelity"):
         plan(cheap, "dlcc", "trapezoid", fidelity="fast")

@@ -151,15 +151,15 @@ def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", optimiz
     x0 : array, shape (k, n_params) or (n_params,), optional
         Warm start: design vectors the optimizer evaluates first
         (:func:`flexarm.optim.minimize`), e.g. ``BSpline.fit`` of a known optimum.
-        With ``fidelity="auto"`` a warm start selects the plain pipeline ("full"),
-        which starts from it.
+        In the multi-fidelity pipeline they seed the screening's first population
+        and the best of them is always a start of the local searches.
     fidelity : {"auto", "multi", "full"}
-        "multi": the multi-fidelity pipeline of :mod:`.multifidelity` (warm
-        start from the rigid optimum, the optimizer on a coarse model with
-        ``budget`` evaluations, a Nelder-Mead polish on the full model, the
-        optimum verified on the full model); "full": the optimizer on the full
-        model. "auto" (default): "multi" for DLCC and minimum time on a
-        flexible model without ``x0``, else "full".
+        "multi": the multi-fidelity pipeline of :mod:`.multifidelity` (a rigid
+        global search, the optimizer on a coarse model with ``budget``
+        evaluations, Nelder-Mead local searches from the rigid optima on the
+        coarse model, a polish on the full model, the optimum verified on the
+        full model); "full": the optimizer on the full model. "auto" (default):
+        "multi" for DLCC and minimum time on a flexible model, else "full".
     multifidelity : MultiFidelity, optional
         Settings of the pipeline (:class:`~.multifidelity.MultiFidelity`;
         default its defaults).
@@ -185,8 +185,7 @@ def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", optimiz
                    min_samples=min_samples, mass_max=mass_max, **profile_options)
     if fidelity not in ("auto", "multi", "full"):
         raise ConfigError("fidelity", fidelity, "must be one of auto, multi, full")
-    multi = (None if (x0 is not None and fidelity == "auto")
-             else _use_multifidelity(fidelity, objective, scenario, multifidelity))
+    multi = _use_multifidelity(fidelity, objective, scenario, multifidelity)
     if budget is None:
         budget = (multi.screen_budget if multi is not None
                   else default_budget(objective, scenario.model.kind))
@@ -207,7 +206,7 @@ def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", optimiz
                                        callback, fingerprint, after_optimize, duration=duration,
                                        payload=payload, tip_inertia=tip_inertia,
                                        problem_options=problem_options, mass_max=mass_max,
-                                       profile_options=profile_options)
+                                       profile_options=profile_options, x0=x0v)
     else:
         res = minimize(problem, opt, budget=int(budget), seed=int(seed), workers=workers,
                        checkpoint_dir=checkpoint_dir, resume=resume, callback=callback,
@@ -294,10 +293,13 @@ def _use_multifidelity(fidelity: str, objective: str, scenario: Scenario, settin
 def _multifidelity(problem, scenario, objective, profile, multi, opt, budget, seed, workers,
                    checkpoint_dir, resume, callback, fingerprint, after_optimize, *,
                    duration, payload, tip_inertia, problem_options, mass_max,
-                   profile_options):
+                   profile_options, x0=None):
     """Warm start, screen on the coarse model, polish on the full one (:mod:`.multifidelity`).
 
-    Returns the screening's OptimizeResult, the design to verify and facts for ``info``.
+    ``x0`` (k, n_var), optional: warm starts; they seed the screening's first
+    population (else the rigid optimum does) and the best of them is a start of the
+    local searches. Returns the screening's OptimizeResult, the design to verify and
+    facts for ``info``.
     """
     from dataclasses import replace as dc_replace
 
@@ -325,7 +327,9 @@ def _multifidelity(problem, scenario, objective, profile, multi, opt, budget, se
     fp = {**fingerprint, "multifidelity": multi.to_dict()}
     res = minimize(screen, opt, budget=budget, seed=seed, workers=workers,
                    checkpoint_dir=checkpoint_dir, resume=resume, callback=callback,
-                   fingerprint=fp, x0=x_rigid if np.all(np.isfinite(x_rigid)) else None)
+                   fingerprint=fp,
+                   x0=(x0 if x0 is not None
+                       else x_rigid if np.all(np.isfinite(x_rigid)) else None))
     t2 = time.perf_counter()
     extra = {"rigid_x": x_rigid.tolist(), "screen_x": np.asarray(res.x, float).tolist(),
              "screen_value": float(problem.value_of(res.fun)),
@@ -359,9 +363,19 @@ def _multifidelity(problem, scenario, objective, profile, multi, opt, budget, se
         if math.isfinite(res.fun) and res.feasible:
             pool.seen.append((screen.repair(x[None])[0], float(res.fun)))
         first = ridge_rec.top(1)
-        starts = first + [y for y in pool.top(n_starts + 1, multi.spacing)
+        if x0 is not None:           # the best warm start is always a start too
+            warm = mf.ScreenProblem(coarse, fid.tol(objective))
+            warm.evaluate(np.atleast_2d(x0))
+            n_done += len(np.atleast_2d(x0))
+            n_extra += len(np.atleast_2d(x0))
+            pool.seen += warm.seen
+            first = warm.top(1) + [y for y in first
+                                   if all(np.max(np.abs(y - z)) >= multi.spacing
+                                          for z in warm.top(1))]
+        starts = first + [y for y in pool.top(n_starts + len(first), multi.spacing)
                           if all(np.max(np.abs(y - z)) >= multi.spacing for z in first)]
         starts = starts[:n_starts] or [x]
+        extra["starts"] = [[float(v) for v in y] for y in starts]
         local = []
         for y in starts:
             xl_, Fl, n = mf.polish(coarse, y, ltol, n_local, multi.local_step, callback=tick)

@@ -257,7 +257,7 @@ def _md_table(rows: list[dict], unit: str) -> str:
 
 
 def reproduce(out: Path, level: str = "quick", workers: int | str | Executor = 1,
-              optimizer: str = "hs",
+              optimizer: str = "de",
               seed: int = 0, overrides: list[tuple[str, Any]] | None = None,
               fmt: str = "png", echo: Callable[[str], None] | None = None,
               progress: bool = False) -> dict[str, Any]:
@@ -275,7 +275,8 @@ def reproduce(out: Path, level: str = "quick", workers: int | str | Executor = 1
         rounds (the rigid bspline rows and the bound, then the rest, longest first).
         The tables do not depend on it; the echo lines come in completion order.
     optimizer : str
-        Optimizer of every case (the paper uses Harmony Search, "hs").
+        Optimizer of every case (default "de"; the paper's Harmony Search with its
+        settings HMS = 10, HMCR = 0.75, PAR = 0.25 is "hs").
     seed : int
     overrides : list of (key, value), optional
         Config overrides applied to both presets (e.g. links.shear_modulus).
@@ -477,8 +478,14 @@ def _report(rows, validation, level, optimizer, seed, budgets, base, wall, figur
         "# flexarm: reproduction of Esfandiar & Korayem (2016)",
         "",
         f"Budget level `{level}` (evaluations: rigid {budgets['rigid']}, flexible "
-        f"{budgets['flexible']}, validation {budgets['effort']}), optimizer `{optimizer}`, "
-        f"seed {seed}. Total wall time {wall:.1f} s.",
+        f"{budgets['flexible']}, validation {budgets['effort']}), optimizer `{optimizer}`"
+        + (" (the paper's Harmony Search, HMS = 10, HMCR = 0.75, PAR = 0.25)"
+           if optimizer == "hs" else
+           "; the paper's Harmony Search (HMS = 10, HMCR = 0.75, PAR = 0.25) runs with "
+           "`--optimizer hs`")
+        + f", seed {seed}. Flexible rows: the multi-fidelity pipeline of `flexarm plan` "
+        "(the optimizer screens a coarse model; local searches from the rigid optima; "
+        f"verified on the full model). Total wall time {wall:.1f} s.",
         "",
         f"Arm `paper-table3`: G = {link.shear_modulus:g} Pa, k = {link.shear_factor:.4g}, "
         f"{link.elements} elements per link, shear `{base.model.shear}`, kinematics "
