@@ -83,10 +83,13 @@ def test_cubic_roots_bitwise_equal_real_roots_in():
 
 
 @pytest.mark.parametrize("profile", ["trapezoid", "spline"])
-@pytest.mark.parametrize("objective", ["dlcc", "min-time"])
-def test_evaluate_is_bitwise_the_numpy_margin_path(profile, objective, monkeypatch):
-    kw = {"payload": 1.5} if objective == "min-time" else {}
-    pb = make(preset(), objective, profile, **kw)
+@pytest.mark.parametrize("objective,name", [("dlcc", "paper-table3"),
+                                            ("min-time", "paper-table3"),
+                                            ("min-effort", "paper-table3"),
+                                            ("min-effort", "paper-table2")])
+def test_evaluate_is_bitwise_the_numpy_margin_path(profile, objective, name, monkeypatch):
+    kw = {"payload": 1.5} if objective in ("min-time", "min-effort") else {}
+    pb = make(preset(name), objective, profile, **kw)
     rng = np.random.default_rng(7)
     X = pb.xl + rng.random((300, pb.n_var)) * (pb.xu - pb.xl)
     X = np.vstack([X, np.tile(pb.xl, (3, 1)), np.tile(pb.xu, (3, 1)),

@@ -588,6 +588,28 @@ class PlanningProblem:
                        for k in self.con_names], axis=-1)
         return np.where(np.isposinf(-g), -1.0, g)
 
+    def rigid_G(self, X: np.ndarray, T, mass) -> np.ndarray:
+        """``rigid_margins(X, T, mass).G(self.con_names)`` with the kinematic margin values
+        of the compiled pass (:meth:`rigid_static_G`); the torque margin as there."""
+        from ._margin_kernel import static_values
+
+        X = np.atleast_2d(X)
+        B = X.shape[0]
+        T = np.broadcast_to(np.asarray(T, float), (B,))
+        mass = np.broadcast_to(np.asarray(mass, float), (B,))
+        pp = self.pieces(X)
+        kin = static_values(pp, T, self.scenario.arm.limits, self.scenario.task)
+        if kin is None:
+            return self.rigid_margins(X, T, mass).G(self.con_names)
+        zeta, q, dq, ddq = with_rest_samples(*self.path(X, pp), self.q0, self.q1)
+        Tb = T[:, None, None]
+        tau = rigid.inverse_dynamics(self.scenario.arm, q, dq / Tb, ddq / Tb**2,
+                                     payload_mass=mass[:, None],
+                                     payload_inertia=self.tip_inertia(mass)[:, None])
+        t = zeta * T[:, None]
+        torque = torque_margin(t, tau, self.scenario.arm.limits)["torque"][0]
+        return self.rigid_static_G(X, pp, T, torque, kin)
+
     def rigid_margins(self, X: np.ndarray, T, mass) -> BatchMargins:
         """All margins of a batch on the rigid model at times T and masses (B,)."""
         X = np.atleast_2d(X)

@@ -81,7 +81,7 @@ class MinEffortClosedForm(ClosedForm):
                                      payload_mass=mass,
                                      payload_inertia=float(pb.tip_inertia(mass)))
         F = pb._effort(zeta * T, tau)
-        G = pb.rigid_margins(X, T, mass).G(pb.con_names)
+        G = pb.rigid_G(X, T, mass)
         return F, G
 
     def solve(self, x):
