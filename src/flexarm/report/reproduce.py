@@ -40,17 +40,21 @@ PAPER_TABLE5: dict[tuple[str, str], float] = {
 }
 TABLE5_PAYLOAD = 1.5
 
-#: Evaluation budgets (design vectors) per level and model class.
+#: Evaluation budgets (design vectors) per level and model class. "warm": the flexible
+#: bspline rows, which start from the rigid bspline optimum on the full model (the plain
+#: pipeline: each evaluation is a full flexible search, ~1 s for minimum time). At 400
+#: evaluations Harmony Search improved on that start by <= 3e-6 relative in all four rows
+#: (2026-12-17, docs/performance.md) for ~1300 s of CPU; 40 keeps the same rows.
 BUDGETS: dict[str, dict[str, int]] = {
-    "quick": {"rigid": 300, "flexible": 16, "effort": 200},
-    "full": {"rigid": 20000, "flexible": 400, "effort": 5000},
+    "quick": {"rigid": 300, "flexible": 16, "effort": 200, "warm": 16},
+    "full": {"rigid": 20000, "flexible": 400, "effort": 5000, "warm": 40},
 }
 
 PROFILES = ("trapezoid", "spline")
 MODELS = ("rigid", "small", "large")
 #: Profile families reported beside the paper's (no paper value): the yardstick rows of
 #: issue 11. The rigid bspline row is planned with exact-gradient SLSQP, the flexible rows
-#: are warm-started from the rigid bspline optimum (same budget as the other rows).
+#: are warm-started from the rigid bspline optimum (budget "warm" of :data:`BUDGETS`).
 EXTRA_PROFILES = ("bspline",)
 BSPLINE_CONTROL_POINTS = 8
 #: Transcription intervals of the rigid optimal-control bound (4 digits on paper-table3).
@@ -152,20 +156,25 @@ def physical_hold(res, kind: str | None = None, settle_time: float = PHYSICAL_HO
             "torque_margin_physical": tq.value}
 
 
-#: Order in which the cases are handed to the executor (longest first, so that the
-#: workers finish together): the full-pipeline flexible bspline rows (warm-started, 400
-#: full-model evaluations), the flexible rows of the multi-fidelity pipeline (large before
-#: small), the Table-2 validation case (and the bounds), then the rigid rows.
-def _cost_rank(job: tuple) -> int:
+#: Seconds per evaluation of a flexible row on the full model, one core (the warm-started
+#: bspline rows; reproduce --budget full of 2026-12-17): a DLCC search and a min-time one.
+_FULL_MODEL_EVAL_S = {"dlcc": 0.18, "min-time": 1.5}
+
+
+def _cost(job: tuple) -> float:
+    """Rough seconds of a job on one core (full budgets, 2026-12-17): the executor gets the
+    jobs longest first, so that the workers finish together."""
     kind = job[0]
-    if kind != "case":
-        return 3                                     # the validation case, the bounds
-    case = job[1]
+    if kind == "bounds":
+        return 3.0
+    if kind == "validation":
+        return 25.0
+    _, case, _, optimizer, _, budget, kw = job
     if case.model == "rigid":
-        return 4
-    if case.profile in EXTRA_PROFILES:
-        return 0
-    return 1 if case.model == "large" else 2
+        return 5.0 if optimizer == "slsqp" else 16.0
+    if "x0" in kw:                                   # the full pipeline from a warm start
+        return budget * _FULL_MODEL_EVAL_S.get(case.objective, 1.0)
+    return 47.0 if case.model == "large" else 46.0   # the multi-fidelity pipeline
 
 
 def run_job(job: tuple) -> Any:
@@ -202,6 +211,8 @@ def _case_job(case: Case, base, budgets: dict, optimizer: str, seed: int,
               results: dict) -> tuple:
     sc = dataclasses.replace(base, model=dataclasses.replace(base.model, kind=case.model))
     budget = budgets["rigid" if case.model == "rigid" else "flexible"]
+    if case.profile in EXTRA_PROFILES and case.model != "rigid":
+        budget = budgets.get("warm", budget)
     kw: dict[str, Any] = {}
     if case.objective == "min-time":
         kw["payload"] = TABLE5_PAYLOAD
@@ -327,7 +338,7 @@ def reproduce(out: Path, level: str = "quick", workers: int | str | Executor = 1
             bar.update(1)
 
     def run_round(jobs: list[tuple]) -> None:
-        jobs = sorted(jobs, key=_cost_rank)          # stable: the paper's order within a rank
+        jobs = sorted(jobs, key=lambda j: -_cost(j))     # stable: the paper's order on ties
         ex.map(run_job, jobs, on_result=lambda i, v: finished(jobs[i], v))
 
     ex = get_executor(workers)  # one executor (pool, cluster) for every case
@@ -477,7 +488,9 @@ def _report(rows, validation, level, optimizer, seed, budgets, base, wall, figur
         "# flexarm: reproduction of Esfandiar & Korayem (2016)",
         "",
         f"Budget level `{level}` (evaluations: rigid {budgets['rigid']}, flexible "
-        f"{budgets['flexible']}, validation {budgets['effort']}), optimizer `{optimizer}`, "
+        f"{budgets['flexible']}, flexible bspline from the rigid optimum "
+        f"{budgets.get('warm', budgets['flexible'])}, validation {budgets['effort']}), "
+        f"optimizer `{optimizer}`, "
         f"seed {seed}. Total wall time {wall:.1f} s.",
         "",
         f"Arm `paper-table3`: G = {link.shear_modulus:g} Pa, k = {link.shear_factor:.4g}, "
