@@ -42,12 +42,14 @@ TABLE5_PAYLOAD = 1.5
 
 #: Evaluation budgets (design vectors) per level and model class. "warm": the flexible
 #: bspline rows, which start from the rigid bspline optimum on the full model (the plain
-#: pipeline: each evaluation is a full flexible search, ~1 s for minimum time). At 400
-#: evaluations Harmony Search improved on that start by <= 3e-6 relative in all four rows
-#: (2026-12-17, docs/performance.md) for ~1300 s of CPU; 40 keeps the same rows.
+#: pipeline: each evaluation is a full flexible search, 1-2 s for minimum time), i.e. the
+#: start and the 9 random designs of Harmony Search's first memory. With 40 and 400
+#: evaluations HS never improved on the start (2026-12-17, docs/performance.md: the four
+#: rows identical to the last digit, the best of the minimum-time small row the start at
+#: every evaluation); 400 cost ~1300 s of CPU.
 BUDGETS: dict[str, dict[str, int]] = {
-    "quick": {"rigid": 300, "flexible": 16, "effort": 200, "warm": 16},
-    "full": {"rigid": 20000, "flexible": 400, "effort": 5000, "warm": 40},
+    "quick": {"rigid": 300, "flexible": 16, "effort": 200, "warm": 10},
+    "full": {"rigid": 20000, "flexible": 400, "effort": 5000, "warm": 10},
 }
 
 PROFILES = ("trapezoid", "spline")
