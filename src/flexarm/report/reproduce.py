@@ -40,17 +40,23 @@ PAPER_TABLE5: dict[tuple[str, str], float] = {
 }
 TABLE5_PAYLOAD = 1.5
 
-#: Evaluation budgets (design vectors) per level and model class.
+#: Evaluation budgets (design vectors) per level and model class. "flexible": the
+#: screening budget of the multi-fidelity pipeline of ``plan`` (its local searches and the
+#: polish on the full model come on top, see ``MultiFidelity.scaled``). "warm": the
+#: flexible bspline rows, which start from the rigid bspline optimum: a short pipeline
+#: whose first local search starts there. (Until 2026-12-17 those rows ran the optimizer
+#: on the full model; with 40 and 400 evaluations HS never improved on the start, and 400
+#: cost ~1300 s of CPU.)
 BUDGETS: dict[str, dict[str, int]] = {
-    "quick": {"rigid": 300, "flexible": 16, "effort": 200},
-    "full": {"rigid": 20000, "flexible": 400, "effort": 5000},
+    "quick": {"rigid": 300, "flexible": 16, "effort": 200, "warm": 10},
+    "full": {"rigid": 20000, "flexible": 200, "effort": 5000, "warm": 20},
 }
 
 PROFILES = ("trapezoid", "spline")
 MODELS = ("rigid", "small", "large")
 #: Profile families reported beside the paper's (no paper value): the yardstick rows of
 #: issue 11. The rigid bspline row is planned with exact-gradient SLSQP, the flexible rows
-#: are warm-started from the rigid bspline optimum (same budget as the other rows).
+#: are warm-started from the rigid bspline optimum (budget "warm" of :data:`BUDGETS`).
 EXTRA_PROFILES = ("bspline",)
 BSPLINE_CONTROL_POINTS = 8
 #: Transcription intervals of the rigid optimal-control bound (4 digits on paper-table3).
@@ -152,20 +158,20 @@ def physical_hold(res, kind: str | None = None, settle_time: float = PHYSICAL_HO
             "torque_margin_physical": tq.value}
 
 
-#: Order in which the cases are handed to the executor (longest first, so that the
-#: workers finish together): the full-pipeline flexible bspline rows (warm-started, 400
-#: full-model evaluations), the flexible rows of the multi-fidelity pipeline (large before
-#: small), the Table-2 validation case (and the bounds), then the rigid rows.
-def _cost_rank(job: tuple) -> int:
+def _cost(job: tuple) -> float:
+    """Rough seconds of a job on one core (full budgets, 2026-12-17): the executor gets the
+    jobs longest first, so that the workers finish together."""
     kind = job[0]
-    if kind != "case":
-        return 3                                     # the validation case, the bounds
-    case = job[1]
+    if kind == "bounds":
+        return 3.0
+    if kind == "validation":
+        return 25.0
+    _, case, _, optimizer, _, budget, kw = job
     if case.model == "rigid":
-        return 4
-    if case.profile in EXTRA_PROFILES:
-        return 0
-    return 1 if case.model == "large" else 2
+        return 5.0 if optimizer == "slsqp" else 16.0 if optimizer == "hs" else 3.0
+    # the multi-fidelity pipeline: ~0.05 s per screening evaluation on the coarse model,
+    # then local searches and a polish (~25 s at the default sizes, less below budget 60)
+    return 0.05 * budget + 25.0 * min(1.0, budget / 60) + 2.0
 
 
 def run_job(job: tuple) -> Any:
@@ -202,6 +208,8 @@ def _case_job(case: Case, base, budgets: dict, optimizer: str, seed: int,
               results: dict) -> tuple:
     sc = dataclasses.replace(base, model=dataclasses.replace(base.model, kind=case.model))
     budget = budgets["rigid" if case.model == "rigid" else "flexible"]
+    if case.profile in EXTRA_PROFILES and case.model != "rigid":
+        budget = budgets.get("warm", budget)
     kw: dict[str, Any] = {}
     if case.objective == "min-time":
         kw["payload"] = TABLE5_PAYLOAD
@@ -328,7 +336,7 @@ def reproduce(out: Path, level: str = "quick", workers: int | str | Executor = 1
             bar.update(1)
 
     def run_round(jobs: list[tuple]) -> None:
-        jobs = sorted(jobs, key=_cost_rank)          # stable: the paper's order within a rank
+        jobs = sorted(jobs, key=lambda j: -_cost(j))     # stable: the paper's order on ties
         ex.map(run_job, jobs, on_result=lambda i, v: finished(jobs[i], v))
 
     ex = get_executor(workers)  # one executor (pool, cluster) for every case
@@ -478,7 +486,9 @@ def _report(rows, validation, level, optimizer, seed, budgets, base, wall, figur
         "# flexarm: reproduction of Esfandiar & Korayem (2016)",
         "",
         f"Budget level `{level}` (evaluations: rigid {budgets['rigid']}, flexible "
-        f"{budgets['flexible']}, validation {budgets['effort']}), optimizer `{optimizer}`"
+        f"{budgets['flexible']}, flexible bspline from the rigid optimum "
+        f"{budgets.get('warm', budgets['flexible'])}, validation {budgets['effort']}), "
+        f"optimizer `{optimizer}`"
         + (" (the paper's Harmony Search, HMS = 10, HMCR = 0.75, PAR = 0.25)"
            if optimizer == "hs" else
            "; the paper's Harmony Search (HMS = 10, HMCR = 0.75, PAR = 0.25) runs with "
