@@ -49,7 +49,7 @@ TABLE5_PAYLOAD = 1.5
 #: cost ~1300 s of CPU.)
 BUDGETS: dict[str, dict[str, int]] = {
     "quick": {"rigid": 300, "flexible": 16, "effort": 200, "warm": 10},
-    "full": {"rigid": 20000, "flexible": 200, "effort": 5000, "warm": 20},
+    "full": {"rigid": 20000, "flexible": 100, "effort": 5000, "warm": 20},
 }
 
 PROFILES = ("trapezoid", "spline")
