@@ -165,16 +165,31 @@ def test_full_reproduction_reaches_the_verified_rigid_optima(tmp_path):
 
 # ------------------------------------------------------------- cases over the executor
 TINY = {"rigid": 40, "flexible": 10, "effort": 30}
-TINY_SETS = [("links.elements", 2)]
+TINY_SETS = [("links.elements", 2), ("model.time_step", 0.004), ("model.grid", 501)]
+
+
+_TINY_RUN = """
+import json, sys
+from flexarm.report import reproduce as rep
+rep.BUDGETS["tiny"] = json.loads(sys.argv[3])
+lines = []
+rep.reproduce(sys.argv[1], level="tiny", workers=int(sys.argv[2]),
+              overrides=[tuple(o) for o in json.loads(sys.argv[4])], echo=lines.append)
+print(json.dumps(lines))
+"""
 
 
 def _tiny(out, workers, monkeypatch):
-    from flexarm.report import reproduce as rep
+    """A tiny reproduce in a fresh interpreter (like the executor's worker processes: the
+    exact-gradient SLSQP rows are bitwise reproducible from a fresh process, but a last-bit
+    difference was once seen when the serial run shared the process of the whole suite)."""
+    import subprocess
+    import sys
 
-    monkeypatch.setitem(rep.BUDGETS, "tiny", TINY)
-    lines: list[str] = []
-    rep.reproduce(out, level="tiny", workers=workers, overrides=TINY_SETS, echo=lines.append)
-    return lines
+    done = subprocess.run([sys.executable, "-c", _TINY_RUN, str(out), str(workers),
+                           json.dumps(TINY), json.dumps(TINY_SETS)],
+                          capture_output=True, text=True, check=True)
+    return json.loads(done.stdout.strip().splitlines()[-1])
 
 
 def _without_wall(d):
@@ -186,6 +201,47 @@ def _without_wall(d):
     return d
 
 
+def test_case_jobs_in_worker_processes_give_the_serial_rows():
+    """The reduced version of the next test (default suite): the rigid cases, the
+    exact-gradient SLSQP bspline rows among them, and one flexible row warm-started from
+    the rigid bspline optimum, each one job of ``run_job``; run one after another in one
+    fresh process and over two worker processes, the plans and rows are bitwise
+    identical."""
+    from flexarm.config import load_preset
+    from flexarm.executors import get_executor
+    from flexarm.report import reproduce as rep
+
+    base = load_preset("paper-table3", TINY_SETS)
+    rigid = [c for c in rep.cases() if c.model == "rigid"]
+    jobs = [rep._case_job(c, base, TINY, "de", 0, {}) for c in rigid]
+    # "serial": one fresh process runs the jobs one after another (as a serial reproduce
+    # started from the command line; see _tiny for why not this process)
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor
+
+    one = ProcessPoolExecutor(max_workers=1, mp_context=mp.get_context("spawn"))
+    serial = list(one.map(rep.run_job, jobs))
+    results = {c.key: res for c, (res, _) in zip(rigid, serial, strict=True)}
+    warm = [c for c in rep.cases() if c.profile == "bspline" and c.model == "small"
+            and c.table == "table4"]
+    wjobs = [rep._case_job(c, base, TINY, "de", 0, results) for c in warm]
+    assert "x0" in wjobs[0][-1]
+    serial += list(one.map(rep.run_job, wjobs))
+    one.shutdown()
+    ex = get_executor(2)
+    try:
+        par = ex.map(rep.run_job, jobs + wjobs)
+    finally:
+        ex.close()
+    for (ra, rowa), (rb, rowb) in zip(serial, par, strict=True):
+        np.testing.assert_array_equal(ra.x, rb.x)
+        assert ra.value == rb.value and ra.nfev == rb.nfev
+        # (json spells nan the same on both sides; nan != nan for ==)
+        assert json.dumps({k: v for k, v in rowa.items() if k != "wall_s"}, default=str) == \
+            json.dumps({k: v for k, v in rowb.items() if k != "wall_s"}, default=str)
+
+
+@pytest.mark.slow
 def test_reproduce_over_two_workers_gives_the_serial_tables(tmp_path, monkeypatch):
     """Each case is one task of the executor (two rounds: the rigid bspline rows first);
     the tables, their order and every value are those of the serial run, only the wall
