@@ -36,6 +36,26 @@ _INF = np.inf
 
 
 @njit(**_JIT)
+def _quadratic_pair(c0, c1, c2):
+    """The two roots of c0 + c1 z + c2 z^2 as ``profiles.piecewise._quadratic_roots``
+    computes them, term by term (nan where none)."""
+    disc = c1 * c1 - 4.0 * c2 * c0
+    sq = math.sqrt(disc) if disc >= 0 else _NAN
+    qq = -0.5 * (c1 + (1.0 if c1 >= 0 else -1.0) * sq)
+    if c2 != 0:
+        r1 = qq / c2
+    elif c1 != 0:
+        r1 = -c0 / c1
+    else:
+        r1 = _NAN
+    if c2 != 0:
+        r2 = c0 / qq if qq != 0 else r1
+    else:
+        r2 = _NAN
+    return r1, r2
+
+
+@njit(**_JIT)
 def _argmin(v, n):
     """numpy.argmin of v[:n]: the first minimum; the first NaN if any."""
     best = v[0]
@@ -110,20 +130,7 @@ def _roots(dc, n, w, out):
     c0 = dc[0]
     c1 = dc[1]
     c2 = dc[2] if n == 2 else 0.0
-    # _quadratic_roots, term by term
-    disc = c1 * c1 - 4.0 * c2 * c0
-    sq = math.sqrt(disc) if disc >= 0 else _NAN
-    qq = -0.5 * (c1 + (1.0 if c1 >= 0 else -1.0) * sq)
-    if c2 != 0:
-        r1 = qq / c2
-    elif c1 != 0:
-        r1 = -c0 / c1
-    else:
-        r1 = _NAN
-    if c2 != 0:
-        r2 = c0 / qq if qq != 0 else r1
-    else:
-        r2 = _NAN
+    r1, r2 = _quadratic_pair(c0, c1, c2)
     out[0] = r1 if (r1 > 0 and r1 < w) else _NAN
     if R > 1:
         out[1] = r2 if (r2 > 0 and r2 < w) else _NAN
@@ -307,21 +314,7 @@ def _low_roots_and_companions(s, deg, top, rx, comp):
 @njit(**_JIT)
 def _quadratic(c0, c1, c2, rx, i):
     """_quadratic_roots(c0, c1, c2) into rx[i, :2] (nan where none)."""
-    disc = c1 * c1 - 4.0 * c2 * c0
-    sq = math.sqrt(disc) if disc >= 0 else _NAN
-    qq = -0.5 * (c1 + (1.0 if c1 >= 0 else -1.0) * sq)
-    if c2 != 0:
-        r1 = qq / c2
-    elif c1 != 0:
-        r1 = -c0 / c1
-    else:
-        r1 = _NAN
-    if c2 != 0:
-        r2 = c0 / qq if qq != 0 else r1
-    else:
-        r2 = _NAN
-    rx[i, 0] = r1
-    rx[i, 1] = r2
+    rx[i, 0], rx[i, 1] = _quadratic_pair(c0, c1, c2)
 
 
 @njit(**_JIT)

@@ -601,14 +601,18 @@ class PlanningProblem:
         kin = static_values(pp, T, self.scenario.arm.limits, self.scenario.task)
         if kin is None:
             return self.rigid_margins(X, T, mass).G(self.con_names)
+        torque = self._rigid_torque_margin(X, pp, T, mass)["torque"][0]
+        return self.rigid_static_G(X, pp, T, torque, kin)
+
+    def _rigid_torque_margin(self, X, pp, T, mass) -> dict:
+        """``torque_margin`` of a batch on the rigid model (path samples plus the two rest
+        poses) at time scales T and masses (B,)."""
         zeta, q, dq, ddq = with_rest_samples(*self.path(X, pp), self.q0, self.q1)
         Tb = T[:, None, None]
         tau = rigid.inverse_dynamics(self.scenario.arm, q, dq / Tb, ddq / Tb**2,
                                      payload_mass=mass[:, None],
                                      payload_inertia=self.tip_inertia(mass)[:, None])
-        t = zeta * T[:, None]
-        torque = torque_margin(t, tau, self.scenario.arm.limits)["torque"][0]
-        return self.rigid_static_G(X, pp, T, torque, kin)
+        return torque_margin(zeta * T[:, None], tau, self.scenario.arm.limits)
 
     def rigid_margins(self, X: np.ndarray, T, mass) -> BatchMargins:
         """All margins of a batch on the rigid model at times T and masses (B,)."""
@@ -618,13 +622,7 @@ class PlanningProblem:
         mass = np.broadcast_to(np.asarray(mass, float), (B,))
         pp = self.pieces(X)
         parts = self._static_margins(X, pp, T)
-        zeta, q, dq, ddq = with_rest_samples(*self.path(X, pp), self.q0, self.q1)
-        Tb = T[:, None, None]
-        tau = rigid.inverse_dynamics(self.scenario.arm, q, dq / Tb, ddq / Tb**2,
-                                     payload_mass=mass[:, None],
-                                     payload_inertia=self.tip_inertia(mass)[:, None])
-        t = zeta * T[:, None]
-        parts.update(torque_margin(t, tau, self.scenario.arm.limits))
+        parts.update(self._rigid_torque_margin(X, pp, T, mass))
         tip = kinematics.forward(self.scenario.arm.lengths, pp.value(np.ones((B, 1)))[:, 0])
         parts.update(endpoint_margin(tip, self.scenario.task.goal, self.scenario.task.tolerance,
                                      T))
