@@ -369,12 +369,9 @@ def _multifidelity(problem, scenario, objective, profile, multi, opt, budget, se
             n_done += len(np.atleast_2d(x0))
             n_extra += len(np.atleast_2d(x0))
             pool.seen += warm.seen
-            first = warm.top(1) + [y for y in first
-                                   if all(np.max(np.abs(y - z)) >= multi.spacing
-                                          for z in warm.top(1))]
-        starts = first + [y for y in pool.top(n_starts + len(first), multi.spacing)
-                          if all(np.max(np.abs(y - z)) >= multi.spacing for z in first)]
-        starts = starts[:n_starts] or [x]
+            first = mf.distinct(warm.top(1) + first, 2, multi.spacing)
+        starts = mf.distinct(first + pool.top(n_starts + len(first), multi.spacing),
+                             n_starts, multi.spacing) or [x]
         extra["starts"] = [[float(v) for v in y] for y in starts]
         local = []
         for y in starts:

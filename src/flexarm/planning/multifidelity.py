@@ -44,8 +44,8 @@ from flexarm.errors import ConfigError
 
 from .base import PlanningProblem
 
-__all__ = ["Archive", "Fidelity", "MultiFidelity", "ScreenProblem", "coarse_scenario", "estimate",
-           "fast_mass", "fast_time", "polish"]
+__all__ = ["Archive", "Fidelity", "MultiFidelity", "ScreenProblem", "coarse_scenario",
+           "distinct", "estimate", "fast_mass", "fast_time", "polish"]
 
 log = logging.getLogger(__name__)
 
@@ -254,6 +254,22 @@ def estimate(pb: PlanningProblem, x: np.ndarray, tol: float) -> tuple[float, np.
     raise ConfigError("objective", objective, "multi-fidelity supports dlcc and min-time")
 
 
+def distinct(items: list, k: int, min_dist: float, key=None) -> list:
+    """The first k of ``items`` (in their order) pairwise >= ``min_dist`` apart.
+
+    Distance: max norm of the design vectors ``key(item)`` (the items themselves
+    by default).
+    """
+    key = (lambda v: v) if key is None else key
+    out: list = []
+    for it in items:
+        if len(out) >= k:
+            break
+        if all(np.max(np.abs(key(it) - key(o))) >= min_dist for o in out):
+            out.append(it)
+    return out
+
+
 class Archive:
     """A problem seen through a record of its feasible evaluations.
 
@@ -295,13 +311,8 @@ class Archive:
 
     def ranked(self, k: int, min_dist: float = 0.05) -> list[tuple[np.ndarray, float]]:
         """(x, F) of :meth:`top`."""
-        out: list[tuple[np.ndarray, float]] = []
-        for x, f in sorted(self.seen, key=lambda r: r[1]):
-            if all(np.max(np.abs(x - y)) >= min_dist for y, _ in out):
-                out.append((x, f))
-            if len(out) >= k:
-                break
-        return out
+        return distinct(sorted(self.seen, key=lambda r: r[1]), k, min_dist,
+                        key=lambda r: r[0])
 
 
 class ScreenProblem(Archive):
