@@ -277,3 +277,47 @@ def test_interrupted_parallel_reproduce_leaves_nothing(tmp_path):
     with pytest.raises(KeyboardInterrupt):
         reproduce(tmp_path / "out", level="quick", workers=Interrupted())
     assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize("where", ["screening", "polish"])
+def test_a_case_cut_short_by_ctrl_c_is_no_row(where, monkeypatch, tmp_path):
+    """Ctrl-C inside a serial case: the plan returns its best design so far (it must, for
+    ``flexarm plan``), but ``run_job`` turns that into KeyboardInterrupt, so ``reproduce``
+    stops (exit 130 from the command line) instead of writing a truncated row, and the
+    output directory is not created."""
+    from flexarm.cli import main
+    from flexarm.planning import multifidelity as mf
+    from flexarm.report import reproduce as rep
+
+    if where == "polish":
+        def polish(*a, **k):
+            raise KeyboardInterrupt
+        monkeypatch.setattr(mf, "polish", polish)
+    else:
+        calls = [0]
+        real = mf.ScreenProblem._evaluate
+
+        def evaluate(self, X):
+            calls[0] += 1
+            if calls[0] > 3:
+                raise KeyboardInterrupt
+            return real(self, X)
+        monkeypatch.setattr(mf.ScreenProblem, "_evaluate", evaluate)
+    from flexarm.config import load_preset
+
+    base = load_preset("paper-table3", TINY_SETS)
+    case = next(c for c in rep.cases() if c.profile == "trapezoid" and c.model == "small")
+    job = rep._case_job(case, base, TINY, "de", 0, {})
+    # the plan itself returns normally and says it was interrupted
+    from flexarm.planning.api import plan
+    res = plan(job[2], case.objective, case.profile, budget=job[5], seed=0)
+    assert (res.info.get("optimizer_status") == "INTERRUPTED"
+            or res.info.get("polish_interrupted"))
+    with pytest.raises(KeyboardInterrupt):
+        rep.run_job(job)
+    # from the command line: exit 130, nothing written
+    monkeypatch.setitem(rep.BUDGETS, "quick", TINY)
+    out = tmp_path / "out"
+    assert main(["reproduce", "--budget", "quick", "--out", str(out), "--quiet",
+                 "--set", "links.elements=2", "--set", "model.time_step=0.004"]) == 130
+    assert not out.exists()

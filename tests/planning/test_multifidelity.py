@@ -139,3 +139,34 @@ def test_archive_keeps_the_distinct_best_feasible_designs():
     assert [x.tolist() for x in top] == [[0.3, 0.3], [0.45, 0.3], [0.3, 1.0]]
     assert [f for _, f in a.ranked(2)] == pytest.approx([0.0, 0.0225])
     assert a.top(1, 0.05)[0].tolist() == [0.3, 0.3]
+
+
+def test_cover_spreads_over_the_near_optimal_set():
+    """Archive.cover against a brute-force farthest-point construction on a grid of a
+    known landscape: only designs within the band, each pick the feasible near-optimal
+    design farthest (max norm) from everything taken before it, none closer than
+    min_dist to another."""
+    a = mf.Archive(_Quadratic())
+    g = np.linspace(0, 0.5, 11)                 # feasible half (x0 <= 0.5) of the box
+    X = np.array([[u, v] for u in g for v in np.linspace(0, 1, 21)])
+    a.evaluate(X)
+    band = 0.5
+    # the band is relative to the best F (0 here): shift the landscape to F + 1 (best 1,
+    # the band F <= 1.5)
+    a.seen = [(x, f + 1.0) for x, f in a.seen]
+    near = np.array([x for x, f in a.seen if f <= 1.5])
+    chosen = [np.array([0.3, 0.3])]
+    got = a.cover(5, band, chosen, min_dist=0.05)
+    assert len(got) == 5
+    taken = list(chosen)
+    for y in got:
+        assert any(np.array_equal(y, z) for z in near)              # inside the band
+        d = np.array([min(np.max(np.abs(z - t)) for t in taken) for z in near])
+        assert min(np.max(np.abs(y - t)) for t in taken) == pytest.approx(d.max())
+        assert d.max() >= 0.05
+        taken.append(y)
+    # with nothing chosen, the best design comes first
+    assert a.cover(1, band)[0] == pytest.approx([0.3, 0.3], abs=1e-15)
+    # a wide min_dist stops early instead of returning designs closer than it
+    assert len(a.cover(50, band, chosen, min_dist=0.2)) < 50
+    assert a.cover(0, band) == [] and mf.Archive(_Quadratic()).cover(3, band) == []

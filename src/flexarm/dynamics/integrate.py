@@ -191,7 +191,7 @@ def _record(k, q, v, acc, m, lk, ne, off, rhoA, rhoI, EA, EI, kGA, sc, flags, M,
     """Store the state at output sample k and its joint torques/energies."""
     n = q.shape[0]
     chain_inertia(q, v, lk, ne, off, rhoA, rhoI, sc, flags, M, h, out)
-    U = chain_elastic(q, lk, ne, off, EA, EI, kGA, flags, f, K)
+    U = chain_elastic_t(q, lk, ne, off, EA, EI, kGA, flags, f, K, 0)  # f, U only
     ke = 0.0
     for a in range(n):
         Q[k, a] = q[a]

@@ -316,6 +316,7 @@ def _multifidelity(problem, scenario, objective, profile, multi, opt, budget, se
     rres = minimize(rigid_rec, "de", budget=multi.rigid_budget, seed=seed)
     x_rigid = np.clip(np.asarray(rres.x, float), problem.xl, problem.xu)
     ridge = rigid_rec.top(multi.ridge) if multi.ridge else []
+    cover = rigid_rec.cover(multi.cover, multi.cover_band, ridge, multi.spacing)
     t1 = time.perf_counter()
     fid = multi.fidelity
     coarse_sc = mf.coarse_scenario(scenario, fid)
@@ -351,15 +352,18 @@ def _multifidelity(problem, scenario, objective, profile, multi, opt, budget, se
     t3 = t2
     try:   # Ctrl-C in the later stages: verify the best design known so far
         # starts: the best ridge design (rigid optima, estimated on the coarse model)
-        # and the best others of the ridge and the screening, pairwise distinct
+        # and the best others of the ridge, the cover of the near-optimal rigid set and
+        # the screening, pairwise distinct
         ridge_rec = mf.ScreenProblem(coarse, fid.tol(objective))
-        if ridge:
-            ridge_rec.evaluate(np.array(ridge))
-            n_done += len(ridge)
-            n_extra += len(ridge)
-            tick(0)
+        cover_rec = mf.ScreenProblem(coarse, fid.tol(objective))
+        for rec, designs in ((ridge_rec, ridge), (cover_rec, cover)):
+            if designs:
+                rec.evaluate(np.array(designs))
+                n_done += len(designs)
+                n_extra += len(designs)
+                tick(0)
         pool = mf.Archive(coarse)
-        pool.seen = list(ridge_rec.seen) + list(screen.seen)
+        pool.seen = list(ridge_rec.seen) + list(cover_rec.seen) + list(screen.seen)
         if math.isfinite(res.fun) and res.feasible:
             pool.seen.append((screen.repair(x[None])[0], float(res.fun)))
         first = ridge_rec.top(1)

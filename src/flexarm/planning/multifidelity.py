@@ -314,6 +314,50 @@ class Archive:
         return distinct(sorted(self.seen, key=lambda r: r[1]), k, min_dist,
                         key=lambda r: r[0])
 
+    def cover(self, k: int, band: float, chosen: list[np.ndarray] | None = None,
+              min_dist: float = 0.05) -> list[np.ndarray]:
+        """Up to k near-optimal designs seen that spread over the near-optimal set.
+
+        The designs whose F is within ``band`` of the best (F <= F_best + band |F_best|)
+        are chosen greedily, each the farthest (max norm) from ``chosen`` and the ones
+        chosen before it (farthest-point sampling), and at least ``min_dist`` from
+        all of them. The best rigid designs cluster in one place; a flexible optimum
+        can lie elsewhere on the near-optimal set (spline family: designs 4-6 % below
+        the rigid optimum, ``docs/performance.md``).
+
+        Parameters
+        ----------
+        k : int
+        band : float
+            Relative width of the near-optimal set.
+        chosen : list of arrays, shape (n_var,), optional
+            Designs already taken (e.g. :meth:`top`); not returned again.
+        min_dist : float
+
+        Returns
+        -------
+        list of arrays, shape (n_var,)
+        """
+        if k < 1 or not self.seen:
+            return []
+        X = np.array([x for x, _ in self.seen])
+        F = np.array([f for _, f in self.seen])
+        near = F <= F.min() + band * abs(F.min())
+        X, F = X[near], F[near]
+        taken = [np.asarray(c, float) for c in (chosen or [])]
+        out: list[np.ndarray] = []
+        if not taken:                   # no designs yet: the best one first
+            out.append(X[int(np.argmin(F))].copy())
+            taken = out[:]
+        d = np.min([np.max(np.abs(X - c), axis=1) for c in taken], axis=0)
+        while len(out) < k:
+            i = int(np.argmax(d))
+            if not d[i] >= min_dist:
+                break
+            out.append(X[i].copy())
+            d = np.minimum(d, np.max(np.abs(X - X[i]), axis=1))
+        return out
+
 
 class ScreenProblem(Archive):
     """The optimizer's view of a (coarse) planning problem through :func:`estimate`.
@@ -411,6 +455,13 @@ class MultiFidelity:
         screening model as starts of the local searches: the flexible optima lie
         near the rigid ones, which a short global search on a flexible model
         rarely reaches.
+    cover : int
+        Further near-optimal rigid designs, spread over the set within
+        ``cover_band`` of the rigid optimum by farthest-point sampling
+        (:meth:`Archive.cover`), estimated on the screening model with the ridge:
+        a flexible optimum can lie far from the best rigid designs on that set.
+    cover_band : float
+        Relative width of the near-optimal rigid set of ``cover``.
     starts : int
         Local searches on the screening model: from the best ridge design and the
         best others of the ridge and the screening (pairwise >= 0.05 apart).
@@ -433,6 +484,8 @@ class MultiFidelity:
     screen_budget: int = 60
     rigid_budget: int = 2000
     ridge: int = 6
+    cover: int = 24
+    cover_band: float = 0.12
     starts: int = 3
     spacing: float = 0.05
     local_evals: int = 40
@@ -445,12 +498,12 @@ class MultiFidelity:
     def __post_init__(self) -> None:
         if not isinstance(self.fidelity, Fidelity):
             raise ConfigError("multifidelity.fidelity", self.fidelity, "must be a Fidelity")
-        for name, lo in (("screen_budget", 1), ("rigid_budget", 1), ("ridge", 0),
+        for name, lo in (("screen_budget", 1), ("rigid_budget", 1), ("ridge", 0), ("cover", 0),
                          ("starts", 1), ("local_evals", 0), ("polish_evals", 0)):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or v < lo:
                 raise ConfigError(f"multifidelity.{name}", v, f"must be an integer >= {lo}")
-        for name in ("spacing", "local_step", "polish_step", "polish_mass_tol",
+        for name in ("cover_band", "spacing", "local_step", "polish_step", "polish_mass_tol",
                      "polish_time_tol"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
@@ -471,7 +524,7 @@ class MultiFidelity:
     def planned(self, budget: int) -> int:
         """Design vectors the pipeline evaluates beyond the rigid stage, at most."""
         starts, local, pol = self.scaled(budget)
-        return int(budget) + self.ridge + starts * local + starts + pol
+        return int(budget) + self.ridge + self.cover + starts * local + starts + pol
 
     def polish_tol(self, objective: str) -> float:
         """Tolerance of the local searches' and the polish's root searches."""

@@ -174,6 +174,13 @@ def _cost(job: tuple) -> float:
     return 0.05 * budget + 25.0 * min(1.0, budget / 60) + 2.0
 
 
+def _complete(res) -> None:
+    """KeyboardInterrupt if a plan was cut short by Ctrl-C (it returns the best design so
+    far, which is no table row: the run stops and writes nothing, as a parallel run does)."""
+    if res.info.get("optimizer_status") == "INTERRUPTED" or res.info.get("polish_interrupted"):
+        raise KeyboardInterrupt
+
+
 def run_job(job: tuple) -> Any:
     """One independent piece of ``reproduce`` (in a worker of the executor).
 
@@ -195,6 +202,7 @@ def run_job(job: tuple) -> Any:
     _, case, sc, optimizer, seed, budget, kw = job
     res = plan(sc, case.objective, case.profile, optimizer=optimizer, seed=seed,
                budget=budget, workers=1, **kw)
+    _complete(res)
     row = _row(case, res, sc)
     if res.response is not None and math.isfinite(res.value):
         row.update(physical_hold(res))
@@ -402,6 +410,7 @@ def _validation(budget: int, optimizer: str, seed: int, overrides) -> dict[str, 
     sc = cfg.load_preset("paper-table2", [o for o in overrides or []
                                           if not o[0].startswith("links.")])
     res = plan(sc, "min-effort", "trapezoid", optimizer=optimizer, seed=seed, budget=budget)
+    _complete(res)
     traj = res.trajectory
     prescribed = {"rigid": res.response}
     open_loop = {}
