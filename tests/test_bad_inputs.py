@@ -371,3 +371,19 @@ def test_flexible_models_do_not_import_the_model_registry_module():
     assert (Trajectory, Response, Model) == (protocol.Trajectory, protocol.Response,
                                              protocol.Model)
     assert isinstance(get_model("small"), Model)
+
+
+@pytest.mark.parametrize("objective,kw,match", [
+    ("dlcc", {"duration": 1e308}, "duration = 1e\\+308: must have a magnitude of at most"),
+    ("dlcc", {"duration": float("nan")}, "duration = nan: must be a finite number"),
+    ("dlcc", {"duration": 0.0}, "duration = 0.0: must be a positive number"),
+    ("min-time", {"payload": float("inf")}, "payload = inf: must be a finite number"),
+    ("min-time", {"payload": -1.0}, "payload = -1.0: must be zero or positive"),
+])
+def test_library_plan_rejects_what_the_config_rejects(objective, kw, match):
+    """plan() from Python checks T and the payload as the config and the command line do
+    (before: duration=1e308 overflowed inside the rigid dynamics)."""
+    from flexarm.planning import plan
+
+    with pytest.raises(ConfigError, match=match):
+        plan(cfg.load_preset("paper-table3"), objective, "trapezoid", budget=5, seed=0, **kw)

@@ -38,10 +38,9 @@ def test_main_job_command_runs(tmp_path):
     argv[out + 1] = str(tmp_path / "main-job")
     if argv[0] == "reproduce":
         # exactly what tests/test_reproduce.py runs end to end (no need to run it twice)
-        assert argv[:3] == ["reproduce", "--budget", "quick"] and len(argv) == 5
         from test_reproduce import quick_args
 
-        assert quick_args("X")[:3] == argv[:3]
+        assert argv + ["--quiet"] == quick_args(argv[out + 1])
         return
     if argv[0] == "plan":
         argv += ["--budget", "40"]

@@ -18,7 +18,7 @@ def _rows(path):
 
 def quick_args(out):
     """The README's main job (tests/test_readme.py checks that they agree)."""
-    return ["reproduce", "--budget", "quick", "--out", str(out), "--quiet"]
+    return ["reproduce", "--budget", "quick", "--workers", "2", "--out", str(out), "--quiet"]
 
 
 @pytest.fixture(scope="module")

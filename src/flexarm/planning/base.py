@@ -27,7 +27,7 @@ from typing import ClassVar, Literal
 import numpy as np
 
 from flexarm import kinematics
-from flexarm.arm import Arm, Scenario
+from flexarm.arm import Arm, Scenario, _nonneg, _positive
 from flexarm.dynamics import rigid
 from flexarm.errors import ConfigError, FlexarmError, SimulationError
 from flexarm.models import Response, Trajectory, get_model
@@ -299,12 +299,11 @@ class PlanningProblem:
                               f"needs {scenario.arm.n_links} joints")
         self.scenario = scenario
         self.profile = profile
-        self.duration = float(scenario.task.duration if duration is None else duration)
-        if not self.duration > 0:
-            raise ConfigError("duration", duration, "must be > 0")
-        self.payload = float(scenario.arm.payload.mass if payload is None else payload)
-        if not self.payload >= 0:
-            raise ConfigError("payload", payload, "must be >= 0")
+        # the config's own checks: finite, positive (>= 0), magnitude <= MAX_MAGNITUDE
+        self.duration = _positive("duration", scenario.task.duration if duration is None
+                                  else duration)
+        self.payload = _nonneg("payload", scenario.arm.payload.mass if payload is None
+                               else payload)
         self.tip_inertia = (TipInertia(constant=scenario.arm.payload.inertia)
                             if tip_inertia is None else tip_inertia)
         self.q0, self.q1 = joint_endpoints(scenario)

@@ -8,8 +8,12 @@ reports only what the full model verified:
 
 1. **rigid global stage**: DE on the rigid closed form (~20,000 candidates/s);
    its distinct best designs (:class:`Archive`) lie along the ridge of rigid
-   optima, near which the flexible optima are (a short global search on a
-   flexible model rarely gets there: measured in ``docs/performance.md``);
+   optima, near which the flexible optima of the trapezoid are (a short global
+   search on a flexible model rarely gets there: measured in
+   ``docs/performance.md``), and a cover of the designs within 12 % of the rigid
+   optimum (:meth:`Archive.cover`, farthest-point sampling) reaches the regions
+   where other families' flexible optima are (the spline's: 4-6 % below the rigid
+   optimum on the rigid model, far from its best designs);
 2. **screen**: the chosen optimizer runs on a *coarse* copy of the problem
    (:class:`Fidelity`: the target's own model kind, 2 elements per link, a 4 ms
    step, a 501-sample grid and 32 samples per piece, 3-5x cheaper per
@@ -17,7 +21,7 @@ reports only what the full model verified:
    search (:func:`fast_mass`, :func:`fast_time`; the torque margin is nearly
    affine in the tip mass, so 3-6 simulations reach 1e-2 kg);
 3. **local searches**: bounded Nelder-Mead (:func:`polish`) on the coarse model
-   from the best ridge design and the best other ridge and screened designs;
+   from the best ridge design and the best other ridge, cover and screened designs;
 4. **polish**: the local results are re-estimated on the *full* model and a
    short Nelder-Mead on the full model starts from the best;
 5. **verify**: the optimum is re-evaluated by the problem's own simulation-based
