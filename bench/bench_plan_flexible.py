@@ -7,6 +7,8 @@ model) on one core and prints the verified value, its gap to the best verified
 value (docs/paper_reproduction.md, updated in docs/performance.md), the wall time and
 the process CPU time (what one idle core would need; the machine is shared). Min time
 at m_tip = 1.5 kg (the paper's Table 5, as the best verified values).
+It times one full-model simulation at the start and after each case (the
+host's speed in the same run) and states the slowest plan in simulations' worth.
 With ``--baseline`` it also runs ``fidelity="full"`` (the optimizer on the full model,
 default budget 600) for seed 0 of each case in the same run and prints the ratios.
 
@@ -45,6 +47,24 @@ def gap(obj: str, value: float, best: float) -> float:
     return 100.0 * ((best - value) / best if obj == "dlcc" else (value - best) / best)
 
 
+def sim_ms(sc) -> float:
+    """CPU ms of one full-model simulation (the host's speed, measured in the same run):
+    the DLCC-large optimum at 6 kg, median of 7 after a warm-up."""
+    import numpy as np
+
+    from flexarm.planning import make
+
+    pb = make(sc, "dlcc", "trapezoid")
+    x = np.array([0.7112, 0.9281, 0.9334, 0.9337])
+    pb.simulate(x, pb.duration, 6.0)
+    ts = []
+    for _ in range(7):
+        c0 = time.process_time()
+        pb.simulate(x, pb.duration, 6.0)
+        ts.append(time.process_time() - c0)
+    return 1e3 * float(np.median(ts))
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--cases", default="dlcc:large,dlcc:small,min-time:large,min-time:small")
@@ -54,6 +74,10 @@ def main() -> None:
     sc0 = load_preset("paper-table3")
     seeds = [int(s) for s in a.seeds.split(",")]
     print(f"load average at start {os.getloadavg()[0]:.1f} (2 cores)")
+    large = replace(sc0, model=replace(sc0.model, kind="large"))
+    ms0 = sim_ms(large)
+    print(f"host speed: one full-model simulation (large, 16 flexible DOF, 2639 samples) "
+          f"{ms0:.1f} ms CPU (50 ms on the quiet host of 2026-12-17 05:40)", flush=True)
     for case in a.cases.split(","):
         obj, kind = case.split(":")
         sc = replace(sc0, model=replace(sc0.model, kind=kind))
@@ -77,8 +101,11 @@ def main() -> None:
         worst = max(gap(obj, v, best) for v, _, _ in rows)
         slow = max(w for _, w, _ in rows)
         slow_cpu = max(c for _, _, c in rows)
+        ms = sim_ms(large)
         print(f"  -> worst gap {worst:+.3f} % (target <= 0.2 %), slowest {slow:.1f} s wall, "
-              f"{slow_cpu:.1f} s cpu (target <= 30 s on one core)")
+              f"{slow_cpu:.1f} s cpu (target <= 30 s on one core); one simulation now "
+              f"{ms:.1f} ms: slowest = {1e3 * slow_cpu / ms:.0f} simulations' worth "
+              f"(<= {30e3 / 50:.0f} meets 30 s on a 50-ms host)", flush=True)
         if a.baseline:
             t0 = time.perf_counter()
             r = plan(sc, obj, "trapezoid", seed=seeds[0], fidelity="full", payload=PAYLOAD[obj])

@@ -43,6 +43,14 @@ def test_fast_mass_matches_brent(cheap, i):
     assert m_ref - tol - 1e-5 <= m <= m_ref + 1e-5
     assert pb.phi(x, pb.duration, m) >= 0          # the reported end is feasible
     assert n < ref.n_sim                            # and cheaper
+    # started at a guess (a neighbour's m*): the same answer from any guess, good or bad,
+    # and no more simulations from a good one (on average fewer: docs/performance.md)
+    for g in (m_ref, 1.003 * m_ref, 0.997 * m_ref, 1.3 * m_ref, 0.5 * m_ref, 1e-3, 1e4):
+        mg, ng = mf.fast_mass(pb, x, tol, guess=g)
+        assert m_ref - tol - 1e-5 <= mg <= m_ref + 1e-5, g
+        assert pb.phi(x, pb.duration, mg) >= 0
+        if abs(g / m_ref - 1) < 0.005:
+            assert ng <= n, (g, ng, n)
 
 
 @pytest.mark.parametrize("i", range(len(DESIGNS)))
@@ -53,10 +61,16 @@ def test_fast_time_matches_brent(cheap, i):
     T_ref, _ = ref.flexible_time(x)
     pb = make(cheap, "min-time", "trapezoid", min_samples=201)
     tol = 1e-4
-    T, _ = mf.fast_time(pb, x, tol)
+    T, n = mf.fast_time(pb, x, tol)
     assert math.isfinite(T_ref) and math.isfinite(T)
     assert T_ref - 1e-6 <= T <= T_ref + tol + 1e-6
     assert pb.phi(x, T, pb.payload) >= 0
+    for g in (T_ref, 1.003 * T_ref, 0.997 * T_ref, 1.3 * T_ref, 0.5 * T_ref, 50.0):
+        Tg, ng = mf.fast_time(pb, x, tol, guess=g)
+        assert T_ref - 1e-6 <= Tg <= T_ref + tol + 1e-6, g
+        assert pb.phi(x, Tg, pb.payload) >= 0
+        if abs(g / T_ref - 1) < 0.005:
+            assert ng <= n, (g, ng, n)
 
 
 @pytest.mark.parametrize("objective", ["dlcc", "min-time"])

@@ -119,6 +119,11 @@ def coarse_scenario(scenario: Scenario, fid: Fidelity) -> Scenario:
     return replace(scenario, arm=replace(scenario.arm, links=links), model=model)
 
 
+#: Relative half-width of the first bracket of a root search started at a guess
+#: (:func:`fast_mass`, :func:`fast_time`).
+GUESS_WIDTH = 0.03
+
+
 def _false_position(phi, a: float, fa: float, b: float, fb: float, tol: float,
                     maxit: int = 30) -> tuple[float, float, float, float]:
     """Illinois false position on a bracket with fa >= 0 > fb; returns the bracket.
@@ -147,12 +152,25 @@ def _false_position(phi, a: float, fa: float, b: float, fb: float, tol: float,
     return a, fa, b, fb
 
 
-def fast_mass(pb, x: np.ndarray, tol: float) -> tuple[float, int]:
+def fast_mass(pb, x: np.ndarray, tol: float, guess: float | None = None
+              ) -> tuple[float, int]:
     """Short estimate of the flexible m* of one DLCC candidate.
 
     phi(m) = min(torque margin, end-point margin) (one simulation each) is
-    nearly affine in m; start from the rigid closed form, bracket, and refine
-    by Illinois false position until the bracket is narrower than ``tol``.
+    nearly affine in m; start from the rigid closed form (or from ``guess``),
+    bracket, and refine by Illinois false position until the bracket is narrower
+    than ``tol``.
+
+    Parameters
+    ----------
+    pb : DLCCProblem
+    x : array, shape (n_var,)
+    tol : float
+        Bracket width at the end, kg.
+    guess : float, optional
+        A nearby design's m* (a local search's best so far): the bracket starts
+        at ``guess (1 -+ GUESS_WIDTH)`` instead of [0, rigid m*] (about 2 simulations
+        fewer; the result has the same meaning).
 
     Returns
     -------
@@ -168,13 +186,24 @@ def fast_mass(pb, x: np.ndarray, tol: float) -> tuple[float, int]:
     def phi(m):
         return pb.phi(x, T, m)
 
-    f0 = phi(0.0)
-    if f0 < 0:
-        return math.nan, pb.n_sim - n0
-    g = float(pb.rigid_mass_bounds(x)["m_hi"][0])
-    g = min(max(g, 0.1), pb.mass_max)
-    a, fa = 0.0, f0
-    b, fb = g, phi(g)
+    a = b = fb = math.nan
+    if guess is not None and math.isfinite(guess) and guess > 0:
+        lo = min(guess * (1 - GUESS_WIDTH), pb.mass_max)
+        f_lo = phi(lo)
+        if f_lo >= 0:
+            a, fa = lo, f_lo
+            b = min(guess * (1 + GUESS_WIDTH), pb.mass_max)
+            fb = phi(b) if b > a else f_lo
+        else:
+            b, fb = lo, f_lo
+    if not math.isfinite(a):           # no feasible end yet: from m = 0
+        a, fa = 0.0, phi(0.0)
+        if fa < 0:
+            return math.nan, pb.n_sim - n0
+        if not math.isfinite(b):
+            g = float(pb.rigid_mass_bounds(x)["m_hi"][0])
+            b = min(max(g, 0.1), pb.mass_max)
+            fb = phi(b)
     while fb >= 0:
         if b >= pb.mass_max:
             return pb.mass_max, pb.n_sim - n0
@@ -187,11 +216,13 @@ def fast_mass(pb, x: np.ndarray, tol: float) -> tuple[float, int]:
     return a, pb.n_sim - n0
 
 
-def fast_time(pb, x: np.ndarray, tol: float) -> tuple[float, int]:
+def fast_time(pb, x: np.ndarray, tol: float, guess: float | None = None
+              ) -> tuple[float, int]:
     """Short estimate of the flexible T* of one min-time candidate.
 
     The exact kinematic bound T_k first (one simulation); if phi(T_k) < 0,
-    bracket above it from the rigid T* and refine by false position.
+    bracket above it from the rigid T* (or from ``guess``, a nearby design's T*:
+    ``guess (1 -+ GUESS_WIDTH)``) and refine by false position.
 
     Returns
     -------
@@ -212,10 +243,20 @@ def fast_time(pb, x: np.ndarray, tol: float) -> tuple[float, int]:
     fk = phi(Tk)
     if fk >= 0:
         return Tk, pb.n_sim - n0
-    Tr = float(tb.T_min[0]) if bool(tb.feasible[0]) else Tk
     a, fa = Tk, fk                      # infeasible end
-    b = max(Tr, Tk * (1 + 1e-3)) * 1.02
-    fb = phi(b)
+    if guess is not None and math.isfinite(guess) and guess * (1 - GUESS_WIDTH) > Tk:
+        lo = guess * (1 - GUESS_WIDTH)
+        f_lo = phi(lo)
+        if f_lo >= 0:
+            b, fb = lo, f_lo
+        else:
+            a, fa = lo, f_lo
+            b = guess * (1 + GUESS_WIDTH)
+            fb = phi(b)
+    else:
+        Tr = float(tb.T_min[0]) if bool(tb.feasible[0]) else Tk
+        b = max(Tr, Tk * (1 + 1e-3)) * 1.02
+        fb = phi(b)
     while fb < 0:
         a, fa = b, fb
         b *= 1.25
@@ -227,19 +268,21 @@ def fast_time(pb, x: np.ndarray, tol: float) -> tuple[float, int]:
     return b2, pb.n_sim - n0
 
 
-def estimate(pb: PlanningProblem, x: np.ndarray, tol: float) -> tuple[float, np.ndarray, int]:
+def estimate(pb: PlanningProblem, x: np.ndarray, tol: float, guess: float | None = None
+             ) -> tuple[float, np.ndarray, int]:
     """(F, G, n_sim) of one candidate from the short root searches.
 
     F is minimized (-m* for DLCC, T* for min time); a design that violates a
     static margin or has no feasible m / T gets F of the objective's worst
-    value and a positive G.
+    value and a positive G. ``guess``: a nearby design's F, where the root
+    search starts (:func:`fast_mass`, :func:`fast_time`).
     """
     objective = pb.objective
     if objective == "dlcc":
         g = pb.static_g(x, pb.duration)
         if np.any(g > 0):
             return 0.0, g, 0
-        m, n = fast_mass(pb, x, tol)
+        m, n = fast_mass(pb, x, tol, None if guess is None else -guess)
         if not math.isfinite(m):
             g[pb.con_names.index("torque")] = 1.0
             return 0.0, g, n
@@ -250,7 +293,7 @@ def estimate(pb: PlanningProblem, x: np.ndarray, tol: float) -> tuple[float, np.
         g = pb.static_g(x, Tk)
         if np.any(g > 0):
             return Tk, g, 0
-        T, n = fast_time(pb, x, tol)
+        T, n = fast_time(pb, x, tol, guess)
         if not math.isfinite(T):
             g[pb.con_names.index("torque")] = 1.0
             return pb.time_max, g, n
@@ -424,7 +467,7 @@ def polish(pb: PlanningProblem, x0: np.ndarray, tol: float, max_evals: int,
             return best["F"] + 1e3
         count[0] += 1
         xr = pb.repair(z)[0]
-        F, G, _ = estimate(pb, xr, tol)
+        F, G, _ = estimate(pb, xr, tol, best["F"] if math.isfinite(best["F"]) else None)
         if callback is not None:
             callback(count[0])
         if np.all(G <= 0) and F < best["F"]:
