@@ -8,7 +8,8 @@ value (docs/paper_reproduction.md, updated in docs/performance.md), the wall tim
 the process CPU time (what one idle core would need; the machine is shared). Min time
 at m_tip = 1.5 kg (the paper's Table 5, as the best verified values).
 It times one full-model simulation at the start and after each case (the
-host's speed in the same run) and states the slowest plan in simulations' worth.
+host's speed in the same run: on this shared 2-core machine it varied 45-90 ms within
+minutes on 2026-12-17, with the other core busy or not).
 With ``--baseline`` it also runs ``fidelity="full"`` (the optimizer on the full model,
 default budget 600) for seed 0 of each case in the same run and prints the ratios.
 
@@ -101,11 +102,9 @@ def main() -> None:
         worst = max(gap(obj, v, best) for v, _, _ in rows)
         slow = max(w for _, w, _ in rows)
         slow_cpu = max(c for _, _, c in rows)
-        ms = sim_ms(large)
         print(f"  -> worst gap {worst:+.3f} % (target <= 0.2 %), slowest {slow:.1f} s wall, "
-              f"{slow_cpu:.1f} s cpu (target <= 30 s on one core); one simulation now "
-              f"{ms:.1f} ms: slowest = {1e3 * slow_cpu / ms:.0f} simulations' worth "
-              f"(<= {30e3 / 50:.0f} meets 30 s on a 50-ms host)", flush=True)
+              f"{slow_cpu:.1f} s cpu (target <= 30 s on one core); one full simulation now "
+              f"{sim_ms(large):.1f} ms CPU", flush=True)
         if a.baseline:
             t0 = time.perf_counter()
             r = plan(sc, obj, "trapezoid", seed=seeds[0], fidelity="full", payload=PAYLOAD[obj])
