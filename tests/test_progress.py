@@ -44,11 +44,12 @@ def test_total_counts_the_polish():
     sc = load_preset("paper-table3")
     large = replace(sc, model=replace(sc.model, kind="large"))
     mf = MultiFidelity()
-    # screen + ridge designs + starts x local evaluations + their re-rank + polish
-    full = mf.ridge + mf.starts * mf.local_evals + mf.starts + mf.polish_evals
+    # screen + ridge and cover designs + starts x local evaluations + their re-rank + polish
+    full = mf.ridge + mf.cover + mf.starts * mf.local_evals + mf.starts + mf.polish_evals
     assert planned_evaluations(large, "dlcc") == mf.screen_budget + full
     assert planned_evaluations(large, "dlcc", 100) == 100 + full    # the settings at most
-    # a quick look (16 of 60): 1 start, local and polish scaled to round(40 * 16 / 60) = 11
-    assert planned_evaluations(large, "dlcc", 16) == 16 + mf.ridge + 11 + 1 + 11
+    # a quick look (16 of 60): 1 start, local and polish scaled to round(40 * 16 / 60) = 11,
+    # the cover to round(24 * 16 / 60) = 6
+    assert planned_evaluations(large, "dlcc", 16) == 16 + mf.ridge + 6 + 11 + 1 + 11
     assert planned_evaluations(large, "dlcc", 100, fidelity="full") == 100
     assert planned_evaluations(sc, "dlcc") == 4000               # rigid: the optimizer alone

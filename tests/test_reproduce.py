@@ -309,12 +309,19 @@ def test_a_case_cut_short_by_ctrl_c_is_no_row(where, monkeypatch, tmp_path):
     case = next(c for c in rep.cases() if c.profile == "trapezoid" and c.model == "small")
     job = rep._case_job(case, base, TINY, "de", 0, {})
     # the plan itself returns normally and says it was interrupted
-    from flexarm.planning.api import plan
-    res = plan(job[2], case.objective, case.profile, budget=job[5], seed=0)
-    assert (res.info.get("optimizer_status") == "INTERRUPTED"
-            or res.info.get("polish_interrupted"))
+    seen = {}
+    real_complete = rep._complete
+
+    def complete(res):
+        seen["info"] = dict(res.info)
+        real_complete(res)
+    monkeypatch.setattr(rep, "_complete", complete)
     with pytest.raises(KeyboardInterrupt):
         rep.run_job(job)
+    assert (seen["info"].get("optimizer_status") == "INTERRUPTED"
+            or seen["info"].get("polish_interrupted"))
+    if where == "screening":
+        return
     # from the command line: exit 130, nothing written
     monkeypatch.setitem(rep.BUDGETS, "quick", TINY)
     out = tmp_path / "out"

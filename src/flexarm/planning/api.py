@@ -316,7 +316,7 @@ def _multifidelity(problem, scenario, objective, profile, multi, opt, budget, se
     rres = minimize(rigid_rec, "de", budget=multi.rigid_budget, seed=seed)
     x_rigid = np.clip(np.asarray(rres.x, float), problem.xl, problem.xu)
     ridge = rigid_rec.top(multi.ridge) if multi.ridge else []
-    cover = rigid_rec.cover(multi.cover, multi.cover_band, ridge, multi.spacing)
+    cover = rigid_rec.cover(multi.scaled_cover(budget), multi.cover_band, ridge, multi.spacing)
     t1 = time.perf_counter()
     fid = multi.fidelity
     coarse_sc = mf.coarse_scenario(scenario, fid)

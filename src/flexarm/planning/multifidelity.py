@@ -562,16 +562,24 @@ class MultiFidelity:
         The settings at ``budget >= screen_budget``; a smaller budget (a quick
         look) shrinks them in proportion, to at least 1 start and 2 evaluations.
         """
-        f = min(1.0, int(budget) / self.screen_budget)
+        f = self._fraction(budget)
         starts = max(1, min(self.starts, round(self.starts * f)))
         local = max(2, round(self.local_evals * f)) if self.local_evals else 0
         pol = max(2, round(self.polish_evals * f)) if self.polish_evals else 0
         return int(starts), int(local), int(pol)
 
+    def scaled_cover(self, budget: int) -> int:
+        """Cover designs for a screening budget (in proportion below ``screen_budget``)."""
+        return int(round(self.cover * self._fraction(budget)))
+
+    def _fraction(self, budget: int) -> float:
+        return min(1.0, int(budget) / self.screen_budget)
+
     def planned(self, budget: int) -> int:
         """Design vectors the pipeline evaluates beyond the rigid stage, at most."""
         starts, local, pol = self.scaled(budget)
-        return int(budget) + self.ridge + self.cover + starts * local + starts + pol
+        return (int(budget) + self.ridge + self.scaled_cover(budget) + starts * local
+                + starts + pol)
 
     def polish_tol(self, objective: str) -> float:
         """Tolerance of the local searches' and the polish's root searches."""
