@@ -189,9 +189,15 @@ def static_equilibrium(q, lk, ne, off, rhoA, rhoI, EA, EI, kGA, sc, flags, tol, 
 def _record(k, q, v, acc, m, lk, ne, off, rhoA, rhoI, EA, EI, kGA, sc, flags, M, h, f, K, out,
             Q, V, A, TAU, TIP, EN, edis):
     """Store the state at output sample k and its joint torques/energies."""
-    n = q.shape[0]
     chain_inertia(q, v, lk, ne, off, rhoA, rhoI, sc, flags, M, h, out)
     U = chain_elastic_t(q, lk, ne, off, EA, EI, kGA, flags, f, K, 0)  # f, U only
+    _store(k, q, v, acc, m, M, h, f, out, U, Q, V, A, TAU, TIP, EN, edis)
+
+
+@njit(cache=True)
+def _store(k, q, v, acc, m, M, h, f, out, U, Q, V, A, TAU, TIP, EN, edis):
+    """:func:`_record` with the mass matrix, forces, tip and energies already evaluated."""
+    n = q.shape[0]
     ke = 0.0
     for a in range(n):
         Q[k, a] = q[a]
@@ -284,6 +290,7 @@ def prescribed_loop(t, th, dth, ddth, qf0, vf0, af0, dt, lk, ne, off, rhoA, rhoI
     aoo = acc[m:].copy()       # qddot_{n-1}
     alo = acc[m:].copy()       # a_n (generalized-alpha variable)
     an = np.empty(nf)
+    U = 0.0
     edis = 0.0
     pdis_old = _dissipation(vo, M, K0, m, ad, bd)
     _record(0, q, v, acc, m, lk, ne, off, rhoA, rhoI, EA, EI, kGA, sc, flags, M, h, f, K, out,
@@ -330,7 +337,8 @@ def prescribed_loop(t, th, dth, ddth, qf0, vf0, af0, dt, lk, ne, off, rhoA, rhoI
                 if conv or it == maxit:
                     break
                 chain_inertia(q, v, lk, ne, off, rhoA, rhoI, sc, flags, M, h, out)
-                chain_elastic_t(q, lk, ne, off, EA, EI, kGA, flags, f, K, 1 if it == 0 else 0)
+                U = chain_elastic_t(q, lk, ne, off, EA, EI, kGA, flags, f, K,
+                                    1 if it == 0 else 0)
                 for a in range(nf):
                     rr = h[m + a] + f[m + a]
                     for b in range(n):
@@ -377,8 +385,10 @@ def prescribed_loop(t, th, dth, ddth, qf0, vf0, af0, dt, lk, ne, off, rhoA, rhoI
             edis += 0.5 * hs * (pdis + pdis_old)
             pdis_old = pdis
             steps += 1
-        _record(k + 1, q, v, acc, m, lk, ne, off, rhoA, rhoI, EA, EI, kGA, sc, flags, M, h, f,
-                K, out, Q, V, A, TAU, TIP, EN, edis)
+        # M, h, f, the tip and U of the last Newton iterate, whose flexible coordinates
+        # differ from the converged ones by at most the Newton tolerance (the final
+        # correction): recomputing them here would cost a third of the step
+        _store(k + 1, q, v, acc, m, M, h, f, out, U, Q, V, A, TAU, TIP, EN, edis)
     stats[0] = 0
     stats[1] = t[N - 1]
     stats[2] = steps
