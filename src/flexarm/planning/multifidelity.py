@@ -169,8 +169,9 @@ def fast_mass(pb, x: np.ndarray, tol: float, guess: float | None = None
         Bracket width at the end, kg.
     guess : float, optional
         A nearby design's m* (a local search's best so far): the bracket starts
-        at ``guess (1 -+ GUESS_WIDTH)`` instead of [0, rigid m*] (about 2 simulations
-        fewer; the result has the same meaning).
+        at ``guess (1 -+ GUESS_WIDTH)`` instead of [0, rigid m*] (in a polish about
+        one motion simulation fewer per estimate, 5.5 -> 4.6; the result has the same
+        meaning: the feasible end of an evaluated bracket narrower than ``tol``).
 
     Returns
     -------
