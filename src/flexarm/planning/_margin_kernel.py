@@ -56,8 +56,9 @@ def _quadratic_pair(c0, c1, c2):
 
 
 @njit(**_JIT)
-def _argmin(v, n):
-    """numpy.argmin of v[:n]: the first minimum; the first NaN if any."""
+def _arg_extreme(v, n, sign):
+    """numpy.argmin (sign = 1) or numpy.argmax (sign = -1) of v[:n]: the first extreme
+    value; the first NaN if any (negation is exact, so the comparisons are numpy's)."""
     best = v[0]
     if math.isnan(best):
         return 0
@@ -66,27 +67,22 @@ def _argmin(v, n):
         x = v[i]
         if math.isnan(x):
             return i
-        if x < best:
+        if sign * x < sign * best:
             best = x
             k = i
     return k
 
 
 @njit(**_JIT)
+def _argmin(v, n):
+    """numpy.argmin of v[:n]: the first minimum; the first NaN if any."""
+    return _arg_extreme(v, n, 1.0)
+
+
+@njit(**_JIT)
 def _argmax(v, n):
     """numpy.argmax of v[:n]: the first maximum; the first NaN if any."""
-    best = v[0]
-    if math.isnan(best):
-        return 0
-    k = 0
-    for i in range(1, n):
-        x = v[i]
-        if math.isnan(x):
-            return i
-        if x > best:
-            best = x
-            k = i
-    return k
+    return _arg_extreme(v, n, -1.0)
 
 
 @njit(**_JIT)
