@@ -544,30 +544,27 @@ class PlanningProblem:
         parts.update(sampled)
         return BatchMargins.merge(parts)
 
-    def rigid_static_G(self, X: np.ndarray, pp, T, torque: np.ndarray,
-                       kin: dict | None = None) -> np.ndarray | None:
-        """``rigid_static_margins(X, pp, T, {"torque": ...}).G(self.con_names)``, faster.
+    def rigid_static_G(self, X: np.ndarray, pp, T, sampled: dict,
+                       kin: dict | None = None) -> np.ndarray:
+        """``rigid_static_margins(X, pp, T, sampled).G(self.con_names)``, faster.
 
         Only the margin values enter G, so the times, joints and quantities are not
         computed: the exact kinematic values come from one compiled pass
         (:func:`._margin_kernel.static_values`, bitwise the numpy values), the order and
-        end-point margins from the same numpy functions.
+        end-point margins from the same numpy functions. Profiles whose pieces are
+        beyond the compiled pass (degree > 4) take :meth:`rigid_static_margins`.
 
         Parameters
         ----------
-        X, pp, T
+        X, pp, T, sampled
             As :meth:`rigid_static_margins`.
-        torque : array, shape (B,)
-            Value of the torque margin.
         kin : dict, optional
             ``static_values(pp, T, ...)`` if already computed (T-independent values
             only are read then when the problem has no velocity or acceleration margin).
 
         Returns
         -------
-        array, shape (B, n_con), or None
-            None if the profile's pieces are beyond the compiled pass (the caller
-            then uses :meth:`rigid_static_margins`).
+        array, shape (B, n_con)
         """
         from ._margin_kernel import static_values
 
@@ -577,31 +574,25 @@ class PlanningProblem:
         if kin is None:
             kin = static_values(pp, T, self.scenario.arm.limits, self.scenario.task)
             if kin is None:
-                return None
+                return self.rigid_static_margins(X, pp, T, sampled).G(self.con_names)
         task = self.scenario.task
         tip = kinematics.forward(self.scenario.arm.lengths, kin["q_end"])
         values = {"order": order_margin(X, self.profile)["order"][0],
                   "endpoint": endpoint_margin(tip, task.goal, task.tolerance, T)["endpoint"][0],
-                  "torque": torque}
+                  "torque": sampled["torque"][0]}
         g = -np.stack([np.asarray(values[k] if k in values else kin[k])
                        for k in self.con_names], axis=-1)
         return np.where(np.isposinf(-g), -1.0, g)
 
     def rigid_G(self, X: np.ndarray, T, mass) -> np.ndarray:
-        """``rigid_margins(X, T, mass).G(self.con_names)`` with the kinematic margin values
-        of the compiled pass (:meth:`rigid_static_G`); the torque margin as there."""
-        from ._margin_kernel import static_values
-
+        """``rigid_margins(X, T, mass).G(self.con_names)`` through :meth:`rigid_static_G`
+        (the kinematic margin values of the compiled pass); the torque margin as there."""
         X = np.atleast_2d(X)
         B = X.shape[0]
         T = np.broadcast_to(np.asarray(T, float), (B,))
         mass = np.broadcast_to(np.asarray(mass, float), (B,))
         pp = self.pieces(X)
-        kin = static_values(pp, T, self.scenario.arm.limits, self.scenario.task)
-        if kin is None:
-            return self.rigid_margins(X, T, mass).G(self.con_names)
-        torque = self._rigid_torque_margin(X, pp, T, mass)["torque"][0]
-        return self.rigid_static_G(X, pp, T, torque, kin)
+        return self.rigid_static_G(X, pp, T, self._rigid_torque_margin(X, pp, T, mass))
 
     def _rigid_torque_margin(self, X, pp, T, mass) -> dict:
         """``torque_margin`` of a batch on the rigid model (path samples plus the two rest

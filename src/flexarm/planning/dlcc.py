@@ -244,10 +244,7 @@ class DLCCClosedForm(DLCCReference):
         tin = pb.tip_inertia
         out = rk.dlcc_batch(pb.scenario.arm, pp.breaks, pp.coef, pb.per_piece, pb.duration,
                             tin.constant, tin.radius, pb.mass_max)
-        G = pb.rigid_static_G(X, pp, pb.duration, out["torque"][0])
-        if G is None:      # pieces beyond the compiled margins: the numpy path
-            G = pb.rigid_static_margins(X, pp, pb.duration,
-                                        {"torque": out["torque"]}).G(pb.con_names)
+        G = pb.rigid_static_G(X, pp, pb.duration, {"torque": out["torque"]})
         feasible = out["m_hi"] >= np.maximum(out["m_lo"], 0.0)
         return -np.where(feasible, out["m_hi"], 0.0), G
 

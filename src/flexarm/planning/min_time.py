@@ -224,9 +224,7 @@ class MinTimeClosedForm(MinTimeReference):
         out = rk.mintime_batch(pb.scenario.arm, pp.breaks, pp.coef, pb.per_piece, pb.payload,
                                float(pb.tip_inertia(pb.payload)), T_kin=Tk)
         T_min, T_eval = out["T_min"], out["T_eval"]
-        G = None if kin is None else pb.rigid_static_G(X, pp, T_eval, out["torque"][0], kin)
-        if G is None:      # pieces beyond the compiled margins: the numpy path
-            G = pb.rigid_static_margins(X, pp, T_eval, {"torque": out["torque"]}).G(pb.con_names)
+        G = pb.rigid_static_G(X, pp, T_eval, {"torque": out["torque"]}, kin)
         finite = np.isfinite(T_min)
         with np.errstate(invalid="ignore", divide="ignore"):
             g_t = np.where(finite, (T_min - out["T_upper"]) / T_min, 1.0 - out["torque"][0])
