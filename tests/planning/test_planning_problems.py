@@ -152,3 +152,22 @@ def test_min_time_rejects_at_once_an_arm_that_cannot_hold_the_goal():
     assert np.isnan(T)
     assert info["static_goal_error"] > sc.task.tolerance
     assert info["n_sim"] <= 1
+
+
+@pytest.mark.parametrize("profile", ["trapezoid", "spline"])
+@pytest.mark.parametrize("settle", [0.0, 0.3])
+def test_phi_is_the_worse_of_the_torque_and_end_point_margins(profile, settle):
+    """phi (torque and end point only) equals the same two of all the response's margins."""
+    from dataclasses import replace
+
+    sc = small_scenario()
+    sc = replace(sc, task=replace(sc.task, settle_time=settle))
+    pb = make(sc, "dlcc", profile, min_samples=201)
+    X = random_designs(np.random.default_rng(11), 3, lo=0.1, hi=0.9)
+    for x in pb.repair(X):
+        for T, m in ((2.0, 0.0), (2.0, 3.0), (1.2, 6.0)):
+            resp = pb.simulate(x, T, m)
+            bm = pb.response_margins(x, resp, T, m)
+            ref = min(bm.value["torque"][0], bm.value["endpoint"][0])
+            assert pb.phi(x, T, m) == ref
+            assert pb.phi_of(resp, T, m) == ref

@@ -41,6 +41,7 @@ from .constraints import (
     constraint_grid,
     endpoint_margin,
     exact_kinematic_margins,
+    hold_endpoint_margin,
     motion_margins,
     order_margin,
     rest_holding_torques,
@@ -639,8 +640,23 @@ class PlanningProblem:
         except FlexarmError as exc:     # SimulationError, or a compensation out of reach
             log.info("simulation failed (x=%s, T=%g, m=%g): %s", x, T, mass, exc)
             return -1.0
-        bm = self.response_margins(x, resp, T, mass)
-        return float(min(bm.value["torque"][0], bm.value["endpoint"][0]))
+        return self.phi_of(resp, T, mass)
+
+    def phi_of(self, resp: Response, T: float, mass: float) -> float:
+        """min(torque margin, end-point margin) of a response (no kinematic margins).
+
+        The same two margins as :meth:`response_margins` (torque on the response's
+        samples and the two rest poses, end point over the hold); the exact
+        kinematic margins, which do not depend on the tip mass and are checked
+        apart (:meth:`static_g`), are not computed.
+        """
+        task = self.scenario.task
+        tau = np.concatenate([np.asarray(resp.tau, float), self.holding_torques(mass)])[None]
+        t = np.concatenate([np.asarray(resp.t, float), [0.0, T]])[None]
+        torque = torque_margin(t, tau, self.scenario.arm.limits)["torque"][0][0]
+        end = hold_endpoint_margin(resp.t, resp.tip, np.asarray(task.goal), task.tolerance,
+                                   T)["endpoint"][0][0]
+        return float(min(torque, end))
 
     # -- evaluation ------------------------------------------------------------------
     #: Evaluation strategies of the objective, by name: "closed-form" (rigid closed
