@@ -52,4 +52,10 @@ def test_total_counts_the_polish():
     # the cover to round(24 * 16 / 60) = 6
     assert planned_evaluations(large, "dlcc", 16) == 16 + mf.ridge + 6 + 11 + 1 + 11
     assert planned_evaluations(large, "dlcc", 100, fidelity="full") == 100
+    # the spline's DLCC adds its survey: the sample, the local searches and their estimates
+    n, k, e = mf.scaled_survey(60, "dlcc", "spline")
+    assert n and k and e
+    assert planned_evaluations(large, "dlcc", profile="spline") == (mf.screen_budget + full
+                                                                    + n + k * e + k)
+    assert planned_evaluations(large, "min-time", profile="spline") == mf.screen_budget + full
     assert planned_evaluations(sc, "dlcc") == 4000               # rigid: the optimizer alone

@@ -407,7 +407,7 @@ def plan(preset, config_file, sets, objective, model, profile, spline_param, con
                                 or objective not in ("dlcc", "min-time")):
         raise ConfigError("--fidelity", fidelity,
                           "multi applies to dlcc and min-time on a flexible model")
-    total = planned_evaluations(sc, objective, budget, fidelity)
+    total = planned_evaluations(sc, objective, budget, fidelity, profile)
     ckpt = Path(resume_dir if resume_dir is not None else out) / ".checkpoint"
     bar = _Progress(total, f"{optimizer} {objective} {sc.model.kind}", quiet)
     created = not Path(out).exists()

@@ -184,3 +184,101 @@ def test_cover_spreads_over_the_near_optimal_set():
     # a wide min_dist stops early instead of returning designs closer than it
     assert len(a.cover(50, band, chosen, min_dist=0.2)) < 50
     assert a.cover(0, band) == [] and mf.Archive(_Quadratic()).cover(3, band) == []
+
+
+def test_survey_mass_is_the_root_of_the_line_through_two_masses(cheap):
+    """survey_mass against a stub margin: exact for an affine phi (root found in closed
+    form from two evaluations at fixed masses), and close to the bracketed Brent m* on
+    the cheap flexible model, whose margin is nearly affine in m."""
+    pb = make(cheap, "dlcc", "spline", min_samples=201)
+    x = pb.repair(np.array([0.39, 0.94, 0.1, 0.95]))[0]
+    calls = []
+    real_phi = pb.phi
+    pb.phi = lambda x_, T, m: calls.append(m) or 0.6 - 0.1 * m       # root at 6 kg
+    F, G = mf.survey_mass(pb, x, 5.0)
+    assert F == pytest.approx(-6.0, rel=1e-12) and np.all(G <= 0)
+    assert sorted(calls) == [0.0, 5.0]                     # two fixed masses
+    pb.phi = lambda x_, T, m: -0.1                          # infeasible with no payload
+    F, G = mf.survey_mass(pb, x, 5.0)
+    assert F == 0.0 and G[pb.con_names.index("torque")] == 1.0
+    pb.phi = real_phi
+    ref = make(cheap, "dlcc", "spline", min_samples=201, problem_options={"mass_tol": 1e-5})
+    for y in DESIGNS:
+        y = pb.repair(y)[0]
+        m_ref, _ = ref.flexible_mass(y)
+        F, _ = mf.survey_mass(pb, y, 0.92 * m_ref)
+        assert -F == pytest.approx(m_ref, rel=0.02)
+
+
+class _Ridge(mf.SurveyProblem):
+    """A known 4-D landscape in place of the survey model: a broad hill F = -1 + |x - a|^2
+    and, far from it, a narrow ridge (0.04 wide in x3) 5 % higher."""
+
+    def __init__(self):
+        self.n_var, self.n_con, self.con_names = 4, 1, ["g"]
+        self.xl, self.xu = np.zeros(4), np.ones(4)
+        self.seen, self.m_ref, self.n, self.problem = [], 1.0, 0, self
+
+    def repair(self, X):
+        return np.clip(np.atleast_2d(X), 0, 1)
+
+    def value(self, x, guess=None):
+        self.n += 1
+        hill = -1.0 + np.sum((x - [0.9, 0.9, 0.9, 0.9]) ** 2)
+        ridge = -1.05 * np.exp(-((x[2] - 0.1) / 0.04) ** 2) + 0.5 * np.sum(
+            (x[[0, 1, 3]] - [0.4, 0.9, 0.9]) ** 2)
+        return float(min(hill, ridge)), np.array([-1.0])
+
+
+def test_survey_local_searches_reach_a_narrow_ridge():
+    """The survey against a brute-force grid minimum of a landscape where the better
+    optimum sits on a narrow ridge far from the broad one (scipy's DE with 420 evaluations
+    ends on the hill for 4 of seeds 0-4): for every seed, its best design is on the ridge, past the hill's
+    best (-1) by more than half the gap to the grid's best; it evaluates at most
+    n + starts * evals designs. (Reaching the optimum is the later stages' job.)"""
+    g = np.linspace(0, 1, 11)
+    probe = _Ridge()
+    grid = np.array(np.meshgrid(g, g, np.linspace(0, 0.2, 41), g)).reshape(4, -1).T
+    best = min(probe.value(x)[0] for x in grid)
+    assert best < -1.04                                     # the ridge beats the hill
+    for seed in range(5):
+        sp = _Ridge()
+        found, n = mf.survey(sp, 128, 8, 40, 0.15, 0.05, np.random.default_rng(seed))
+        assert n == sp.n <= 128 + 8 * 40
+        F = sp.value(found[0])[0]
+        assert abs(found[0][2] - 0.1) < 0.03, (seed, found[0])
+        assert F < -1.0 + 0.5 * (best + 1.0), (seed, F, best)
+    # the same seed gives the same designs
+    a = mf.survey(_Ridge(), 32, 2, 10, 0.15, 0.05, np.random.default_rng(3))[0]
+    b = mf.survey(_Ridge(), 32, 2, 10, 0.15, 0.05, np.random.default_rng(3))[0]
+    assert all(np.array_equal(u, v) for u, v in zip(a, b, strict=True))
+
+
+def test_survey_runs_for_the_spline_dlcc_only():
+    m = mf.MultiFidelity()
+    assert m.scaled_survey(60, "dlcc", "spline") == (mf.SURVEY, m.survey_starts,
+                                                     m.survey_evals)
+    assert m.scaled_survey(60, "dlcc", "trapezoid") == (0, 0, 0)
+    assert m.scaled_survey(60, "min-time", "spline") == (0, 0, 0)
+    assert m.scaled_survey(15, "dlcc", "spline") == (32, 2, 10)        # a quarter
+    forced = mf.MultiFidelity(survey=40)
+    assert forced.scaled_survey(60, "dlcc", "trapezoid") == (40, forced.survey_starts,
+                                                             forced.survey_evals)
+    assert mf.MultiFidelity(survey=0).scaled_survey(60, "dlcc", "spline") == (0, 0, 0)
+    with pytest.raises(ConfigError, match="multifidelity.survey"):
+        mf.MultiFidelity(survey=-1)
+    with pytest.raises(ConfigError, match="multifidelity.survey_fidelity"):
+        mf.MultiFidelity(survey_fidelity=None)
+
+
+def test_spline_plan_estimates_the_survey_designs(cheap):
+    """A spline DLCC plan runs the survey and its designs compete for the starts; the
+    result is verified on the full (target) model."""
+    settings = mf.MultiFidelity(fidelity=mf.Fidelity(elements=1, time_step=8e-3, grid=101),
+                                screen_budget=8, rigid_budget=200, ridge=2, cover=0, starts=2,
+                                local_evals=4, polish_evals=4, survey=16, survey_starts=2,
+                                survey_evals=6)
+    res = plan(cheap, "dlcc", "spline", seed=0, multifidelity=settings, min_samples=201)
+    assert 1 <= len(res.info["survey"]) <= 2 and res.info["survey_n_sim"] > 0
+    cand = make(cheap, "dlcc", "spline", min_samples=201).candidate(res.x)
+    assert res.feasible and res.value == pytest.approx(cand.value, rel=1e-12)

@@ -223,7 +223,7 @@ def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", optimiz
     hist = problem.value_of(res.history_best)
     wall = time.perf_counter() - t0
     n_model = (problem.n_sim + (res.nfev if problem.rigid else 0)
-               + extra.get("screen_n_sim", 0))
+               + extra.get("screen_n_sim", 0) + extra.get("survey_n_sim", 0))
     settings = {
         "optimizer": res.optimizer, "optimizer_settings": res.settings, "seed": seed,
         "budget": int(budget),
@@ -262,12 +262,12 @@ def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", optimiz
 
 
 def planned_evaluations(scenario: Scenario, objective: str, budget: int | None = None,
-                        fidelity: str = "auto") -> int:
+                        fidelity: str = "auto", profile: str = "trapezoid") -> int:
     """Design vectors :func:`plan` evaluates (for a progress bar's total)."""
     multi = _use_multifidelity(fidelity, objective, scenario)
     if multi is None:
         return int(budget or default_budget(objective, scenario.model.kind))
-    return multi.planned(int(budget or multi.screen_budget))
+    return multi.planned(int(budget or multi.screen_budget), objective, profile)
 
 
 def _use_multifidelity(fidelity: str, objective: str, scenario: Scenario, settings=None):
@@ -356,14 +356,33 @@ def _multifidelity(problem, scenario, objective, profile, multi, opt, budget, se
         # the screening, pairwise distinct
         ridge_rec = mf.ScreenProblem(coarse, fid.tol(objective))
         cover_rec = mf.ScreenProblem(coarse, fid.tol(objective))
-        for rec, designs in ((ridge_rec, ridge), (cover_rec, cover)):
+        found = []
+        n_sv, k_sv, e_sv = multi.scaled_survey(budget, objective, type(problem.profile))
+        if n_sv and math.isfinite(rres.fun) and rres.feasible:
+            # the survey: local searches from a space-filling sample of a cheaper model
+            sfid = multi.survey_fidelity
+            cheap = make(mf.coarse_scenario(scenario, sfid), objective, profile,
+                         duration=duration, payload=payload, tip_inertia=tip_inertia,
+                         problem_options={**(problem_options or {}),
+                                          "per_piece": sfid.per_piece},
+                         min_samples=sfid.grid, mass_max=mass_max, **profile_options)
+            sp = mf.SurveyProblem(cheap, multi.survey_mass * float(rigid_pb.value_of(rres.fun)))
+            found, k = mf.survey(sp, n_sv, k_sv, e_sv, multi.survey_spacing,
+                                 multi.survey_step, np.random.default_rng(seed), callback=tick)
+            n_done += k
+            n_extra += k
+            extra["survey"] = [[float(v) for v in y] for y in found]
+            extra["survey_n_sim"] = int(cheap.n_sim)
+        survey_rec = mf.ScreenProblem(coarse, fid.tol(objective))
+        for rec, designs in ((ridge_rec, ridge), (cover_rec, cover), (survey_rec, found)):
             if designs:
                 rec.evaluate(np.array(designs))
                 n_done += len(designs)
                 n_extra += len(designs)
                 tick(0)
         pool = mf.Archive(coarse)
-        pool.seen = list(ridge_rec.seen) + list(cover_rec.seen) + list(screen.seen)
+        pool.seen = (list(ridge_rec.seen) + list(cover_rec.seen) + list(survey_rec.seen)
+                     + list(screen.seen))
         if math.isfinite(res.fun) and res.feasible:
             pool.seen.append((screen.repair(x[None])[0], float(res.fun)))
         first = ridge_rec.top(1)

@@ -48,8 +48,9 @@ from flexarm.errors import ConfigError
 
 from .base import PlanningProblem
 
-__all__ = ["Archive", "Fidelity", "MultiFidelity", "ScreenProblem", "coarse_scenario",
-           "distinct", "estimate", "fast_mass", "fast_time", "polish"]
+__all__ = ["Archive", "Fidelity", "MultiFidelity", "ScreenProblem", "SurveyProblem",
+           "coarse_scenario", "distinct", "estimate", "fast_mass", "fast_time", "polish",
+           "survey", "survey_mass"]
 
 log = logging.getLogger(__name__)
 
@@ -427,8 +428,126 @@ class ScreenProblem(Archive):
         return F, G
 
 
+def survey_mass(pb, x: np.ndarray, m_ref: float) -> tuple[float, np.ndarray]:
+    """(F, G) of one DLCC candidate from two simulations at fixed tip masses.
+
+    The torque margin is nearly affine in the tip mass, so the root of the line
+    through phi(0) and phi(m_ref) predicts m* (F = -m*). Both masses are the same
+    for every candidate, so the holding torques of the rest poses are simulated
+    once per problem, and an estimate costs two motion simulations, against 5-8 for
+    :func:`fast_mass` (its bracket moves with the candidate). A *ranking* value for
+    the survey (:class:`SurveyProblem`), not a feasible bound: the designs it finds
+    are re-estimated by :func:`estimate` before they are used.
+
+    Parameters
+    ----------
+    pb : DLCCProblem
+    x : array, shape (n_var,)
+    m_ref : float
+        Second tip mass, kg (near the expected optimum: the prediction is exact
+        there for a margin affine in m).
+
+    Returns
+    -------
+    F : float
+        -m* predicted (0 for a design infeasible at m = 0).
+    G : array, shape (n_con,)
+        The static margins' g; the torque entry 1 where phi(0) < 0.
+    """
+    g = pb.static_g(x, pb.duration)
+    if np.any(g > 0):
+        return 0.0, g
+    T = pb.duration
+    p0 = pb.phi(x, T, 0.0)
+    if p0 < 0:
+        g[pb.con_names.index("torque")] = 1.0
+        return 0.0, g
+    p1 = pb.phi(x, T, m_ref)
+    return -min(m_ref * p0 / max(p0 - p1, 1e-12), pb.mass_max), g
+
+
+class SurveyProblem(Archive):
+    """A DLCC problem (a cheap model) through :func:`survey_mass` at ``m_ref``.
+
+    Same bounds, repair, constraint names and sign of F as ``problem``; the
+    feasible designs evaluated are recorded (:class:`Archive`).
+    """
+
+    def __init__(self, problem: PlanningProblem, m_ref: float) -> None:
+        super().__init__(problem)
+        self.m_ref = float(m_ref)
+
+    def value(self, x: np.ndarray, guess: float | None = None) -> tuple[float, np.ndarray]:
+        """(F, G) of one design (``guess`` unused: two fixed masses)."""
+        return survey_mass(self.problem, x, self.m_ref)
+
+    def _evaluate(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        F = np.empty(X.shape[0])
+        G = np.empty((X.shape[0], self.n_con))
+        for b in range(X.shape[0]):
+            F[b], G[b] = self.value(X[b])
+        return F, G
+
+
+def survey(sp: SurveyProblem, n: int, starts: int, evals: int, spacing: float,
+           step: float, rng: np.random.Generator, callback=None
+           ) -> tuple[list[np.ndarray], int]:
+    """Local searches from the best of a space-filling sample of a cheap model.
+
+    A scrambled Sobol sample of ``n`` designs of the whole box is evaluated on
+    ``sp`` (:func:`survey_mass`); a bounded Nelder-Mead (:func:`polish`) of
+    ``evals`` evaluations starts from each of its ``starts`` best designs that are
+    pairwise at least ``spacing`` apart. A flexible optimum on a narrow ridge (the
+    spline family's DLCC: za2 ~ 0.1, a band ~0.05 wide, whose rigid values are
+    4-6 % below the rigid optimum, ``docs/performance.md``) is missed by a global
+    search of a few hundred evaluations but reached by a local search from a
+    nearby sample point.
+
+    Parameters
+    ----------
+    sp : SurveyProblem
+    n, starts, evals : int
+    spacing : float
+        Least distance (max norm) between two starts.
+    step : float
+        Initial simplex edge.
+    rng : numpy.random.Generator
+        Scrambling of the sample.
+    callback : callable, optional
+        ``callback(k)`` with the designs evaluated so far.
+
+    Returns
+    -------
+    designs : list of arrays, shape (n_var,)
+        The local searches' results, best first.
+    n_eval : int
+        Designs evaluated.
+    """
+    from scipy.stats import qmc
+
+    if n < 1 or starts < 1:
+        return [], 0
+    X = sp.xl + qmc.Sobol(sp.n_var, rng=rng).random(n) * (sp.xu - sp.xl)
+    done = 0
+    for b in range(n):
+        sp.evaluate(X[b][None])
+        done += 1
+        if callback is not None:
+            callback(done)
+    out = []
+    for x0 in sp.top(starts, spacing):
+        x, F, k = polish(sp, x0, 0.0, evals, step, value=sp.value,
+                         callback=None if callback is None else
+                         (lambda j, d=done: callback(d + j)))
+        done += k
+        if math.isfinite(F):
+            out.append((x, F))
+    out.sort(key=lambda r: r[1])
+    return [x for x, _ in out], done
+
+
 def polish(pb: PlanningProblem, x0: np.ndarray, tol: float, max_evals: int,
-           step: float = 0.02, callback=None) -> tuple[np.ndarray, float, int]:
+           step: float = 0.02, callback=None, value=None) -> tuple[np.ndarray, float, int]:
     """Bounded Nelder-Mead on ``pb`` (full model) from ``x0`` with :func:`estimate`.
 
     Infeasible designs get F + 1e3 (a barrier the simplex walks away from).
@@ -445,6 +564,9 @@ def polish(pb: PlanningProblem, x0: np.ndarray, tol: float, max_evals: int,
         Initial simplex edge (design-vector units).
     callback : callable, optional
         ``callback(k)`` after each evaluation (progress).
+    value : callable, optional
+        ``value(x, guess) -> (F, G)`` of one design; default :func:`estimate` on
+        ``pb`` at ``tol`` (``guess``: the best F so far, or None).
 
     Returns
     -------
@@ -456,9 +578,12 @@ def polish(pb: PlanningProblem, x0: np.ndarray, tol: float, max_evals: int,
     """
     from scipy.optimize import minimize as sp_minimize
 
+    if value is None:
+        def value(x, guess):
+            return estimate(pb, x, tol, guess)[:2]
     x0 = pb.repair(np.asarray(x0, float))[0]
     if max_evals < 1:
-        F, G, _ = estimate(pb, x0, tol)
+        F, G = value(x0, None)
         return x0, (F if np.all(G <= 0) else math.inf), 0
     best = {"x": x0, "F": math.inf}
     count = [0]
@@ -468,7 +593,7 @@ def polish(pb: PlanningProblem, x0: np.ndarray, tol: float, max_evals: int,
             return best["F"] + 1e3
         count[0] += 1
         xr = pb.repair(z)[0]
-        F, G, _ = estimate(pb, xr, tol, best["F"] if math.isfinite(best["F"]) else None)
+        F, G = value(xr, best["F"] if math.isfinite(best["F"]) else None)
         if callback is not None:
             callback(count[0])
         if np.all(G <= 0) and F < best["F"]:
@@ -482,6 +607,10 @@ def polish(pb: PlanningProblem, x0: np.ndarray, tol: float, max_evals: int,
                 options={"initial_simplex": simplex, "maxfev": int(max_evals),
                          "xatol": 1e-4, "fatol": tol})
     return best["x"], best["F"], count[0]
+
+
+#: Survey sample size of a profile family with ``flexible_survey`` (:class:`MultiFidelity`).
+SURVEY = 128
 
 
 @dataclass(frozen=True)
@@ -526,6 +655,27 @@ class MultiFidelity:
         Initial simplex edge of the polish.
     polish_mass_tol, polish_time_tol : float
         Root-search tolerances of the local searches and the polish (kg, s).
+    survey : int or None
+        DLCC only: designs of a Sobol sample of the whole box evaluated on the
+        ``survey_fidelity`` model by :func:`survey_mass` (0: no survey); local
+        searches from its best find flexible optima on narrow ridges that neither
+        the rigid stage nor the screening reaches (:func:`survey`). Their results
+        are estimated on the screening model and compete for the starts. None
+        (default): :data:`SURVEY` designs for a profile family whose
+        ``flexible_survey`` is true (the spline), none for the others (the
+        trapezoid's flexible optima lie by the rigid ones: the survey, ~8 s, did not
+        change its results).
+    survey_starts, survey_evals : int
+        Local searches of the survey and Nelder-Mead evaluations of each.
+    survey_spacing : float
+        Least distance (max norm) between two survey starts.
+    survey_step : float
+        Initial simplex edge of the survey's local searches.
+    survey_mass : float
+        Second tip mass of :func:`survey_mass`, as a fraction of the rigid optimum's m*.
+    survey_fidelity : Fidelity
+        The survey's model (1 element per link, 8 ms step, 201 samples, 8 per piece:
+        ~4x cheaper per simulation than the screening model).
     """
 
     fidelity: Fidelity = Fidelity()
@@ -542,17 +692,29 @@ class MultiFidelity:
     polish_step: float = 0.01
     polish_mass_tol: float = 1e-3
     polish_time_tol: float = 1e-4
+    survey: int | None = None
+    survey_starts: int = 8
+    survey_evals: int = 40
+    survey_spacing: float = 0.15
+    survey_step: float = 0.05
+    survey_mass: float = 0.92
+    survey_fidelity: Fidelity = Fidelity(elements=1, time_step=8e-3, grid=201, per_piece=8)
 
     def __post_init__(self) -> None:
-        if not isinstance(self.fidelity, Fidelity):
-            raise ConfigError("multifidelity.fidelity", self.fidelity, "must be a Fidelity")
+        for name in ("fidelity", "survey_fidelity"):
+            if not isinstance(getattr(self, name), Fidelity):
+                raise ConfigError(f"multifidelity.{name}", getattr(self, name),
+                                  "must be a Fidelity")
         for name, lo in (("screen_budget", 1), ("rigid_budget", 1), ("ridge", 0), ("cover", 0),
-                         ("starts", 1), ("local_evals", 0), ("polish_evals", 0)):
+                         ("starts", 1), ("local_evals", 0), ("polish_evals", 0),
+                         ("survey", 0), ("survey_starts", 0), ("survey_evals", 0)):
             v = getattr(self, name)
+            if name == "survey" and v is None:
+                continue
             if isinstance(v, bool) or not isinstance(v, int) or v < lo:
                 raise ConfigError(f"multifidelity.{name}", v, f"must be an integer >= {lo}")
         for name in ("cover_band", "spacing", "local_step", "polish_step", "polish_mass_tol",
-                     "polish_time_tol"):
+                     "polish_time_tol", "survey_spacing", "survey_step", "survey_mass"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise ConfigError(f"multifidelity.{name}", v, "must be a number > 0")
@@ -573,14 +735,38 @@ class MultiFidelity:
         """Cover designs for a screening budget (in proportion below ``screen_budget``)."""
         return int(round(self.cover * self._fraction(budget)))
 
+    def scaled_survey(self, budget: int, objective: str, profile: str | type
+                      ) -> tuple[int, int, int]:
+        """(sample, starts, evals) of the survey for a screening budget, objective and
+        profile family (a name of :data:`~flexarm.profiles.PROFILES` or the class).
+
+        In proportion below ``screen_budget``; (0, 0, 0) for an objective other
+        than DLCC (:func:`survey_mass` is DLCC's).
+        """
+        size = self.survey
+        if size is None:
+            from flexarm.profiles import PROFILES
+
+            cls = PROFILES.get(profile) if isinstance(profile, str) else profile
+            size = SURVEY if getattr(cls, "flexible_survey", False) else 0
+        if objective != "dlcc" or not size or not self.survey_starts:
+            return 0, 0, 0
+        f = self._fraction(budget)
+        n = max(1, round(size * f))
+        k = max(1, min(self.survey_starts, round(self.survey_starts * f)))
+        e = max(2, round(self.survey_evals * f)) if self.survey_evals else 0
+        return int(n), int(k), int(e)
+
     def _fraction(self, budget: int) -> float:
         return min(1.0, int(budget) / self.screen_budget)
 
-    def planned(self, budget: int) -> int:
+    def planned(self, budget: int, objective: str = "dlcc", profile: str | type = "trapezoid"
+                ) -> int:
         """Design vectors the pipeline evaluates beyond the rigid stage, at most."""
         starts, local, pol = self.scaled(budget)
-        return (int(budget) + self.ridge + self.scaled_cover(budget) + starts * local
-                + starts + pol)
+        n, k, e = self.scaled_survey(budget, objective, profile)
+        return (int(budget) + self.ridge + self.scaled_cover(budget) + n + k * e + k
+                + starts * local + starts + pol)
 
     def polish_tol(self, objective: str) -> float:
         """Tolerance of the local searches' and the polish's root searches."""

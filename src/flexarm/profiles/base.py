@@ -9,6 +9,7 @@ and never assumes a layout such as (za, zb) pairs.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
@@ -45,6 +46,12 @@ class Profile:
     """
 
     n_joints: int
+
+    #: Whether the flexible DLCC optima of this family are known to lie off the rigid
+    #: optima, on ridges that the multi-fidelity pipeline's rigid stage and short
+    #: screening miss: its survey (:func:`flexarm.planning.multifidelity.survey`) is
+    #: then run by default. Measured per family (``docs/performance.md``).
+    flexible_survey: ClassVar[bool] = False
 
     def __post_init__(self) -> None:
         if isinstance(self.n_joints, bool) or not isinstance(self.n_joints, (int, np.integer)) \

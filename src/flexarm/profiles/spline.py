@@ -15,7 +15,7 @@ each with the paper's design vector (za1, zb1, ..., zam, zbm):
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Literal
+from typing import ClassVar, Literal
 
 import numpy as np
 
@@ -92,6 +92,11 @@ class Spline(PairProfile):
 
     parameterization: Literal["blend", "via"] = "blend"
     min_gap: float = 1e-3
+
+    #: The flexible DLCC optimum (paper-table3: za2 ~ 0.1 on a ridge ~0.05 wide) lies
+    #: far from the rigid optima, and the pipeline without its survey ends 2-4 % below
+    #: it (``docs/performance.md``, *The spline family*).
+    flexible_survey: ClassVar[bool] = True
 
     def __post_init__(self) -> None:
         super().__post_init__()
