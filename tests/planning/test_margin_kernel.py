@@ -101,3 +101,19 @@ def test_evaluate_is_bitwise_the_numpy_margin_path(profile, objective, name, mon
     assert _same(F, F0) and _same(G, G0)
     assert _same(np.concatenate([f for f, _ in one]), F0)
     assert _same(np.concatenate([g for _, g in one]), G0)
+
+
+@pytest.mark.parametrize("profile", ["trapezoid", "spline", "bspline"])
+def test_static_g_of_one_design_is_bitwise_the_numpy_path(profile, monkeypatch):
+    """static_g (the root searches' check of the margins that need no simulation) takes
+    the compiled values; against the same call with the compiled pass switched off."""
+    pb = make(preset(), "dlcc", profile, min_samples=201)
+    rng = np.random.default_rng(4)
+    X = pb.repair(np.vstack([pb.xl + rng.random((12, pb.n_var)) * (pb.xu - pb.xl),
+                             0.5 * (pb.xl + pb.xu)]))
+    Ts = (2.0, 0.9, 0.35, 6.0)
+    fast = [pb.static_g(x, T) for x in X for T in Ts]
+    monkeypatch.setattr(mk, "static_values", lambda *a, **k: None)
+    ref = [pb.static_g(x, T) for x in X for T in Ts]
+    assert all(_same(a, b) for a, b in zip(fast, ref, strict=True))
+    assert any(np.any(a > 0) for a in ref) and any(np.all(a <= 0) for a in ref)

@@ -232,10 +232,11 @@ class _Ridge(mf.SurveyProblem):
 
 def test_survey_local_searches_reach_a_narrow_ridge():
     """The survey against a brute-force grid minimum of a landscape where the better
-    optimum sits on a narrow ridge far from the broad one (scipy's DE with 420 evaluations
-    ends on the hill for 4 of seeds 0-4): for every seed, its best design is on the ridge, past the hill's
-    best (-1) by more than half the gap to the grid's best; it evaluates at most
-    n + starts * evals designs. (Reaching the optimum is the later stages' job.)"""
+    optimum sits on a narrow ridge far from the broad one (scipy's DE with 420
+    evaluations ends on the hill for 4 of seeds 0-4): for every seed, its best design is
+    on the ridge, past the hill's best (-1) by more than half the gap to the grid's best;
+    it evaluates at most n + starts * evals designs. (Reaching the optimum is the later
+    stages' job.)"""
     g = np.linspace(0, 1, 11)
     probe = _Ridge()
     grid = np.array(np.meshgrid(g, g, np.linspace(0, 0.2, 41), g)).reshape(4, -1).T

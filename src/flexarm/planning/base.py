@@ -507,19 +507,34 @@ class PlanningProblem:
         parts.update(order_margin(X, self.profile))
         return parts
 
-
     def static_g(self, x: np.ndarray, T: float) -> np.ndarray:
         """Constraint values g = -margin (n_con,) of the margins that need no simulation
         (exact kinematic, singularity, order) of one design at time scale T; 0 for the
-        others, -1 where a margin cannot bind."""
+        others, -1 where a margin cannot bind.
+
+        The kinematic values come from the compiled pass
+        (:func:`._margin_kernel.static_values`, bitwise those of
+        :func:`~.constraints.exact_kinematic_margins`), pieces beyond it from numpy.
+        """
+        from ._margin_kernel import static_values
+
         X = np.asarray(x, dtype=float)[None]
-        parts = self._static_margins(X, self.pieces(X), np.array([T]))
+        pp = self.pieces(X)
+        Ta = np.array([float(T)])
+        kin = static_values(pp, Ta, self.scenario.arm.limits, self.scenario.task)
+        if kin is None:
+            values = {k: v[0][0] for k, v in self._static_margins(X, pp, Ta).items()}
+        else:
+            values = {k: kin[k][0] for k in ("position", "velocity", "acceleration",
+                                             "singularity")}
+            values["order"] = order_margin(X, self.profile)["order"][0][0]
         g = np.zeros(self.n_con)
         for i, k in enumerate(self.con_names):
-            if k in parts:
-                v = parts[k][0][0]
+            if k in values:
+                v = values[k]
                 g[i] = -1.0 if np.isposinf(v) else -v
         return g
+
     def rigid_static_margins(self, X: np.ndarray, pp, T, sampled: dict) -> BatchMargins:
         """Every margin of a batch on the rigid model, the sampled ones given.
 
