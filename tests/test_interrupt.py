@@ -171,6 +171,39 @@ def test_sigint_reaches_a_long_flexible_simulation_within_seconds(tmp_path):
     assert "flexarm: interrupted" in err and "Traceback" not in err
 
 
+def test_short_loops_run_in_the_calling_thread_long_ones_in_a_helper(table3, monkeypatch):
+    """run_loop calls a loop of at most DIRECT_WORK directly (no thread hand-over), a longer
+    or unsized one in a helper thread; both give the same simulation, bit for bit."""
+    import threading
+
+    from flexarm.arm import ModelOptions
+    from flexarm.dynamics.flexible import LargeModel
+    from flexarm.models import Trajectory
+    from flexarm.planning.problems import joint_endpoints
+    from flexarm.profiles import get_profile
+
+    seen = []
+
+    def loop(*args):
+        seen.append(threading.current_thread())
+        assert args[-1].dtype == np.int64 and args[-1][0] == 0       # the abort flag
+
+    integrate.run_loop(loop, 1.0, work=integrate.DIRECT_WORK)
+    integrate.run_loop(loop, 1.0, work=integrate.DIRECT_WORK + 1)
+    integrate.run_loop(loop, 1.0)
+    main_thread = threading.main_thread()
+    assert seen[0] is main_thread and seen[1] is not main_thread and seen[2] is not main_thread
+    q0, q1 = joint_endpoints(table3)
+    traj = Trajectory.from_profile(get_profile("trapezoid", 2),
+                                   np.array([0.25, 0.75, 0.25, 0.75]), q0, q1, 1.0, 201)
+    mdl = LargeModel(ModelOptions(kind="large", time_step=2e-3))
+    direct = mdl.prescribed(table3.arm, traj)
+    monkeypatch.setattr(integrate, "DIRECT_WORK", 0)
+    helper = mdl.prescribed(table3.arm, traj)
+    for a, b in ((direct.tau, helper.tau), (direct.tip, helper.tip), (direct.qf, helper.qf)):
+        assert np.asarray(a).tobytes() == np.asarray(b).tobytes()
+
+
 # ----------------------------------------------------------------------------- step limit
 def test_count_steps_matches_the_loop(table3):
     from flexarm.arm import ModelOptions

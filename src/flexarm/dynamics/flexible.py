@@ -214,7 +214,7 @@ class FlexibleModel:
         dth = np.ascontiguousarray(traj.dq, dtype=float)
         ddth = np.ascontiguousarray(traj.ddq, dtype=float)
         _check_samples(t, th, ch.m)
-        integrate.check_steps(t, self.options.time_step)
+        steps = integrate.check_steps(t, self.options.time_step)
         qf0, nstat = self._initial(arm, ch, th[0])
         N = len(t)
         out = _outputs(N, ch)
@@ -227,7 +227,8 @@ class FlexibleModel:
                                     _first_step(t, o.time_step), beta)
         integrate.run_loop(integrate.prescribed_loop, t, th, dth, ddth, qf0, v0[ch.m:],
                            a0[ch.m:], o.time_step, *ch.args(), o.damping_mass,
-                           beta, K0, RHO_INF, o.newton_tol, MAX_NEWTON, *out)
+                           beta, K0, RHO_INF, o.newton_tol, MAX_NEWTON, *out,
+                           work=steps * ch.n**2)
         return self._response(arm, ch, t, out, None, nstat, qf0)
 
     def open_loop(self, arm: Arm, t, tau, q0, dq0=None) -> Response:
@@ -236,7 +237,7 @@ class FlexibleModel:
         t = np.ascontiguousarray(t, dtype=float)
         tau = np.ascontiguousarray(tau, dtype=float)
         _check_samples(t, tau, ch.m)
-        integrate.check_steps(t, self.options.time_step)
+        steps = integrate.check_steps(t, self.options.time_step)
         q0 = np.asarray(q0, dtype=float)
         dq0 = np.zeros(ch.m) if dq0 is None else np.asarray(dq0, dtype=float)
         if q0.shape != (ch.m,) or dq0.shape != (ch.m,):
@@ -253,7 +254,7 @@ class FlexibleModel:
                                     _first_step(t, o.time_step), beta)
         integrate.run_loop(integrate.open_loop_loop, t, tau, x0, v0, a0, o.time_step,
                            *ch.args(), o.damping_mass, beta, K0,
-                           RHO_INF, o.newton_tol, MAX_NEWTON, *out)
+                           RHO_INF, o.newton_tol, MAX_NEWTON, *out, work=steps * ch.n**2)
         return self._response(arm, ch, t, out, tau, nstat, qf0)
 
     def _response(self, arm, ch, t, out, tau_in, nstat, qf0) -> Response:

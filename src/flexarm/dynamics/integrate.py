@@ -30,11 +30,16 @@ Status codes returned in ``stats[0]``: 0 ok, 1 Newton did not converge,
 Interrupts and size limit
 -------------------------
 The compiled loops release the GIL (``nogil``) and look at an ``abort`` flag
-(int64 array of length 1) once per time step.  :func:`run_loop` runs a loop in
-a helper thread while the main thread waits in short slices, so Ctrl-C is
-seen within ~0.1 s: it sets the flag, the loop returns at the next step and
-KeyboardInterrupt is re-raised.  The cost is one thread start per simulation
-(tens of microseconds) and one memory read per step.
+(int64 array of length 1) once per time step.  :func:`run_loop` runs a long
+loop in a helper thread while the main thread waits in short slices, so Ctrl-C
+is seen within ~0.1 s: it sets the flag, the loop returns at the next step and
+KeyboardInterrupt is re-raised.  The hand-over to the helper thread and back
+costs ~1-2 ms of wall time per simulation (measured on the 2-core machine, more
+when the other core is busy: a coarse screening simulation of ~11 ms took
+~13.4 ms through the thread, a 3-sample rest simulation ~1.5 ms instead of
+~0.6 ms), so a short loop (at most :data:`DIRECT_WORK` steps x n^2, ~0.1 s: the
+planning models' motion and rest simulations) is called directly, and Ctrl-C
+is seen when it returns.
 
 A run whose step count (:func:`count_steps`) would exceed :data:`MAX_STEPS`
 is refused up front by :func:`check_steps`; the limit is a module constant
@@ -61,8 +66,8 @@ from flexarm.dynamics._kernels import (
 )
 from flexarm.errors import ConfigError
 
-__all__ = ["MAX_STEPS", "alpha_parameters", "check_steps", "count_steps", "open_loop_loop",
-           "prescribed_loop", "run_loop", "static_equilibrium"]
+__all__ = ["DIRECT_WORK", "MAX_STEPS", "alpha_parameters", "check_steps", "count_steps",
+           "open_loop_loop", "prescribed_loop", "run_loop", "static_equilibrium"]
 
 MAX_STEPS = 50_000_000
 """Largest number of integration steps one simulation may take (about 10-30 min of
@@ -100,16 +105,26 @@ def check_steps(t: np.ndarray, dt: float) -> int:
     return n
 
 
-def run_loop(loop: Callable[..., None], *args: Any) -> None:
+#: Largest ``steps x n^2`` (n: coordinates of the chain) of a loop that
+#: :func:`run_loop` calls directly instead of in a helper thread. The paper's full model
+#: (n = 18, ~2640 steps: 0.86e6, ~50 ms) is below it; a loop at the limit takes ~0.1 s
+#: at the measured ~20 us per step of n = 18 (the cost per step grows at least as n^2).
+DIRECT_WORK = 2_000_000
+
+
+def run_loop(loop: Callable[..., None], *args: Any, work: float | None = None) -> None:
     """Call a compiled loop with an ``abort`` flag appended, interruptible by Ctrl-C.
 
-    In the main thread the loop runs in a helper thread (it releases the GIL)
+    In the main thread a long loop runs in a helper thread (it releases the GIL)
     while this thread waits in slices of 50 ms; a KeyboardInterrupt sets the
     flag, waits for the loop to return (within one time step) and is
-    re-raised.  In other threads the loop is called directly.
+    re-raised. In other threads, and for a short loop (``work`` = steps x n^2 at
+    most :data:`DIRECT_WORK`), the loop is called directly: a Ctrl-C then raises
+    when it returns, within ~0.1 s.
     """
     abort = np.zeros(1, dtype=np.int64)
-    if threading.current_thread() is not threading.main_thread():
+    if threading.current_thread() is not threading.main_thread() or (
+            work is not None and work <= DIRECT_WORK):
         loop(*args, abort)
         return
     failure: list[BaseException] = []
