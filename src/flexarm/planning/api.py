@@ -350,6 +350,7 @@ def _multifidelity(problem, scenario, objective, profile, multi, opt, budget, se
 
     xp, Fp, n_pol, n_extra = x, math.nan, 0, 0
     t3 = t2
+    t_survey = 0.0
     try:   # Ctrl-C in the later stages: verify the best design known so far
         # starts: the best ridge design (rigid optima, estimated on the coarse model)
         # and the best others of the ridge, the cover of the near-optimal rigid set and
@@ -357,6 +358,7 @@ def _multifidelity(problem, scenario, objective, profile, multi, opt, budget, se
         ridge_rec = mf.ScreenProblem(coarse, fid.tol(objective))
         cover_rec = mf.ScreenProblem(coarse, fid.tol(objective))
         found = []
+        t_sv = time.perf_counter()
         n_sv, k_sv, e_sv = multi.scaled_survey(budget, objective, type(problem.profile))
         if n_sv and math.isfinite(rres.fun) and rres.feasible:
             # the survey: local searches from a space-filling sample of a cheaper model
@@ -373,6 +375,7 @@ def _multifidelity(problem, scenario, objective, profile, multi, opt, budget, se
             n_extra += k
             extra["survey"] = [[float(v) for v in y] for y in found]
             extra["survey_n_sim"] = int(cheap.n_sim)
+            t_survey = time.perf_counter() - t_sv
         survey_rec = mf.ScreenProblem(coarse, fid.tol(objective))
         for rec, designs in ((ridge_rec, ridge), (cover_rec, cover), (survey_rec, found)):
             if designs:
@@ -427,8 +430,8 @@ def _multifidelity(problem, scenario, objective, profile, multi, opt, budget, se
     extra.update({"polish_x": np.asarray(xp).tolist(),
                   "polish_value": float(problem.value_of(Fp)) if math.isfinite(Fp) else None,
                   "polish_nfev": int(n_pol), "local_nfev": int(n_extra),
-                  "stage_wall_s": {"rigid": t1 - t0, "screen": t2 - t1, "local": t3 - t2,
-                                   "polish": t4 - t3}})
+                  "stage_wall_s": {"rigid": t1 - t0, "screen": t2 - t1, "survey": t_survey,
+                                   "local": max(0.0, t3 - t2 - t_survey), "polish": t4 - t3}})
     return res, (np.asarray(xp, float) if math.isfinite(Fp) else x), extra
 
 

@@ -527,7 +527,10 @@ def survey(sp: SurveyProblem, n: int, starts: int, evals: int, spacing: float,
 
     if n < 1 or starts < 1:
         return [], 0
-    X = sp.xl + qmc.Sobol(sp.n_var, rng=rng).random(n) * (sp.xu - sp.xl)
+    # the first n points of a scrambled Sobol sequence (drawn as a power of 2: no warning
+    # about balance for a scaled n)
+    u = qmc.Sobol(sp.n_var, rng=rng).random_base2(max(0, math.ceil(math.log2(n))))[:n]
+    X = sp.xl + u * (sp.xu - sp.xl)
     done = 0
     for b in range(n):
         sp.evaluate(X[b][None])
