@@ -34,12 +34,12 @@ The compiled loops release the GIL (``nogil``) and look at an ``abort`` flag
 loop in a helper thread while the main thread waits in short slices, so Ctrl-C
 is seen within ~0.1 s: it sets the flag, the loop returns at the next step and
 KeyboardInterrupt is re-raised.  The hand-over to the helper thread and back
-costs ~1-2 ms of wall time per simulation (measured on the 2-core machine, more
-when the other core is busy: a coarse screening simulation of ~11 ms took
-~13.4 ms through the thread, a 3-sample rest simulation ~1.5 ms instead of
-~0.6 ms), so a short loop (at most :data:`DIRECT_WORK` steps x n^2, ~0.1 s: the
-planning models' motion and rest simulations) is called directly, and Ctrl-C
-is seen when it returns.
+costs wall time per simulation: 0.1-0.6 ms in ``bench/bench_interrupt.py`` (a
+3-sample rest run 1.9x), and ~1.7 ms on average when both cores are busy (a
+flexible DLCC plan of ~3000 simulations spent 2-8 s more wall than CPU time in
+``bench/bench_plan_flexible.py``). So a short loop (at most :data:`DIRECT_WORK`
+steps x n^2, ~0.1 s: the planning models' motion and rest simulations) is
+called directly, and Ctrl-C is seen when it returns.
 
 A run whose step count (:func:`count_steps`) would exceed :data:`MAX_STEPS`
 is refused up front by :func:`check_steps`; the limit is a module constant
