@@ -19,9 +19,14 @@ reports only what the full model verified:
    step, a 501-sample grid and 32 samples per piece, 3-5x cheaper per
    simulation) whose value per candidate comes from a short false-position root
    search (:func:`fast_mass`, :func:`fast_time`; the torque margin is nearly
-   affine in the tip mass, so 3-6 simulations reach 1e-2 kg);
+   affine in the tip mass, so 3-6 motion simulations reach 1e-2 kg, each new
+   mass with two 3-sample rest simulations for the holding torques);
 3. **local searches**: bounded Nelder-Mead (:func:`polish`) on the coarse model
-   from the best ridge design and the best other ridge, cover and screened designs;
+   from the best ridge design and the best other ridge, cover, survey and screened
+   designs. The **survey** (:func:`survey`, DLCC, for profile families with
+   ``flexible_survey``: the spline) adds local searches on a cheaper model from
+   the best of a Sobol sample of the whole box; it finds flexible optima on
+   narrow ridges far from the rigid ones;
 4. **polish**: the local results are re-estimated on the *full* model and a
    short Nelder-Mead on the full model starts from the best;
 5. **verify**: the optimum is re-evaluated by the problem's own simulation-based
