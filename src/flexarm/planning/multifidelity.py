@@ -439,8 +439,9 @@ def survey_mass(pb, x: np.ndarray, m_ref: float) -> tuple[float, np.ndarray]:
     The torque margin is nearly affine in the tip mass, so the root of the line
     through phi(0) and phi(m_ref) predicts m* (F = -m*). Both masses are the same
     for every candidate, so the holding torques of the rest poses are simulated
-    once per problem, and an estimate costs two motion simulations, against 5-8 for
-    :func:`fast_mass` (its bracket moves with the candidate). A *ranking* value for
+    once per problem, and an estimate costs two motion simulations, against 5-7 for
+    :func:`fast_mass` from [0, rigid m*] plus two rest simulations for each new mass
+    (~12 counted simulations per estimate on the screening model). A *ranking* value for
     the survey (:class:`SurveyProblem`), not a feasible bound: the designs it finds
     are re-estimated by :func:`estimate` before they are used.
 
