@@ -318,12 +318,15 @@ def _multifidelity(problem, scenario, objective, profile, multi, opt, budget, se
     ridge = rigid_rec.top(multi.ridge) if multi.ridge else []
     cover = rigid_rec.cover(multi.scaled_cover(budget), multi.cover_band, ridge, multi.spacing)
     t1 = time.perf_counter()
+    def at_fidelity(f):
+        """The problem on the cheaper model of Fidelity ``f`` (elements, step, grid)."""
+        return make(mf.coarse_scenario(scenario, f), objective, profile, duration=duration,
+                    payload=payload, tip_inertia=tip_inertia,
+                    problem_options={**(problem_options or {}), "per_piece": f.per_piece},
+                    min_samples=f.grid, mass_max=mass_max, **profile_options)
+
     fid = multi.fidelity
-    coarse_sc = mf.coarse_scenario(scenario, fid)
-    coarse = make(coarse_sc, objective, profile, duration=duration, payload=payload,
-                  tip_inertia=tip_inertia,
-                  problem_options={**(problem_options or {}), "per_piece": fid.per_piece},
-                  min_samples=fid.grid, mass_max=mass_max, **profile_options)
+    coarse = at_fidelity(fid)
     screen = mf.ScreenProblem(coarse, fid.tol(objective))
     fp = {**fingerprint, "multifidelity": multi.to_dict()}
     res = minimize(screen, opt, budget=budget, seed=seed, workers=workers,
@@ -362,12 +365,7 @@ def _multifidelity(problem, scenario, objective, profile, multi, opt, budget, se
         n_sv, k_sv, e_sv = multi.scaled_survey(budget, objective, type(problem.profile))
         if n_sv and math.isfinite(rres.fun) and rres.feasible:
             # the survey: local searches from a space-filling sample of a cheaper model
-            sfid = multi.survey_fidelity
-            cheap = make(mf.coarse_scenario(scenario, sfid), objective, profile,
-                         duration=duration, payload=payload, tip_inertia=tip_inertia,
-                         problem_options={**(problem_options or {}),
-                                          "per_piece": sfid.per_piece},
-                         min_samples=sfid.grid, mass_max=mass_max, **profile_options)
+            cheap = at_fidelity(multi.survey_fidelity)
             sp = mf.SurveyProblem(cheap, multi.survey_mass * float(rigid_pb.value_of(rres.fun)))
             found, k = mf.survey(sp, n_sv, k_sv, e_sv, multi.survey_spacing,
                                  multi.survey_step, np.random.default_rng(seed), callback=tick)
