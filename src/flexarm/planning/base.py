@@ -41,9 +41,9 @@ from .constraints import (
     constraint_grid,
     endpoint_margin,
     exact_kinematic_margins,
-    hold_endpoint_margin,
     motion_margins,
     order_margin,
+    response_torque_endpoint,
     rest_holding_torques,
     simulation_grid,
     torque_margin,
@@ -665,13 +665,8 @@ class PlanningProblem:
         kinematic margins, which do not depend on the tip mass and are checked
         apart (:meth:`static_g`), are not computed.
         """
-        task = self.scenario.task
-        tau = np.concatenate([np.asarray(resp.tau, float), self.holding_torques(mass)])[None]
-        t = np.concatenate([np.asarray(resp.t, float), [0.0, T]])[None]
-        torque = torque_margin(t, tau, self.scenario.arm.limits)["torque"][0][0]
-        end = hold_endpoint_margin(resp.t, resp.tip, np.asarray(task.goal), task.tolerance,
-                                   T)["endpoint"][0][0]
-        return float(min(torque, end))
+        parts = response_torque_endpoint(self.scenario, resp, T, self.holding_torques(mass))
+        return float(min(parts["torque"][0][0], parts["endpoint"][0][0]))
 
     # -- evaluation ------------------------------------------------------------------
     #: Evaluation strategies of the objective, by name: "closed-form" (rigid closed

@@ -77,6 +77,7 @@ __all__ = [
     "exact_kinematic_margins",
     "hold_endpoint_margin",
     "motion_margins",
+    "response_torque_endpoint",
     "rest_holding_torques",
     "profile_trajectory",
     "simulation_grid",
@@ -693,13 +694,41 @@ def motion_margins(scenario, profile, x: np.ndarray, resp, duration: float | Non
     T = float(resp.t[-1]) if duration is None else float(duration)
     if holding is None:
         holding = rigid.gravity(arm, np.stack([q0, q1]))
-    tau = np.concatenate([np.asarray(resp.tau, float), np.asarray(holding, float)])[None]
-    t = np.concatenate([np.asarray(resp.t, float), [0.0, T]])[None]
     parts = (exact_kinematic_margins(pp, T, arm.limits, task),
              order_margin(xx, profile),
-             torque_margin(t, tau, arm.limits),
-             hold_endpoint_margin(resp.t, resp.tip, np.asarray(task.goal), task.tolerance, T))
+             response_torque_endpoint(scenario, resp, T, holding))
     return BatchMargins.merge(*parts)
+
+
+def response_torque_endpoint(scenario, resp, duration: float, holding: np.ndarray) -> dict:
+    """The torque and end-point margins of one simulated motion (B = 1).
+
+    Torque on the response's samples plus the two rest poses (holding torques at
+    t = 0 and t = T), end point over every sample at or after T
+    (:func:`hold_endpoint_margin`). The part of :func:`motion_margins` that depends
+    on the tip mass (the DLCC root searches' phi, ``PlanningProblem.phi_of``).
+
+    Parameters
+    ----------
+    scenario : Scenario
+    resp : Response
+    duration : float
+        T, s.
+    holding : array, shape (2, m)
+        Holding torques at the start and goal poses, N m.
+
+    Returns
+    -------
+    dict
+        ``{"torque": ..., "endpoint": ...}`` as :func:`torque_margin` and
+        :func:`hold_endpoint_margin`.
+    """
+    arm, task = scenario.arm, scenario.task
+    T = float(duration)
+    tau = np.concatenate([np.asarray(resp.tau, float), np.asarray(holding, float)])[None]
+    t = np.concatenate([np.asarray(resp.t, float), [0.0, T]])[None]
+    return {**torque_margin(t, tau, arm.limits),
+            **hold_endpoint_margin(resp.t, resp.tip, np.asarray(task.goal), task.tolerance, T)}
 
 
 def response_batch_margins(scenario, resp, x: np.ndarray | None = None,
