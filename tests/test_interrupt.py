@@ -193,10 +193,28 @@ def test_short_loops_run_in_the_calling_thread_long_ones_in_a_helper(table3, mon
     integrate.run_loop(loop, 1.0)
     main_thread = threading.main_thread()
     assert seen[0] is main_thread and seen[1] is not main_thread and seen[2] is not main_thread
+
+    class Dispatcher:
+        """A numba dispatcher's view: ``signatures`` is empty until the first compile."""
+
+        def __init__(self):
+            self.signatures = []
+
+        def __call__(self, *args):
+            loop(*args)
+            self.signatures.append("float64(...)")
+
+    d = Dispatcher()
+    seen.clear()
+    integrate.run_loop(d, 1.0, work=1)        # compiles: in the helper thread
+    integrate.run_loop(d, 1.0, work=1)        # compiled: directly
+    assert seen[0] is not main_thread and seen[1] is main_thread
     q0, q1 = joint_endpoints(table3)
     traj = Trajectory.from_profile(get_profile("trapezoid", 2),
                                    np.array([0.25, 0.75, 0.25, 0.75]), q0, q1, 1.0, 201)
     mdl = LargeModel(ModelOptions(kind="large", time_step=2e-3))
+    mdl.prescribed(table3.arm, traj)                # the first call compiles (or loads)
+    assert integrate.prescribed_loop.signatures     # the dispatcher's view run_loop reads
     direct = mdl.prescribed(table3.arm, traj)
     monkeypatch.setattr(integrate, "DIRECT_WORK", 0)
     helper = mdl.prescribed(table3.arm, traj)

@@ -119,12 +119,17 @@ def run_loop(loop: Callable[..., None], *args: Any, work: float | None = None) -
     while this thread waits in slices of 50 ms; a KeyboardInterrupt sets the
     flag, waits for the loop to return (within one time step) and is
     re-raised. In other threads, and for a short loop (``work`` = steps x n^2 at
-    most :data:`DIRECT_WORK`), the loop is called directly: a Ctrl-C then raises
-    when it returns, within ~0.1 s.
+    most :data:`DIRECT_WORK`) that is already compiled, the loop is called
+    directly: a Ctrl-C then raises when it returns, within ~0.1 s. A numba loop's
+    first call in a process (its compilation or cache load, seconds in a fresh
+    clone) always goes through the helper thread: a Ctrl-C inside llvmlite's
+    cache callback would be printed as an ignored exception with a traceback and
+    lost.
     """
     abort = np.zeros(1, dtype=np.int64)
+    compiled = bool(getattr(loop, "signatures", True))   # numba: [] before the first call
     if threading.current_thread() is not threading.main_thread() or (
-            work is not None and work <= DIRECT_WORK):
+            work is not None and work <= DIRECT_WORK and compiled):
         loop(*args, abort)
         return
     failure: list[BaseException] = []
