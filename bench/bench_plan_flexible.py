@@ -2,16 +2,19 @@
 
 For each case (objective x model, paper-table3, trapezoid) and seed, runs
 ``flexarm.planning.plan`` with the defaults (``fidelity="auto"``: rigid warm start,
-DE on the coarse screening model, Nelder-Mead polish and verification on the full
-model) on one core and prints the verified value, its gap to the best verified
-value (docs/paper_reproduction.md, updated in docs/performance.md), the wall time and
+DE on the coarse screening model, local searches, the epigraph search on the screening
+model, the epigraph polish and the verification on the full model) on one core and
+prints the verified value, its gap to the best verified value
+(docs/paper_reproduction.md, updated in docs/performance.md), the wall time and
 the process CPU time (what one idle core would need; the machine is shared). Min time
 at m_tip = 1.5 kg (the paper's Table 5, as the best verified values).
 It times one full-model simulation at the start and after each case (the
 host's speed in the same run: on this shared 2-core machine it varied 45-90 ms within
 minutes on 2026-12-17, with the other core busy or not).
-With ``--baseline`` it also runs ``fidelity="full"`` (the optimizer on the full model,
-default budget 600) for seed 0 of each case in the same run and prints the ratios.
+With ``--baseline`` it also runs, for seed 0 of each case in the same run, the
+pipeline before the epigraph search (``MultiFidelity(polish_method="nelder-mead",
+epigraph_evals=0)``: Nelder-Mead polish on the full model) and ``fidelity="full"`` (the
+optimizer on the full model, default budget 600), and prints the ratios.
 
 Targets: every seed within 0.2 % of the best verified value, in <= 30 s wall.
 
@@ -36,9 +39,10 @@ from flexarm.planning import plan  # noqa: E402
 
 #: best verified values, paper-table3 trapezoid (kg; s at m_tip = 1.5 kg, the paper's
 #: Table 5), each re-checked by ``evaluate_candidate`` on the full model with every
-#: margin (docs/performance.md, "Best verified values"; 2026-12-17)
-BEST = {("dlcc", "large"): 6.72384, ("dlcc", "small"): 6.71323,
-        ("min-time", "large"): 0.83894, ("min-time", "small"): 0.83867}
+#: margin (docs/performance.md, "Best verified values"; 2026-12-17, the epigraph search's
+#: results of the afternoon)
+BEST = {("dlcc", "large"): 6.72447, ("dlcc", "small"): 6.71323,
+        ("min-time", "large"): 0.83889, ("min-time", "small"): 0.83839}
 #: tip mass of the min-time cases (Table 5 of the paper)
 PAYLOAD = {"dlcc": None, "min-time": 1.5}
 
@@ -96,7 +100,7 @@ def main() -> None:
                   f"(gap {gap(obj, r.value, best):+.3f} %) feasible={r.feasible} "
                   f"wall {w:5.1f} s (cpu {cpu:5.1f} s) [rigid {st.get('rigid', 0):.1f}, screen "
                   f"{st.get('screen', 0):.1f}, local {st.get('local', 0):.1f}, "
-                  f"polish {st.get('polish', 0):.1f}] "
+                  f"epigraph {st.get('epigraph', 0):.1f}, polish {st.get('polish', 0):.1f}] "
                   f"screen {r.info.get('screen_value', float('nan')):.4f} "
                   f"x={[round(v, 4) for v in r.x]}  load {os.getloadavg()[0]:.1f}", flush=True)
         worst = max(gap(obj, v, best) for v, _, _ in rows)
@@ -106,6 +110,16 @@ def main() -> None:
               f"{slow_cpu:.1f} s cpu (target <= 30 s on one core); one full simulation now "
               f"{sim_ms(large):.1f} ms CPU", flush=True)
         if a.baseline:
+            from flexarm.planning.multifidelity import MultiFidelity
+
+            t0 = time.perf_counter()
+            nm = MultiFidelity(polish_method="nelder-mead", epigraph_evals=0)
+            r = plan(sc, obj, "trapezoid", seed=seeds[0], payload=PAYLOAD[obj],
+                     multifidelity=nm)
+            w = time.perf_counter() - t0
+            print(f"  baseline Nelder-Mead pipeline seed {seeds[0]}: {r.value:.5f} (gap "
+                  f"{gap(obj, r.value, best):+.3f} %) wall {w:.1f} s; epigraph/Nelder-Mead "
+                  f"wall {rows[0][1] / w:.2f}x", flush=True)
             t0 = time.perf_counter()
             r = plan(sc, obj, "trapezoid", seed=seeds[0], fidelity="full", payload=PAYLOAD[obj])
             w = time.perf_counter() - t0

@@ -9,9 +9,10 @@ directory of its own that is removed afterwards) and prints:
 * each of the 12 paper rows against the best verified value (:data:`BEST`), with the
   0.5 % target.
 
-With ``--baseline`` it also plans the two DLCC spline rows without the survey
-(``MultiFidelity(survey=0)``, the pipeline before 2026-12-17 afternoon) in the same run,
-one after the other, and prints the ratio of each row's value to it.
+With ``--baseline`` it also plans the two DLCC spline rows with the pipeline before the
+epigraph search (``MultiFidelity(polish_method="nelder-mead", epigraph_evals=0)``: the
+survey and the Nelder-Mead polish of 2026-12-17 noon) in the same run, one after the
+other, and prints the ratio of each row's value and time to it.
 
 Run: .venv/bin/python bench/bench_reproduce.py [--optimizer de|hs] [--baseline]
      [--budget full|quick]
@@ -43,10 +44,10 @@ from flexarm.config import load_preset  # noqa: E402
 #: verified values" and "Full reproduction"; 2026-12-17)
 BEST = {
     ("table4", "trapezoid", "rigid"): 6.8258, ("table4", "trapezoid", "small"): 6.71323,
-    ("table4", "trapezoid", "large"): 6.72384, ("table4", "spline", "rigid"): 7.1632,
-    ("table4", "spline", "small"): 6.63335, ("table4", "spline", "large"): 6.60513,
-    ("table5", "trapezoid", "rigid"): 0.81535, ("table5", "trapezoid", "small"): 0.83867,
-    ("table5", "trapezoid", "large"): 0.83894, ("table5", "spline", "rigid"): 0.68672,
+    ("table4", "trapezoid", "large"): 6.72447, ("table4", "spline", "rigid"): 7.1632,
+    ("table4", "spline", "small"): 6.63842, ("table4", "spline", "large"): 6.60989,
+    ("table5", "trapezoid", "rigid"): 0.81535, ("table5", "trapezoid", "small"): 0.83839,
+    ("table5", "trapezoid", "large"): 0.83889, ("table5", "spline", "rigid"): 0.68672,
     ("table5", "spline", "small"): 0.79434, ("table5", "spline", "large"): 0.79125,
 }
 TARGET_S = 300.0
@@ -100,9 +101,10 @@ def main(optimizer: str, budget: str, baseline: bool) -> int:
             sk = replace(sc, model=replace(sc.model, kind=kind))
             t1 = time.perf_counter()
             b = plan(sk, "dlcc", "spline", budget=flex, seed=int(data["seed"]),
-                     multifidelity=MultiFidelity(survey=0))
+                     multifidelity=MultiFidelity(polish_method="nelder-mead",
+                                                 epigraph_evals=0))
             key = ("table4", "spline", kind)
-            print(f"  baseline (no survey) table4 spline {kind}: {b.value:.5f} kg "
+            print(f"  baseline (Nelder-Mead polish) table4 spline {kind}: {b.value:.5f} kg "
                   f"(gap {gap('table4', b.value, BEST[key]):+.3f} %), "
                   f"{time.perf_counter() - t1:.1f} s; row / baseline "
                   f"{rows.get(key, float('nan')) / b.value:.4f}")

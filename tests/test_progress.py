@@ -44,13 +44,21 @@ def test_total_counts_the_polish():
     sc = load_preset("paper-table3")
     large = replace(sc, model=replace(sc.model, kind="large"))
     mf = MultiFidelity()
-    # screen + ridge and cover designs + starts x local evaluations + their re-rank + polish
-    full = mf.ridge + mf.cover + mf.starts * mf.local_evals + mf.starts + mf.polish_evals
+    # screen + ridge and cover designs + starts x local evaluations + their re-rank
+    # + the epigraph search on the screening model and its two designs' estimates
+    # + the epigraph polish from up to two starts, each with two estimates
+    full = (mf.ridge + mf.cover + mf.starts * mf.local_evals + mf.starts
+            + mf.epigraph_evals + 2 + 2 * (mf.polish_evals + 2))
     assert planned_evaluations(large, "dlcc") == mf.screen_budget + full
     assert planned_evaluations(large, "dlcc", 100) == 100 + full    # the settings at most
     # a quick look (16 of 60): 1 start, local and polish scaled to round(40 * 16 / 60) = 11,
-    # the cover to round(24 * 16 / 60) = 6
-    assert planned_evaluations(large, "dlcc", 16) == 16 + mf.ridge + 6 + 11 + 1 + 11
+    # the cover to round(24 * 16 / 60) = 6, the epigraph search to round(120 * 16 / 60) = 32
+    assert planned_evaluations(large, "dlcc", 16) == (16 + mf.ridge + 6 + 11 + 1 + 32 + 2
+                                                      + 2 * (11 + 2))
+    # the Nelder-Mead polish: its evaluations alone
+    nm = MultiFidelity(polish_method="nelder-mead", epigraph_evals=0)
+    assert nm.planned(60) == (60 + nm.ridge + nm.cover + nm.starts * nm.local_evals
+                              + nm.starts + nm.polish_evals)
     assert planned_evaluations(large, "dlcc", 100, fidelity="full") == 100
     # the spline's DLCC adds its survey: the sample, the local searches and their estimates
     n, k, e = mf.scaled_survey(60, "dlcc", "spline")

@@ -353,7 +353,7 @@ def _multifidelity(problem, scenario, objective, profile, multi, opt, budget, se
 
     xp, Fp, n_pol, n_extra = x, math.nan, 0, 0
     t3 = t2
-    t_survey = 0.0
+    t_survey = t_epi = 0.0
     try:   # Ctrl-C in the later stages: verify the best design known so far
         # starts: the best ridge design (rigid optima, estimated on the coarse model)
         # and the best others of the ridge, the cover of the near-optimal rigid set and
@@ -397,15 +397,15 @@ def _multifidelity(problem, scenario, objective, profile, multi, opt, budget, se
         starts = mf.distinct(first + pool.top(n_starts + len(first), multi.spacing),
                              n_starts, multi.spacing) or [x]
         extra["starts"] = [[float(v) for v in y] for y in starts]
-        local = []
+        local, local_F = [], []
         for y in starts:
             xl_, Fl, n = mf.polish(coarse, y, ltol, n_local, multi.local_step, callback=tick)
             n_done += n
             n_extra += n
             local.append(xl_)
+            local_F.append(Fl)
         extra["local"] = [[float(v) for v in y] for y in local]
-        t3 = time.perf_counter()
-        # re-rank the local results on the full model, polish the best
+        # re-rank the local results on the full model
         scores = []
         for y in local:
             F, G, _ = mf.estimate(problem, y, ltol)
@@ -415,10 +415,60 @@ def _multifidelity(problem, scenario, objective, profile, multi, opt, budget, se
         tick(0)
         extra["rerank"] = [[float(v) for v in y] + [float(problem.value_of(f))]
                            for y, f in zip(local, scores, strict=True)]
+        Fx = math.inf
         if np.isfinite(min(scores)):
-            x = local[int(np.argmin(scores))]
-        xp, Fp, n_pol = mf.polish(problem, x, ltol, n_polish, multi.polish_step,
-                                  callback=tick)
+            i_best = int(np.argmin(scores))
+            x, Fx = local[i_best], scores[i_best]
+        t3 = time.perf_counter()
+        # the epigraph search on the screening model from the best, estimated on the full
+        n_epi = multi.scaled_epigraph(budget)
+        sign = -1.0 if objective == "dlcc" else 1.0      # F = sign * value
+
+        def best_of(designs):
+            """The best on the full model of epigraph results [(x, v)]: (x, F, estimates)."""
+            xb, Fb = None, math.inf
+            for y, v in designs:
+                F, G, _ = mf.estimate(problem, y, ltol, guess=sign * v)
+                if np.all(G <= 0) and F < Fb:
+                    xb, Fb = y, F
+            return xb, Fb, len(designs)
+
+        polish_from = [(x, Fx)] if math.isfinite(Fx) else []
+        if n_epi and math.isfinite(Fx) and math.isfinite(local_F[i_best]):
+            from .epigraph import epigraph_search
+
+            found_e, k = epigraph_search(coarse, x, sign * local_F[i_best], n_epi,
+                                         multi.epigraph_step, callback=tick)
+            xe, Fe, k2 = best_of(found_e)
+            n_done += k + k2
+            n_extra += k + k2
+            tick(0)
+            if xe is not None:
+                extra["epigraph"] = [float(v) for v in xe] + [float(problem.value_of(Fe))]
+                # the full model's optimum is near the screening model's, even where the
+                # full value there is below the local result's (a kink shifted)
+                polish_from = [(xe, Fe)] + polish_from
+                if Fe < Fx:
+                    x, Fx = xe, Fe
+        t_epi = time.perf_counter() - t3
+        # polish on the full model
+        if multi.polish_method == "epigraph":
+            from .epigraph import epigraph_search
+
+            xp, Fp, n_pol = x, Fx, 0
+            if n_polish:
+                for y, Fy in mf.distinct(polish_from, 2, 1e-3, key=lambda r: r[0]):
+                    found_p, k = epigraph_search(problem, y, sign * Fy, n_polish,
+                                                 multi.polish_radius,
+                                                 callback=lambda j, d=n_pol: tick(d + j))
+                    xq, Fq, k2 = best_of(found_p)
+                    n_pol += k + k2
+                    tick(n_pol)
+                    if xq is not None and Fq < Fp:
+                        xp, Fp = xq, Fq
+        else:
+            xp, Fp, n_pol = mf.polish(problem, x, ltol, n_polish, multi.polish_radius,
+                                      callback=tick)
     except KeyboardInterrupt:
         xp, Fp = x, math.nan
         extra["polish_interrupted"] = True
@@ -429,7 +479,8 @@ def _multifidelity(problem, scenario, objective, profile, multi, opt, budget, se
                   "polish_value": float(problem.value_of(Fp)) if math.isfinite(Fp) else None,
                   "polish_nfev": int(n_pol), "local_nfev": int(n_extra),
                   "stage_wall_s": {"rigid": t1 - t0, "screen": t2 - t1, "survey": t_survey,
-                                   "local": max(0.0, t3 - t2 - t_survey), "polish": t4 - t3}})
+                                   "local": max(0.0, t3 - t2 - t_survey), "epigraph": t_epi,
+                                   "polish": max(0.0, t4 - t3 - t_epi)}})
     return res, (np.asarray(xp, float) if math.isfinite(Fp) else x), extra
 
 

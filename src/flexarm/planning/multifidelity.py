@@ -27,9 +27,15 @@ reports only what the full model verified:
    ``flexible_survey``: the spline) adds local searches on a cheaper model from
    the best of a Sobol sample of the whole box; it finds flexible optima on
    narrow ridges far from the rigid ones;
-4. **polish**: the local results are re-estimated on the *full* model and a
-   short Nelder-Mead on the full model starts from the best;
-5. **verify**: the optimum is re-evaluated by the problem's own simulation-based
+4. **epigraph**: the local results are re-estimated on the *full* model; from the
+   best, the epigraph search (:func:`.epigraph.epigraph_search`: COBYLA on the
+   margins at fixed samples, with the value as a variable) on the coarse model
+   follows the ridge on which the flexible optima lie (many torque crests at the
+   limit at once), where a simplex on the value stops part-way;
+5. **polish**: the epigraph search on the *full* model from the epigraph result and
+   from the best local result (:attr:`MultiFidelity.polish_method`; Nelder-Mead on
+   the estimated value before 2026-12-17 afternoon);
+6. **verify**: the optimum is re-evaluated by the problem's own simulation-based
    search (:class:`~.base.Search`) on the full model and every margin is checked
    (:meth:`~.base.PlanningProblem.candidate`): the reported value and
    feasibility are the full model's, never a screening estimate.
@@ -621,6 +627,9 @@ def polish(pb: PlanningProblem, x0: np.ndarray, tol: float, max_evals: int,
 #: Survey sample size of a profile family with ``flexible_survey`` (:class:`MultiFidelity`).
 SURVEY = 128
 
+#: Polish methods on the full model (:attr:`MultiFidelity.polish_method`).
+POLISH_METHODS = ("epigraph", "nelder-mead")
+
 
 @dataclass(frozen=True)
 class MultiFidelity:
@@ -657,11 +666,24 @@ class MultiFidelity:
         Nelder-Mead evaluations of each local search on the screening model.
     local_step : float
         Initial simplex edge of the local searches.
+    epigraph_evals : int
+        Iterates of the epigraph search (:func:`.epigraph.epigraph_search`, COBYLA
+        on the sampled margins of the screening model, one simulation each) from the
+        local result that is best on the full model (0: none). The flexible optima
+        equalize many torque peaks (a ridge with a kink along its crest), which the
+        epigraph form follows and a simplex on the value does not.
+    epigraph_step : float
+        Initial trust-region radius of the epigraph search.
+    polish_method : {"epigraph", "nelder-mead"}
+        The polish on the full model: the epigraph search (default) or the
+        bounded Nelder-Mead on the estimated value (:func:`polish`, the pipeline
+        before 2026-12-17).
     polish_evals : int
-        Nelder-Mead evaluations on the full model, from the best local result
+        Evaluations of the polish on the full model, from the best design so far
         re-estimated on the full model.
-    polish_step : float
-        Initial simplex edge of the polish.
+    polish_step : float or None
+        Initial trust-region radius (epigraph) or simplex edge (Nelder-Mead) of the
+        polish; None: 0.005 for the epigraph, 0.01 for Nelder-Mead.
     polish_mass_tol, polish_time_tol : float
         Root-search tolerances of the local searches and the polish (kg, s).
     survey : int or None
@@ -697,8 +719,11 @@ class MultiFidelity:
     spacing: float = 0.05
     local_evals: int = 40
     local_step: float = 0.03
+    epigraph_evals: int = 120
+    epigraph_step: float = 0.02
+    polish_method: str = "epigraph"
     polish_evals: int = 40
-    polish_step: float = 0.01
+    polish_step: float | None = None
     polish_mass_tol: float = 1e-3
     polish_time_tol: float = 1e-4
     survey: int | None = None
@@ -716,15 +741,22 @@ class MultiFidelity:
                                   "must be a Fidelity")
         for name, lo in (("screen_budget", 1), ("rigid_budget", 1), ("ridge", 0), ("cover", 0),
                          ("starts", 1), ("local_evals", 0), ("polish_evals", 0),
+                         ("epigraph_evals", 0),
                          ("survey", 0), ("survey_starts", 0), ("survey_evals", 0)):
             v = getattr(self, name)
             if name == "survey" and v is None:
                 continue
             if isinstance(v, bool) or not isinstance(v, int) or v < lo:
                 raise ConfigError(f"multifidelity.{name}", v, f"must be an integer >= {lo}")
+        if self.polish_method not in POLISH_METHODS:
+            raise ConfigError("multifidelity.polish_method", self.polish_method,
+                              "must be one of " + ", ".join(POLISH_METHODS))
         for name in ("cover_band", "spacing", "local_step", "polish_step", "polish_mass_tol",
-                     "polish_time_tol", "survey_spacing", "survey_step", "survey_mass"):
+                     "polish_time_tol", "survey_spacing", "survey_step", "survey_mass",
+                     "epigraph_step"):
             v = getattr(self, name)
+            if name == "polish_step" and v is None:
+                continue
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise ConfigError(f"multifidelity.{name}", v, "must be a number > 0")
 
@@ -739,6 +771,20 @@ class MultiFidelity:
         local = max(2, round(self.local_evals * f)) if self.local_evals else 0
         pol = max(2, round(self.polish_evals * f)) if self.polish_evals else 0
         return int(starts), int(local), int(pol)
+
+    def scaled_epigraph(self, budget: int) -> int:
+        """Epigraph iterates on the screening model for a screening budget (in proportion
+        below ``screen_budget``, at least 2 when on)."""
+        if not self.epigraph_evals:
+            return 0
+        return int(max(2, round(self.epigraph_evals * self._fraction(budget))))
+
+    @property
+    def polish_radius(self) -> float:
+        """The polish's initial radius or edge (:attr:`polish_step`, or its method's default)."""
+        if self.polish_step is not None:
+            return float(self.polish_step)
+        return 0.005 if self.polish_method == "epigraph" else 0.01
 
     def scaled_cover(self, budget: int) -> int:
         """Cover designs for a screening budget (in proportion below ``screen_budget``)."""
@@ -774,8 +820,18 @@ class MultiFidelity:
         """Design vectors the pipeline evaluates beyond the rigid stage, at most."""
         starts, local, pol = self.scaled(budget)
         n, k, e = self.scaled_survey(budget, objective, profile)
+        epi = self.scaled_epigraph(budget)
         return (int(budget) + self.ridge + self.scaled_cover(budget) + n + k * e + k
-                + starts * local + starts + pol)
+                + starts * local + starts + (epi + 2 if epi else 0)
+                + self._polish_planned(pol))
+
+    def _polish_planned(self, pol: int) -> int:
+        """Full-model evaluations of the polish at most: Nelder-Mead's, or the epigraph's
+        from up to two starts (the epigraph result and the best local one), each with
+        its two designs estimated."""
+        if not pol:
+            return 0
+        return pol if self.polish_method == "nelder-mead" else 2 * (pol + 2)
 
     def polish_tol(self, objective: str) -> float:
         """Tolerance of the local searches' and the polish's root searches."""
