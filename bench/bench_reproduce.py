@@ -48,7 +48,7 @@ BEST = {
     ("table4", "spline", "small"): 6.63842, ("table4", "spline", "large"): 6.60989,
     ("table5", "trapezoid", "rigid"): 0.81535, ("table5", "trapezoid", "small"): 0.83839,
     ("table5", "trapezoid", "large"): 0.83889, ("table5", "spline", "rigid"): 0.68672,
-    ("table5", "spline", "small"): 0.79434, ("table5", "spline", "large"): 0.79125,
+    ("table5", "spline", "small"): 0.79270, ("table5", "spline", "large"): 0.79018,
 }
 TARGET_S = 300.0
 TARGET_GAP = 0.5
