@@ -63,7 +63,10 @@ def test_total_counts_the_polish():
     # the spline's DLCC adds its survey: the sample, the local searches and their estimates
     n, k, e = mf.scaled_survey(60, "dlcc", "spline")
     assert n and k and e
-    assert planned_evaluations(large, "dlcc", profile="spline") == (mf.screen_budget + full
-                                                                    + n + k * e + k)
-    assert planned_evaluations(large, "min-time", profile="spline") == mf.screen_budget + full
+    # ... and its epigraph search runs from 3 local results (EPIGRAPH_SURVEY_STARTS)
+    assert mf.epigraph_starts_for("spline") == 3 and mf.epigraph_starts_for("trapezoid") == 1
+    assert planned_evaluations(large, "dlcc", profile="spline") == (
+        mf.screen_budget + full + n + k * e + k + 2 * (mf.epigraph_evals + 2))
+    assert planned_evaluations(large, "min-time", profile="spline") == (
+        mf.screen_budget + full + 2 * (mf.epigraph_evals + 2))
     assert planned_evaluations(sc, "dlcc") == 4000               # rigid: the optimizer alone

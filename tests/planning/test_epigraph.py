@@ -139,10 +139,15 @@ def test_climbs_the_spline_ridge_where_nelder_mead_stops():
     x0 = np.array([0.349584, 0.952797, 0.088831, 0.719416])
     m0, _ = mf.fast_mass(pb, x0, 1e-3)
     n0 = pb.n_sim
-    designs, n = ep.epigraph_search(pb, x0, m0, 100, 0.02)
+    designs, n = ep.epigraph_search(pb, x0, m0, mf.MultiFidelity().epigraph_evals, 0.02)
     n_epi = pb.n_sim - n0
     best = max(mf.fast_mass(pb, y, 1e-3, guess=v)[0] for y, v in designs)
     assert best > 6.60 > m0 + 0.05
+    # COBYLA ends slightly outside its constraints; the kinematic ones are backed off, so
+    # every design is within the exact kinematic limits (at the top of this ridge the
+    # acceleration limit at t = T binds)
+    for y, _ in designs:
+        assert np.all(pb.static_g(y, pb.duration) <= 0)
     n0 = pb.n_sim
     _, F_nm, _ = mf.polish(pb, x0, 1e-3, 40, 0.03)
     assert pb.n_sim - n0 >= n_epi                        # no fewer simulations

@@ -261,7 +261,7 @@ def test_survey_runs_for_the_spline_dlcc_only():
                                                      m.survey_evals)
     assert m.scaled_survey(60, "dlcc", "trapezoid") == (0, 0, 0)
     assert m.scaled_survey(60, "min-time", "spline") == (0, 0, 0)
-    assert m.scaled_survey(15, "dlcc", "spline") == (32, 2, 10)        # a quarter
+    assert m.scaled_survey(15, "dlcc", "spline") == (64, 3, 10)        # a quarter
     forced = mf.MultiFidelity(survey=40)
     assert forced.scaled_survey(60, "dlcc", "trapezoid") == (40, forced.survey_starts,
                                                              forced.survey_evals)

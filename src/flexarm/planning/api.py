@@ -434,17 +434,26 @@ def _multifidelity(problem, scenario, objective, profile, multi, opt, budget, se
             return xb, Fb, len(designs)
 
         polish_from = [(x, Fx)] if math.isfinite(Fx) else []
-        if n_epi and math.isfinite(Fx) and math.isfinite(local_F[i_best]):
+        if n_epi and math.isfinite(Fx):
             from .epigraph import epigraph_search
 
-            found_e, k = epigraph_search(coarse, x, sign * local_F[i_best], n_epi,
-                                         multi.epigraph_step, callback=tick)
-            xe, Fe, k2 = best_of(found_e)
-            n_done += k + k2
-            n_extra += k + k2
-            tick(0)
-            if xe is not None:
-                extra["epigraph"] = [float(v) for v in xe] + [float(problem.value_of(Fe))]
+            ranked = [i for i in np.argsort(scores) if math.isfinite(scores[i])
+                      and math.isfinite(local_F[i])][
+                          :multi.epigraph_starts_for(type(problem.profile))]
+            results = []
+            for i in ranked:
+                found_e, k = epigraph_search(coarse, local[i], sign * local_F[i], n_epi,
+                                             multi.epigraph_step, callback=tick)
+                xe, Fe, k2 = best_of(found_e)
+                n_done += k + k2
+                n_extra += k + k2
+                tick(0)
+                if xe is not None:
+                    results.append((xe, Fe))
+            extra["epigraph"] = [[float(v) for v in y] + [float(problem.value_of(f))]
+                                 for y, f in results]
+            if results:
+                xe, Fe = min(results, key=lambda r: r[1])
                 # the full model's optimum is near the screening model's, even where the
                 # full value there is below the local result's (a kink shifted)
                 polish_from = [(xe, Fe)] + polish_from

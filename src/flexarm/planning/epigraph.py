@@ -47,6 +47,23 @@ log = logging.getLogger(__name__)
 #: Range of v / v0 in the search (the scalar is scaled by its start value).
 V_RANGE = (0.5, 1.5)
 
+#: Relative gain in v (v / v0) of a COBYLA run below which the search is not restarted.
+#: COBYLA ends when its trust region has shrunk to ``tol``, which on a kinked ridge
+#: happens part-way up (spline DLCC, large model, from seed 4's local result: 108
+#: iterates to 6.521 kg; restarted at its result with the initial radius, 86 more reach
+#: the top, 6.618 kg); a restart while the budget lasts and the last run gained.
+RESTART_GAIN = 1e-4
+
+#: Back-off of the exact kinematic margins (position, velocity, acceleration,
+#: singularity) in the search: COBYLA converges from the infeasible side, ~1e-5 outside,
+#: and a design outside a kinematic limit stays infeasible at every mass, whatever the
+#: caller's root search does (spline DLCC small, seed 4: the search's result at the top
+#: of the ridge, 6.643 kg on the screening model, was 1e-5 outside the acceleration
+#: limit at t = T and was dropped for its best feasible iterate, 6.597 kg). The ordering
+#: margin needs none (the profile's repair keeps it), nor the time bounds of minimum
+#: time (its root search starts at them).
+STATIC_BACKOFF = 1e-4
+
 #: Most blocks per joint of the sampled torque margins: consecutive samples are taken
 #: together by their minimum. COBYLA's own work grows with the number of constraints
 #: (scipy 1.16's pure-Python PRIMA: ~10 ms per iterate for 500 constraints, ~50 ms for
@@ -84,6 +101,10 @@ def sample_times(pb, T: float, n_hold: int | None = None) -> np.ndarray:
     if n > 0 and pb.settle_time > 0:
         t = np.concatenate([t, T + np.linspace(0.0, pb.settle_time, n + 1)[1:]])
     return t
+
+
+#: The exact kinematic margins backed off by :data:`STATIC_BACKOFF`.
+KINEMATIC = ("position", "velocity", "acceleration", "singularity")
 
 
 def _static_index(pb) -> np.ndarray:
@@ -186,12 +207,17 @@ def epigraph_search(pb, x0: np.ndarray, v0: float, max_evals: int, step: float,
     callback : callable, optional
         ``callback(k)`` after the k-th iterate (progress).
 
+    The exact kinematic margins are required to be at least :data:`STATIC_BACKOFF`.
+    COBYLA is restarted at its result with the initial radius ``step`` while the
+    budget allows and its last run improved v by more than :data:`RESTART_GAIN`
+    (relative to v0).
+
     Returns
     -------
     designs : list of (x, v)
-        COBYLA's result (it converges from the infeasible side: its iterates near
+        COBYLA's last result (it converges from the infeasible side: its iterates near
         the optimum miss the sampled margins by ~1e-5) and, if another, the best
-        iterate whose sampled margins are all met; each with its v (kg or s). The
+        iterate (of all runs) whose sampled margins are all met; each with its v. The
         designs are to be estimated by the caller: v is a value on the sampled
         margins, not the design's m* or T*. Empty if nothing was searched.
     n_eval : int
@@ -217,6 +243,9 @@ def epigraph_search(pb, x0: np.ndarray, v0: float, max_evals: int, step: float,
                 float(np.clip(z[n], lo_v, hi_v)) * v0)
 
     n_hold = hold_samples(pb, pb.duration if objective == "dlcc" else v0)
+    names = [pb.con_names[i] for i in _static_index(pb)]
+    backoff = np.array([STATIC_BACKOFF if k in KINEMATIC else 0.0 for k in names]
+                       + ([0.0, 0.0] if objective == "min-time" else []))
 
     def cons(z):
         count[0] += 1
@@ -225,6 +254,7 @@ def epigraph_search(pb, x0: np.ndarray, v0: float, max_evals: int, step: float,
             c = sampled_margins(pb, x, pb.duration, v, n_hold)
         else:
             c = sampled_margins(pb, x, v, pb.payload, n_hold)
+        c[c.size - backoff.size:] -= backoff
         if np.all(c >= 0) and (best["x"] is None or sign * v < sign * best["v"]):
             best.update(x=x, v=v)
         if callback is not None:
@@ -232,10 +262,19 @@ def epigraph_search(pb, x0: np.ndarray, v0: float, max_evals: int, step: float,
         return c
 
     bounds = [(float(a), float(b)) for a, b in zip(pb.xl, pb.xu, strict=True)] + [(lo_v, hi_v)]
-    res = sp_minimize(lambda z: sign * z[n], np.append(x0, 1.0), method="COBYLA",
-                      constraints=[{"type": "ineq", "fun": cons}], bounds=bounds,
-                      options={"maxiter": int(max_evals), "rhobeg": float(step), "tol": 1e-6})
-    out = [design(np.asarray(res.x, float))]
+    z = np.append(x0, 1.0)
+    last = design(z)
+    while max_evals - count[0] >= n + 3:
+        res = sp_minimize(lambda zz: sign * zz[n], z, method="COBYLA",
+                          constraints=[{"type": "ineq", "fun": cons}], bounds=bounds,
+                          options={"maxiter": int(max_evals - count[0]),
+                                   "rhobeg": float(step), "tol": 1e-6})
+        z_new = np.asarray(res.x, float)
+        gain = sign * (z[n] - z_new[n])              # > 0: better v
+        z, last = z_new, design(z_new)
+        if gain <= RESTART_GAIN:
+            break
+    out = [last]
     if best["x"] is not None and np.max(np.abs(best["x"] - out[0][0])) > 1e-9:
         out.append((best["x"], best["v"]))
     return out, count[0]

@@ -624,8 +624,21 @@ def polish(pb: PlanningProblem, x0: np.ndarray, tol: float, max_evals: int,
     return best["x"], best["F"], count[0]
 
 
+def _flexible_survey(profile: str | type) -> bool:
+    """The ``flexible_survey`` flag of a profile family (a name or the class)."""
+    from flexarm.profiles import PROFILES
+
+    cls = PROFILES.get(profile) if isinstance(profile, str) else profile
+    return bool(getattr(cls, "flexible_survey", False))
+
+
 #: Survey sample size of a profile family with ``flexible_survey`` (:class:`MultiFidelity`).
-SURVEY = 128
+SURVEY = 256
+
+#: Local results the epigraph search starts from for a profile family with
+#: ``flexible_survey`` (one for the others): the survey's designs on the right ridge may
+#: rank below others before they are climbed.
+EPIGRAPH_SURVEY_STARTS = 3
 
 #: Polish methods on the full model (:attr:`MultiFidelity.polish_method`).
 POLISH_METHODS = ("epigraph", "nelder-mead")
@@ -674,6 +687,12 @@ class MultiFidelity:
         epigraph form follows and a simplex on the value does not.
     epigraph_step : float
         Initial trust-region radius of the epigraph search.
+    epigraph_starts : int or None
+        Local results (the best on the full model first) the epigraph search runs from;
+        the best result on the full model is polished. None (default):
+        :data:`EPIGRAPH_SURVEY_STARTS` for a profile family whose ``flexible_survey``
+        is true (the spline: on the large model, seed 4's right start ranked third before
+        its climb), 1 for the others.
     polish_method : {"epigraph", "nelder-mead"}
         The polish on the full model: the epigraph search (default) or the
         bounded Nelder-Mead on the estimated value (:func:`polish`, the pipeline
@@ -721,13 +740,14 @@ class MultiFidelity:
     local_step: float = 0.03
     epigraph_evals: int = 120
     epigraph_step: float = 0.02
+    epigraph_starts: int | None = None
     polish_method: str = "epigraph"
     polish_evals: int = 40
     polish_step: float | None = None
     polish_mass_tol: float = 1e-3
     polish_time_tol: float = 1e-4
     survey: int | None = None
-    survey_starts: int = 8
+    survey_starts: int = 12
     survey_evals: int = 40
     survey_spacing: float = 0.15
     survey_step: float = 0.05
@@ -741,10 +761,10 @@ class MultiFidelity:
                                   "must be a Fidelity")
         for name, lo in (("screen_budget", 1), ("rigid_budget", 1), ("ridge", 0), ("cover", 0),
                          ("starts", 1), ("local_evals", 0), ("polish_evals", 0),
-                         ("epigraph_evals", 0),
+                         ("epigraph_evals", 0), ("epigraph_starts", 1),
                          ("survey", 0), ("survey_starts", 0), ("survey_evals", 0)):
             v = getattr(self, name)
-            if name == "survey" and v is None:
+            if name in ("survey", "epigraph_starts") and v is None:
                 continue
             if isinstance(v, bool) or not isinstance(v, int) or v < lo:
                 raise ConfigError(f"multifidelity.{name}", v, f"must be an integer >= {lo}")
@@ -800,10 +820,7 @@ class MultiFidelity:
         """
         size = self.survey
         if size is None:
-            from flexarm.profiles import PROFILES
-
-            cls = PROFILES.get(profile) if isinstance(profile, str) else profile
-            size = SURVEY if getattr(cls, "flexible_survey", False) else 0
+            size = SURVEY if _flexible_survey(profile) else 0
         if objective != "dlcc" or not size or not self.survey_starts:
             return 0, 0, 0
         f = self._fraction(budget)
@@ -811,6 +828,12 @@ class MultiFidelity:
         k = max(1, min(self.survey_starts, round(self.survey_starts * f)))
         e = max(2, round(self.survey_evals * f)) if self.survey_evals else 0
         return int(n), int(k), int(e)
+
+    def epigraph_starts_for(self, profile: str | type) -> int:
+        """Local results the epigraph search starts from for a profile family."""
+        if self.epigraph_starts is not None:
+            return int(self.epigraph_starts)
+        return EPIGRAPH_SURVEY_STARTS if _flexible_survey(profile) else 1
 
     def _fraction(self, budget: int) -> float:
         return min(1.0, int(budget) / self.screen_budget)
@@ -822,7 +845,8 @@ class MultiFidelity:
         n, k, e = self.scaled_survey(budget, objective, profile)
         epi = self.scaled_epigraph(budget)
         return (int(budget) + self.ridge + self.scaled_cover(budget) + n + k * e + k
-                + starts * local + starts + (epi + 2 if epi else 0)
+                + starts * local + starts
+                + min(starts, self.epigraph_starts_for(profile)) * (epi + 2 if epi else 0)
                 + self._polish_planned(pol))
 
     def _polish_planned(self, pol: int) -> int:
