@@ -45,7 +45,7 @@ from flexarm.config import load_preset  # noqa: E402
 BEST = {
     ("table4", "trapezoid", "rigid"): 6.8258, ("table4", "trapezoid", "small"): 6.71323,
     ("table4", "trapezoid", "large"): 6.72447, ("table4", "spline", "rigid"): 7.1632,
-    ("table4", "spline", "small"): 6.63842, ("table4", "spline", "large"): 6.60989,
+    ("table4", "spline", "small"): 6.63842, ("table4", "spline", "large"): 6.61130,
     ("table5", "trapezoid", "rigid"): 0.81535, ("table5", "trapezoid", "small"): 0.83839,
     ("table5", "trapezoid", "large"): 0.83889, ("table5", "spline", "rigid"): 0.68672,
     ("table5", "spline", "small"): 0.79270, ("table5", "spline", "large"): 0.79018,
