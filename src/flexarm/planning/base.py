@@ -464,12 +464,18 @@ class PlanningProblem:
         if S > 0:
             from .settle import hold_trajectory
 
-            # the uniform grid's spacing, but not below the model's time step: the
-            # integrator steps to every output sample, and a hold sampled finer than
-            # the step would cost steps without adding accuracy (bench/bench_settle.py)
-            h = max(T * float(self.zeta[1] - self.zeta[0]), self.scenario.model.time_step)
-            traj, _ = hold_trajectory(traj, S, spacing=h)
+            traj, _ = hold_trajectory(traj, S, spacing=self.hold_spacing(T))
         return traj
+
+    def hold_spacing(self, T: float) -> float:
+        """Sample spacing of the simulated hold after T (:meth:`trajectory`), s.
+
+        The uniform grid's spacing, but not below the model's time step: the
+        integrator steps to every output sample, and a hold sampled finer than the
+        step would cost steps without adding accuracy (bench/bench_settle.py).
+        """
+        return max(float(T) * float(self.zeta[1] - self.zeta[0]),
+                   self.scenario.model.time_step)
 
     def _uncompensated_trajectory(self, x: np.ndarray, T: float) -> Trajectory:
         """The trajectory between the uncompensated poses (for a failed compensation)."""

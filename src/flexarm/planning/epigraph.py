@@ -38,7 +38,8 @@ import numpy as np
 
 from flexarm.errors import FlexarmError
 
-from .constraints import hold_endpoint_margin
+from .constraints import endpoint_margin
+from .settle import hold_times
 
 __all__ = ["MAX_BLOCKS", "epigraph_search", "hold_samples", "sample_times", "sampled_margins"]
 
@@ -81,11 +82,9 @@ def _blocks(k: int) -> np.ndarray:
 
 def hold_samples(pb, T: float) -> int:
     """Samples of the hold after T in :meth:`~.base.PlanningProblem.trajectory` (0: none)."""
-    S = pb.settle_time
-    if S <= 0:
+    if pb.settle_time <= 0:
         return 0
-    h = max(float(T) * float(pb.zeta[1] - pb.zeta[0]), pb.scenario.model.time_step)
-    return max(1, int(math.ceil(S / h - 1e-9)))
+    return hold_times(T, pb.settle_time, pb.hold_spacing(T)).size
 
 
 def sample_times(pb, T: float, n_hold: int | None = None) -> np.ndarray:
@@ -99,7 +98,7 @@ def sample_times(pb, T: float, n_hold: int | None = None) -> np.ndarray:
     t = pb.zeta * T
     n = hold_samples(pb, T) if n_hold is None else int(n_hold)
     if n > 0 and pb.settle_time > 0:
-        t = np.concatenate([t, T + np.linspace(0.0, pb.settle_time, n + 1)[1:]])
+        t = np.concatenate([t, hold_times(T, pb.settle_time, pb.settle_time / n)])
     return t
 
 
@@ -174,14 +173,9 @@ def sampled_margins(pb, x: np.ndarray, T: float, mass: float, n_hold: int | None
     torque = [np.minimum.reduceat(1.0 - np.abs(np.interp(times, t, tau[:, j])) / lim[j], blocks)
               for j in range(lim.size)]
     holding = (1.0 - np.abs(np.asarray(hold, float)) / lim).ravel()
-    goal = np.asarray(task.goal, float)
-    if n_hold:
-        th = times[-(n_hold + 1):]                  # T and the hold's samples
-        tip = np.column_stack([np.interp(th, t, resp.tip[:, i]) for i in range(2)])
-        endpoint = 1.0 - np.linalg.norm(tip - goal, axis=-1) / task.tolerance
-    else:
-        endpoint = np.atleast_1d(hold_endpoint_margin(t, resp.tip, goal, task.tolerance,
-                                                      T)["endpoint"][0])
+    th = times[-(n_hold + 1):]                      # T and the hold's samples
+    tip = np.column_stack([np.interp(th, t, resp.tip[:, i]) for i in range(2)])
+    endpoint = endpoint_margin(tip, task.goal, task.tolerance, th)["endpoint"][0]
     return np.concatenate([*torque, holding, endpoint, static])
 
 

@@ -27,7 +27,15 @@ import numpy as np
 
 from flexarm.models import Trajectory
 
-__all__ = ["HoldMetrics", "hold_metrics", "hold_trajectory", "rigid_hold"]
+__all__ = ["HoldMetrics", "hold_metrics", "hold_times", "hold_trajectory", "rigid_hold"]
+
+
+def hold_times(T: float, settle_time: float, spacing: float) -> np.ndarray:
+    """Sample times of the hold after T: evenly over (T, T + S], at most ``spacing``
+    apart (at least one sample), shape (N_h,), s."""
+    S = float(settle_time)
+    n_h = max(1, int(math.ceil(S / float(spacing) - 1e-9)))
+    return float(T) + np.linspace(0.0, S, n_h + 1)[1:]
 
 
 def hold_trajectory(traj: Trajectory, settle_time: float, spacing: float | None = None
@@ -56,8 +64,8 @@ def hold_trajectory(traj: Trajectory, settle_time: float, spacing: float | None 
     if S <= 0:
         return traj, np.full(N, "move")
     h = float(t[-1] - t[-2]) if spacing is None else float(spacing)
-    n_h = max(1, int(math.ceil(S / h - 1e-9)))
-    th = t[-1] + np.linspace(0.0, S, n_h + 1)[1:]
+    th = hold_times(t[-1], S, h)
+    n_h = th.size
     qh = np.broadcast_to(np.asarray(traj.q)[-1], (n_h, traj.q.shape[1]))
     zh = np.zeros_like(qh)
     out = Trajectory(t=np.concatenate([t, th]), q=np.vstack([traj.q, qh]),
