@@ -306,6 +306,7 @@ def _multifidelity(problem, scenario, objective, profile, multi, opt, budget, se
     from flexarm.optim import minimize
 
     from . import multifidelity as mf
+    from .epigraph import epigraph_search
 
     t0 = time.perf_counter()
     rigid_sc = dc_replace(scenario, model=dc_replace(scenario.model, kind="rigid"))
@@ -424,29 +425,28 @@ def _multifidelity(problem, scenario, objective, profile, multi, opt, budget, se
         n_epi = multi.scaled_epigraph(budget)
         sign = -1.0 if objective == "dlcc" else 1.0      # F = sign * value
 
-        def best_of(designs):
-            """The best on the full model of epigraph results [(x, v)]: (x, F, estimates)."""
+        def climb(pb, y, Fy, evals, step, cb):
+            """The epigraph search on ``pb`` from (y, Fy); its designs estimated on the
+            full model: (x or None, F, evaluations)."""
+            designs, k = epigraph_search(pb, y, sign * Fy, evals, step, callback=cb)
             xb, Fb = None, math.inf
-            for y, v in designs:
-                F, G, _ = mf.estimate(problem, y, ltol, guess=sign * v)
+            for yd, v in designs:
+                F, G, _ = mf.estimate(problem, yd, ltol, guess=sign * v)
                 if np.all(G <= 0) and F < Fb:
-                    xb, Fb = y, F
-            return xb, Fb, len(designs)
+                    xb, Fb = yd, F
+            return xb, Fb, k + len(designs)
 
         polish_from = [(x, Fx)] if math.isfinite(Fx) else []
         if n_epi and math.isfinite(Fx):
-            from .epigraph import epigraph_search
-
             ranked = [i for i in np.argsort(scores) if math.isfinite(scores[i])
                       and math.isfinite(local_F[i])][
                           :multi.epigraph_starts_for(type(problem.profile))]
             results = []
             for i in ranked:
-                found_e, k = epigraph_search(coarse, local[i], sign * local_F[i], n_epi,
-                                             multi.epigraph_step, callback=tick)
-                xe, Fe, k2 = best_of(found_e)
-                n_done += k + k2
-                n_extra += k + k2
+                xe, Fe, k = climb(coarse, local[i], local_F[i], n_epi, multi.epigraph_step,
+                                  tick)
+                n_done += k
+                n_extra += k
                 tick(0)
                 if xe is not None:
                     results.append((xe, Fe))
@@ -462,16 +462,12 @@ def _multifidelity(problem, scenario, objective, profile, multi, opt, budget, se
         t_epi = time.perf_counter() - t3
         # polish on the full model
         if multi.polish_method == "epigraph":
-            from .epigraph import epigraph_search
-
             xp, Fp, n_pol = x, Fx, 0
             if n_polish:
                 for y, Fy in mf.distinct(polish_from, 2, 1e-3, key=lambda r: r[0]):
-                    found_p, k = epigraph_search(problem, y, sign * Fy, n_polish,
-                                                 multi.polish_radius,
-                                                 callback=lambda j, d=n_pol: tick(d + j))
-                    xq, Fq, k2 = best_of(found_p)
-                    n_pol += k + k2
+                    xq, Fq, k = climb(problem, y, Fy, n_polish, multi.polish_radius,
+                                      lambda j, d=n_pol: tick(d + j))
+                    n_pol += k
                     tick(n_pol)
                     if xq is not None and Fq < Fp:
                         xp, Fp = xq, Fq
