@@ -67,14 +67,16 @@ def main(optimizer: str, budget: str, baseline: bool) -> int:
     cmd = [sys.executable, "-m", "flexarm", "reproduce", "--budget", budget, "--workers", "2",
            "--optimizer", optimizer, "--out", str(out), "-q"]
     t0 = time.perf_counter()
-    code = subprocess.call(cmd)
-    wall = time.perf_counter() - t0
+    try:
+        code = subprocess.call(cmd)
+        wall = time.perf_counter() - t0
+        data = json.loads((out / "reproduce.json").read_text()) if code == 0 else None
+    finally:
+        shutil.rmtree(out.parent, ignore_errors=True)
     print(f"host speed after: one full-model simulation {sim_ms(large):.1f} ms CPU")
     if code != 0:
         print(f"reproduce failed with exit {code}")
         return code
-    data = json.loads((out / "reproduce.json").read_text())
-    shutil.rmtree(out.parent, ignore_errors=True)
     print(f"reproduce --budget {budget} --optimizer {optimizer} --workers 2: "
           f"{data['wall_s']:.1f} s inside, {wall:.1f} s for the command; "
           f"ratio to the {TARGET_S:.0f}-s target {wall / TARGET_S:.2f}")
