@@ -11,7 +11,7 @@ import dataclasses
 import click
 import numpy as np
 
-from flexarm.cli import _common_overrides, _echo, _load_scenario
+from flexarm.cli import _common_overrides, _echo, _load_scenario, _mass_max_option
 from flexarm.cli_choices import output_options, scenario_options
 
 __all__ = ["bound", "write_bound"]
@@ -67,27 +67,33 @@ def write_bound(stage, result, fmt: str = "png", plots: bool = True) -> None:
 @click.option("--jerk", type=float, default=None, help="Jerk bound, rad/s^3 (default none).")
 @click.option("--max-iter", type=int, default=3000, show_default=True,
               help="IPOPT iteration limit.")
+@click.option("--mass-max", "mass_max", type=float, default=None, metavar="KG",
+              help="dlcc: largest tip mass searched, kg (default 1000, as plan); an "
+                   "optimum at it is reported unbounded.")
 @click.option("--verbose", is_flag=True, help="Show IPOPT's output.")
 @output_options
 def bound(preset, config_file, sets, objective, model, payload, duration, intervals, jerk,
-          max_iter, verbose, fmt, no_plots, quiet, out) -> None:
+          max_iter, mass_max, verbose, fmt, no_plots, quiet, out) -> None:
     """Best rigid motion of any shape (optimal control, CasADi/IPOPT): the yardstick."""
     from flexarm import io
     from flexarm.bound import bound as run_bound
 
     io.check_output_dir(out)  # before any computation
+    extra = _mass_max_option(objective, mass_max)
     # the fixed quantities go into the scenario too, so that config.toml is the run's
     fixed_payload = payload if objective != "dlcc" else None
     fixed_duration = duration if objective != "min-time" else None
     sc = _load_scenario(preset, config_file, sets,
                         _common_overrides(model, fixed_duration, fixed_payload, None))
     result = run_bound(sc, objective, duration=duration, payload=payload, intervals=intervals,
-                       jerk=jerk, max_iter=max_iter, verbose=verbose)
+                       jerk=jerk, max_iter=max_iter, verbose=verbose, **extra)
     with io.output_dir(out) as stage:
         write_bound(stage, result, fmt=fmt, plots=not no_plots)
     if not result.feasible:
         why = (f"IPOPT: {result.status}" if not result.converged else
                f"dense re-check violation {result.max_violation:.3g} > tolerance")
         click.echo(f"flexarm: bound: no feasible motion ({why}); written to {out}", err=True)
+    elif result.unbounded:
+        click.echo(f"flexarm: bound: unbounded: {result.reason}; written to {out}", err=True)
     _echo(quiet, result.summary())
     _echo(quiet, f"-> {out}")

@@ -7,7 +7,7 @@ import time
 
 import numpy as np
 
-from flexarm.arm import Scenario
+from flexarm.arm import MAX_MAGNITUDE, Scenario
 from flexarm.dynamics import rigid
 from flexarm.errors import ConfigError
 from flexarm.models import Trajectory, get_model
@@ -15,11 +15,21 @@ from flexarm.planning.constraints import response_batch_margins
 from flexarm.planning.problems import joint_endpoints
 
 from .result import VIOLATION_TOL, BoundResult
-from .transcription import OBJECTIVES, Solution, TranscriptionSettings, solve_transcription
+from .transcription import (
+    MASS_MAX,
+    OBJECTIVES,
+    Solution,
+    TranscriptionSettings,
+    solve_transcription,
+)
 
-__all__ = ["UNITS", "bound", "dense_trajectory"]
+__all__ = ["UNBOUNDED_RTOL", "UNITS", "bound", "dense_trajectory"]
 
 UNITS = {"dlcc": "kg", "min-time": "s", "min-effort": "1"}
+
+UNBOUNDED_RTOL = 1e-6
+"""A DLCC optimum within this relative distance of ``mass_max`` counts as at the cap
+(IPOPT with ``bound_relax_factor = 0`` ends ~1e-10 below an active bound)."""
 
 
 def dense_trajectory(sol: Solution, refine: int = 10) -> Trajectory:
@@ -61,7 +71,7 @@ def dense_trajectory(sol: Solution, refine: int = 10) -> Trajectory:
 def bound(scenario: Scenario, objective: str, *, duration: float | None = None,
           payload: float | None = None, intervals: int = 200, jerk: float | None = None,
           refine: int = 10, max_iter: int = 3000, tol: float = 1e-9,
-          verbose: bool = False) -> BoundResult:
+          verbose: bool = False, mass_max: float | None = None) -> BoundResult:
     """Best rigid rest-to-rest motion under the planning constraints (direct transcription).
 
     Parameters
@@ -83,6 +93,11 @@ def bound(scenario: Scenario, objective: str, *, duration: float | None = None,
         The re-check grid is ``refine`` times finer than the intervals.
     max_iter, tol, verbose
         IPOPT settings.
+    mass_max : float, optional
+        dlcc: the largest tip mass searched, kg (default
+        :data:`flexarm.bound.transcription.MASS_MAX`, 1000 kg, as ``plan``). An optimum at
+        this cap (below the static holding limit) is no optimum: the result has
+        ``unbounded`` True and ``value`` is the cap, a lower bound of the largest mass.
 
     Returns
     -------
@@ -112,6 +127,14 @@ def bound(scenario: Scenario, objective: str, *, duration: float | None = None,
                           "which finds the shortest T")
     if isinstance(refine, bool) or not isinstance(refine, int) or not 1 <= refine <= 1000:
         raise ConfigError("refine", refine, "must be an integer in [1, 1000]")
+    if mass_max is not None and objective != "dlcc":
+        raise ConfigError("--mass-max", mass_max, "only applies to --objective dlcc")
+    cap = MASS_MAX if mass_max is None else mass_max
+    if isinstance(cap, bool) or not isinstance(cap, (int, float, np.floating, np.integer)) \
+            or not (math.isfinite(cap) and 0 < cap <= MAX_MAGNITUDE):
+        raise ConfigError("--mass-max", mass_max, "must be a positive number of kg, at most "
+                          f"{MAX_MAGNITUDE:g}")
+    cap = float(cap)
     settings = TranscriptionSettings(intervals=intervals, jerk=jerk, max_iter=max_iter,
                                      tol=tol, verbose=verbose)
     T = float(scenario.task.duration if duration is None else duration)
@@ -124,7 +147,7 @@ def bound(scenario: Scenario, objective: str, *, duration: float | None = None,
     sol = solve_transcription(scenario.arm, scenario.task, q0, q1, objective,
                               duration=None if objective == "min-time" else T,
                               payload=None if objective == "dlcc" else mass,
-                              settings=settings)
+                              settings=settings, mass_max=cap)
     value = {"dlcc": sol.mass, "min-time": sol.T, "min-effort": sol.effort}[objective]
     arm = scenario.arm.with_payload(sol.mass)
     traj = dense_trajectory(sol, refine)
@@ -147,7 +170,12 @@ def bound(scenario: Scenario, objective: str, *, duration: float | None = None,
     worst = min(worst, hold_margin)
     max_violation = max(0.0, -worst)
     feasible = sol.success and max_violation <= VIOLATION_TOL
+    # the mass sits at mass_max, not at a constraint of the arm: no optimum was found
+    unbounded = bool(objective == "dlcc" and sol.success and sol.mass_static > cap
+                     and sol.mass >= cap * (1.0 - UNBOUNDED_RTOL))
     info.update({"refine": refine, "tol": tol, "max_iter": max_iter})
+    if objective == "dlcc":
+        info["mass_max"] = cap
     return BoundResult(
         objective=objective, value=float(value) if sol.success else math.nan,
         unit=UNITS[objective], feasible=bool(feasible), duration=sol.T, payload=sol.mass,
@@ -156,4 +184,4 @@ def bound(scenario: Scenario, objective: str, *, duration: float | None = None,
         max_violation=float(max_violation), recheck_samples=int(traj.t.size),
         nodes_t=np.linspace(0.0, sol.T, settings.intervals + 1), nodes_q=sol.q,
         nodes_dq=sol.dq, controls_a0=sol.a0, controls_a1=sol.a1, response=resp, scenario=scenario,
-        wall_s=time.perf_counter() - t0, info=info)
+        wall_s=time.perf_counter() - t0, info=info, unbounded=unbounded)

@@ -62,6 +62,13 @@ class BoundResult:
     scenario : Scenario
     wall_s : float
         Total wall time (build, solve, re-check), s.
+    info : dict
+        ``holding_margin``, ``refine``, ``tol``, ``max_iter``; dlcc: ``mass_max``;
+        min-effort: ``recheck_effort``, ``effort_excess``.
+    unbounded : bool
+        dlcc: the optimum reached ``mass_max`` (``info["mass_max"]``) below the static
+        holding limit: no constraint of the arm limits the mass there, ``value`` is the
+        cap, a lower bound of the largest tip mass (raise ``mass_max`` / ``--mass-max``).
     """
 
     objective: str
@@ -89,6 +96,23 @@ class BoundResult:
     scenario: Scenario
     wall_s: float
     info: dict[str, Any] = field(default_factory=dict)
+    unbounded: bool = False
+
+    @property
+    def outcome(self) -> str:
+        """"optimal", "unbounded" or "infeasible" (the ``status`` of ``plan``'s result)."""
+        if not self.feasible:
+            return "infeasible"
+        return "unbounded" if self.unbounded else "optimal"
+
+    @property
+    def reason(self) -> str:
+        """One line saying why the result is unbounded ("" otherwise)."""
+        if not self.unbounded:
+            return ""
+        cap = self.info.get("mass_max", self.value)
+        return (f"no constraint limits the tip mass below mass_max = {cap:.6g} kg "
+                "(raise --mass-max to search further)")
 
     @property
     def converged(self) -> bool:
@@ -110,6 +134,7 @@ class BoundResult:
             "value": clean(self.value),
             "unit": self.unit,
             "feasible": bool(self.feasible),
+            "status": self.outcome,
             "model": "rigid",
             "duration": clean(self.duration),
             "payload": clean(self.payload),
@@ -141,7 +166,11 @@ class BoundResult:
                  f"({self.scenario.arm.name})"]
         unit = "" if self.unit == "1" else f" {self.unit}"
         val = f"{self.value:.6g}{unit}" if math.isfinite(self.value) else "none"
-        lines.append(f"  value     {val}   ({'feasible' if self.feasible else 'NOT feasible'})")
+        if self.unbounded:
+            lines.append(f"  value     >= {val}   (UNBOUNDED: {self.reason})")
+        else:
+            lines.append(f"  value     {val}   "
+                         f"({'feasible' if self.feasible else 'NOT feasible'})")
         lines.append(f"  T = {self.duration:.6g} s, m_tip = {self.payload:.6g} kg, "
                      f"N = {self.intervals} intervals"
                      + (f", jerk <= {self.jerk:g} rad/s^3" if self.jerk else ""))

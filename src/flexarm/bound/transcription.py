@@ -64,7 +64,8 @@ Objective = Literal["dlcc", "min-time", "min-effort"]
 OBJECTIVES: tuple[str, ...] = ("dlcc", "min-time", "min-effort")
 
 MASS_MAX = 1e3
-"""Upper bound of the DLCC mass variable, kg (reached only without gravity)."""
+"""Default upper bound of the DLCC mass variable, kg (``mass_max``; the same default as the
+planner's ``mass_max``). An optimum at this cap is reported "unbounded", not optimal."""
 
 _SUCCESS = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 
@@ -140,6 +141,11 @@ class Solution:
     iterations : int
     solve_s : float
         Wall time of the solve, s.
+    mass_cap : float
+        Upper bound of the DLCC mass variable, min(static holding limit, ``mass_max``), kg
+        (inf for the other objectives).
+    mass_static : float
+        Static holding limit of the rest poses, kg.
     """
 
     T: float
@@ -153,6 +159,8 @@ class Solution:
     status: str
     iterations: int
     solve_s: float
+    mass_cap: float = math.inf
+    mass_static: float = math.inf
 
 
 def joint_boxes(q0: np.ndarray, q1: np.ndarray, limits: Limits,
@@ -240,7 +248,7 @@ def _rest_to_rest_time(d: np.ndarray, kv: np.ndarray, ka: np.ndarray) -> float:
 
 def solve_transcription(arm: Arm, task: Task, q0: np.ndarray, q1: np.ndarray,
                         objective: Objective, *, duration: float | None, payload: float | None,
-                        settings: TranscriptionSettings) -> Solution:
+                        settings: TranscriptionSettings, mass_max: float = MASS_MAX) -> Solution:
     """Build the NLP of the module docstring and solve it with IPOPT.
 
     Parameters
@@ -257,6 +265,8 @@ def solve_transcription(arm: Arm, task: Task, q0: np.ndarray, q1: np.ndarray,
     payload : float or None
         Tip mass, kg, for "min-time" and "min-effort".
     settings : TranscriptionSettings
+    mass_max : float
+        Upper bound of the DLCC mass, kg (default :data:`MASS_MAX`).
 
     Returns
     -------
@@ -308,7 +318,7 @@ def solve_transcription(arm: Arm, task: Task, q0: np.ndarray, q1: np.ndarray,
     h = T / N
     if objective == "dlcc":
         mass = opti.variable()
-        m_cap = min(m_static, MASS_MAX)
+        m_cap = min(m_static, float(mass_max))
         opti.subject_to(opti.bounded(0.0, mass, m_cap))
     else:
         mass = float(payload)
@@ -415,4 +425,5 @@ def solve_transcription(arm: Arm, task: Task, q0: np.ndarray, q1: np.ndarray,
                     q=np.asarray(val(Q)).reshape(m, N + 1).T,
                     dq=np.asarray(val(V)).reshape(m, N + 1).T, a0=a0, a1=a1,
                     success=status in _SUCCESS, status=status,
-                    iterations=int(stats.get("iter_count", -1)), solve_s=solve_s)
+                    iterations=int(stats.get("iter_count", -1)), solve_s=solve_s,
+                    mass_cap=m_cap if objective == "dlcc" else math.inf, mass_static=m_static)

@@ -1,0 +1,87 @@
+"""Bad inputs of ``flexarm bound`` (issue 22, part 10): each test failed before its fix."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+pytest.importorskip("casadi")
+
+from flexarm import config as cfg  # noqa: E402
+from flexarm.bound import bound  # noqa: E402
+from flexarm.cli import main  # noqa: E402
+from flexarm.errors import ConfigError  # noqa: E402
+
+STRONG = [("model.kind", "rigid"), ("limits.torque", [20000.0, 20000.0])]
+BOUND = ["bound", "--preset", "paper-table3", "--no-plots"]
+
+
+@pytest.fixture(scope="module")
+def strong():
+    return cfg.load_preset("paper-table3", STRONG)
+
+
+# ----------------------------------------------------------------------------- 1. mass cap
+def test_dlcc_at_the_mass_cap_is_unbounded_not_a_feasible_optimum(strong):
+    # before: "1000 kg (feasible)", the internal cap MASS_MAX reported as the optimum
+    r = bound(strong, "dlcc", intervals=20)
+    assert r.unbounded and r.outcome == "unbounded"
+    assert r.value == pytest.approx(1000.0, rel=1e-6)
+    assert "UNBOUNDED" in r.summary() and "--mass-max" in r.summary()
+    d = r.to_dict()
+    assert d["status"] == "unbounded" and d["info"]["mass_max"] == 1000.0
+
+
+def test_dlcc_mass_max_raises_the_cap_to_a_bounded_optimum(strong):
+    r = bound(strong, "dlcc", intervals=20, mass_max=1e5)
+    assert r.converged and not r.unbounded
+    assert 1000.0 < r.value < 1e5
+    # a constraint of the arm binds: the torque margin on the re-check is ~0
+    torque = [m.value for m in r.margins if m.name == "torque"]
+    assert abs(min(torque)) < 2e-2
+    # a smaller cap below the optimum is unbounded at that cap
+    small = bound(strong, "dlcc", intervals=20, mass_max=50.0)
+    assert small.unbounded and small.value == pytest.approx(50.0, rel=1e-6)
+
+
+def test_dlcc_limited_by_the_arm_is_optimal(table3):
+    r = bound(table3, "dlcc", intervals=20)
+    assert r.feasible and not r.unbounded and r.to_dict()["status"] == "optimal"
+
+
+def test_mass_max_is_refused_for_other_objectives_and_bad_values(strong):
+    with pytest.raises(ConfigError, match="--mass-max.*dlcc"):
+        bound(strong, "min-time", payload=1.5, intervals=20, mass_max=10.0)
+    for bad in (0.0, -1.0, float("nan"), float("inf"), 1e300):
+        with pytest.raises(ConfigError, match="--mass-max"):
+            bound(strong, "dlcc", intervals=20, mass_max=bad)
+
+
+def test_cli_bound_reports_unbounded_and_takes_mass_max(tmp_path, capsys):
+    out = tmp_path / "b"
+    sets = ["--set", "limits.torque=[20000,20000]", "--model", "rigid", "--intervals", "20"]
+    assert main(BOUND + ["--objective", "dlcc", *sets, "--out", str(out)]) == 0
+    cap = capsys.readouterr()
+    assert "unbounded" in cap.err and "--mass-max" in cap.err
+    assert "UNBOUNDED" in cap.out
+    res = json.loads((out / "result.json").read_text())
+    assert res["status"] == "unbounded"
+    out2 = tmp_path / "b2"
+    assert main(BOUND + ["--objective", "dlcc", *sets, "--mass-max", "1e5", "-q",
+                         "--out", str(out2)]) == 0
+    res2 = json.loads((out2 / "result.json").read_text())
+    assert res2["status"] != "unbounded" and res2["payload"] > 1000.0
+
+
+@pytest.mark.parametrize("args,needle", [
+    (["--objective", "min-time", "--mass-max", "5"], "--mass-max = 5.0: only applies"),
+    (["--objective", "dlcc", "--mass-max", "0"], "--mass-max = 0.0: must be a positive"),
+    (["--objective", "dlcc", "--mass-max", "nan"], "--mass-max"),
+])
+def test_cli_bad_mass_max_exit_2_nothing_written(tmp_path, capsys, args, needle):
+    out = tmp_path / "b"
+    assert main(BOUND + args + ["--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert needle in err and "Traceback" not in err
+    assert not out.exists()
