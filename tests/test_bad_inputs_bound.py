@@ -85,3 +85,18 @@ def test_cli_bad_mass_max_exit_2_nothing_written(tmp_path, capsys, args, needle)
     err = capsys.readouterr().err
     assert needle in err and "Traceback" not in err
     assert not out.exists()
+
+
+# ----------------------------------------------------------------------------- 3. tracebacks
+def test_min_time_with_goal_equal_to_start_is_a_config_error(tmp_path, capsys):
+    # before: a CasADi assertion traceback (set_initial with a nan guess, T_kin = 0)
+    sc = cfg.load_preset("paper-table3", [("task.goal", [1.6, 0.0])])
+    with pytest.raises(ConfigError, match="task.goal.*equals task.start"):
+        bound(sc, "min-time", intervals=20)
+    out = tmp_path / "b"
+    assert main(BOUND + ["--objective", "min-time", "--set", "task.goal=[1.6,0.0]",
+                         "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "task.goal" in err and "Traceback" not in err and not out.exists()
+    # dlcc of a zero-length motion stays meaningful (the static holding limit)
+    assert bound(sc, "dlcc", intervals=20).feasible

@@ -144,6 +144,10 @@ def bound(scenario: Scenario, objective: str, *, duration: float | None = None,
     if not (math.isfinite(mass) and mass >= 0):
         raise ConfigError("--payload", payload, "must be a number >= 0 (kg)")
     q0, q1 = joint_endpoints(scenario)
+    if objective == "min-time" and np.allclose(q0, q1, rtol=0.0, atol=1e-12):
+        raise ConfigError("task.goal", list(scenario.task.goal),
+                          "equals task.start: a motion of zero length has no minimum "
+                          "transfer time (T* = 0); give a goal away from the start")
     sol = solve_transcription(scenario.arm, scenario.task, q0, q1, objective,
                               duration=None if objective == "min-time" else T,
                               payload=None if objective == "dlcc" else mass,
