@@ -100,3 +100,55 @@ def test_min_time_with_goal_equal_to_start_is_a_config_error(tmp_path, capsys):
     assert "task.goal" in err and "Traceback" not in err and not out.exists()
     # dlcc of a zero-length motion stays meaningful (the static holding limit)
     assert bound(sc, "dlcc", intervals=20).feasible
+
+
+# ----------------------------------------------------------------------------- 2. Ctrl-C
+_RUN_MARKED = """
+import sys, casadi
+orig = casadi.Opti.solve
+def solve(self):
+    sys.stderr.write("SOLVE-STARTED\\n"); sys.stderr.flush()
+    return orig(self)
+casadi.Opti.solve = solve
+from flexarm.cli import run
+sys.argv = ["flexarm"] + sys.argv[1:]
+run()
+"""
+
+
+def test_interrupt_bound_during_solver_setup_stops_at_once_exit_130_nothing_written(tmp_path):
+    # before: CasADi noticed the SIGINT only at IPOPT's first iteration (46 s at 20,000
+    # intervals, after the solver's construction), then reported "no feasible motion
+    # (NonIpopt_Exception_Thrown)", wrote the result and exited 0
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+    from pathlib import Path
+
+    src = str(Path(__file__).resolve().parents[1] / "src")
+    out = tmp_path / "b"
+    p = subprocess.Popen([sys.executable, "-c", _RUN_MARKED, *BOUND, "--objective", "dlcc",
+                          "--intervals", "8000", "-q", "--out", str(out)],
+                         env={**os.environ, "PYTHONPATH": src}, stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE, text=True)
+    try:
+        for line in p.stderr:
+            if "SOLVE-STARTED" in line:
+                break
+        time.sleep(1.0)  # inside the construction of the solver (tens of seconds)
+        assert p.poll() is None
+        sent = time.perf_counter()
+        p.send_signal(signal.SIGINT)
+        rest = p.stderr.read()
+        rc = p.wait(timeout=60)
+        stopped = time.perf_counter() - sent
+    finally:
+        if p.poll() is None:
+            p.kill()
+            p.wait()
+    assert rc == 130, rest
+    assert stopped < 5.0  # measured 1.4-2 s on a loaded 2-core host (most of it the exit)
+    assert "interrupted" in rest and "no feasible" not in rest and "Traceback" not in rest
+    assert not out.exists() and not list(tmp_path.iterdir())

@@ -42,6 +42,7 @@ from __future__ import annotations
 
 import logging
 import math
+import threading
 import time
 from dataclasses import dataclass
 from typing import Literal
@@ -68,6 +69,9 @@ MASS_MAX = 1e3
 planner's ``mass_max``). An optimum at this cap is reported "unbounded", not optimal."""
 
 _SUCCESS = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+
+_WAIT_S = 0.05
+"""Slice of the main thread's wait for the solver thread, s (its Ctrl-C latency)."""
 
 
 @dataclass(frozen=True)
@@ -407,11 +411,7 @@ def solve_transcription(arm: Arm, task: Task, q0: np.ndarray, q1: np.ndarray,
              "print_level": 5 if settings.verbose else 0}
     opti.solver("ipopt", opts, ipopt)
     started = time.perf_counter()
-    try:
-        sol = opti.solve()
-        val = sol.value
-    except RuntimeError:
-        val = opti.debug.value
+    val = _solve(opti)
     solve_s = time.perf_counter() - started
     stats = opti.stats()
     log.debug("IPOPT timings %s", {k: v for k, v in stats.items() if k.startswith("t_wall")})
@@ -427,3 +427,48 @@ def solve_transcription(arm: Arm, task: Task, q0: np.ndarray, q1: np.ndarray,
                     success=status in _SUCCESS, status=status,
                     iterations=int(stats.get("iter_count", -1)), solve_s=solve_s,
                     mass_cap=m_cap if objective == "dlcc" else math.inf, mass_static=m_static)
+
+
+def _solve(opti: ca.Opti):
+    """``opti.solve()``'s value function (the last iterate's if IPOPT fails), interruptible.
+
+    In the main thread the solve runs in a helper thread (CasADi releases the GIL) while
+    this thread waits in slices of :data:`_WAIT_S`: a Ctrl-C raises KeyboardInterrupt here
+    at once (at 20,000 intervals CasADi's own check came only after the solver's
+    construction, tens of seconds, and became a failed solve). The interrupt also asks the
+    helper to stop at IPOPT's next iteration callback; its result is discarded.
+    """
+    def run():
+        try:
+            return opti.solve().value
+        except RuntimeError:
+            return opti.debug.value
+
+    if threading.current_thread() is not threading.main_thread():
+        return run()
+    stop = threading.Event()
+
+    def check(_iteration: int) -> None:
+        if stop.is_set():
+            raise KeyboardInterrupt  # ends the abandoned solve at this iteration
+
+    opti.callback(check)
+    box: list = []
+
+    def target() -> None:
+        try:
+            box.append(run())
+        except BaseException as exc:  # pragma: no cover - re-raised below
+            box.append(exc)
+
+    worker = threading.Thread(target=target, name="flexarm-ipopt", daemon=True)
+    worker.start()
+    try:
+        while worker.is_alive():
+            worker.join(_WAIT_S)
+    except BaseException:
+        stop.set()
+        raise
+    if isinstance(box[0], BaseException):  # pragma: no cover - run() catches the solver's
+        raise box[0]
+    return box[0]
