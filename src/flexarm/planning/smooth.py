@@ -229,7 +229,7 @@ class EpigraphNLP:
         if lim.position is not None:
             plo, phi = np.array(lim.position, float).T
             half = 0.5 * (phi - plo)
-            rows_A += [p.Jq / half, -p.Jq / half]
+            rows_A += [p.Jq / half[:, None], -p.Jq / half[:, None]]    # (N, m, n) / (m, 1)
             rows_b += [(p.q - plo) / half, (phi - p.q) / half]
         m = problem.q0.size
         if m >= 2 and problem.scenario.task.singularity_margin > 0:
