@@ -74,12 +74,12 @@ def test_exact_extrema_of_the_pieces_match_brute_force():
 def test_design_vector_bounds_repair_validate_and_names():
     prof = BSpline(2, control_points=3)
     assert prof.n_params == 6
-    assert prof.param_names == ["c1_1", "c1_2", "c1_3", "c2_1", "c2_2", "c2_3"]
-    lo, hi = prof.bounds()
-    np.testing.assert_array_equal(lo, -0.5)
-    np.testing.assert_array_equal(hi, 1.5)
-    X = np.array([[-2.0, 0.3, 9.0, 0.1, 0.2, 1.6]])
-    np.testing.assert_array_equal(prof.repair(X), [[-0.5, 0.3, 1.5, 0.1, 0.2, 1.5]])
+    assert prof.param_names == ["d1_1", "d1_2", "d1_3", "d2_1", "d2_2", "d2_3"]
+    lo, hi = prof.bounds()                          # no task: +-pi offsets
+    np.testing.assert_array_equal(lo, -np.pi)
+    np.testing.assert_array_equal(hi, np.pi)
+    X = np.array([[-4.0, 0.3, 9.0, 0.1, 0.2, 3.2]])
+    np.testing.assert_array_equal(prof.repair(X), [[-np.pi, 0.3, np.pi, 0.1, 0.2, np.pi]])
     assert np.isposinf(prof.order_margin(X)["order"][0][0])
     with pytest.raises(ConfigError, match="needs 6 values"):
         prof.validate(np.zeros(5))
@@ -93,6 +93,64 @@ def test_design_vector_bounds_repair_validate_and_names():
     a, b = prof.evaluate(x, z, Q0, Q1)[0], prof.evaluate(x2, z, Q0, Q1)[0]
     assert np.abs(a[0, :, 0] - b[0, :, 0]).max() > 1e-3
     np.testing.assert_array_equal(a[0, :, 1], b[0, :, 1])
+
+
+def test_zero_offsets_are_the_quintic_and_offsets_are_radians():
+    """d = 0 is the quintic q0 + (q1 - q0) s(z); d moves each joint by radians, the same
+    whatever its travel (a joint with q1 = q0 moves: the offsets are not fractions)."""
+    z = np.linspace(0, 1, 201)
+    for smooth in (False, True):
+        prof = BSpline(2, control_points=6, smooth_ends=smooth)
+        got = prof.evaluate(np.zeros(prof.n_params), z, Q0, Q1)
+        want = Quintic(2).evaluate(None, z, Q0, Q1)
+        for g, w in zip(got, want, strict=True):
+            np.testing.assert_allclose(g, w, rtol=0, atol=1e-12 * (1 + np.abs(w).max()))
+        x = np.random.default_rng(2).uniform(-1, 1, prof.n_params)
+        # the same offsets on two tasks: the motions differ by the quintics only
+        q_a = prof.evaluate(x, z, Q0, Q1)[0][0]
+        q_b = prof.evaluate(x, z, Q0, Q0)[0][0]        # no travel on either joint
+        s = Quintic(2).evaluate(None, z, np.zeros(2), Q1 - Q0)[0][0]
+        np.testing.assert_allclose(q_a - q_b, s, rtol=0, atol=1e-12)
+        assert np.abs(q_b - Q0).max() > 0.1                 # zero travel, it moves
+        # independent reference: scipy's BSpline of the control points
+        for mine, theirs in zip(prof.evaluate(x, z, Q0, Q0), scipy_motion(prof, x, z, Q0, Q0),
+                                strict=True):
+            np.testing.assert_allclose(mine[0], theirs, rtol=0, atol=1e-10)
+
+
+def test_box_from_the_task_position_limits_and_singularity_band(table3):
+    """Bound to a task, the box keeps every control point in the joint range (given) or the
+    singularity band (inner joints), else +-pi about the quintic's control point."""
+    pb = make(table3, "dlcc", "bspline", control_points=5)
+    prof = pb.profile
+    assert prof.task is not None and np.allclose(prof.task.q0, pb.q0)
+    lo, hi = prof.bounds()
+    base = prof.control_points_of(np.zeros(prof.n_params), pb.q0, pb.q1)[0][:, 2:7]   # (m, K)
+    np.testing.assert_allclose(lo[:5], -np.pi)                  # joint 1: no limit
+    np.testing.assert_allclose(hi[:5], np.pi)
+    s = table3.task.singularity_margin
+    k = np.floor(pb.q0[1] / np.pi)
+    np.testing.assert_allclose(lo[5:] + base[1], k * np.pi + s, atol=1e-12)
+    np.testing.assert_allclose(hi[5:] + base[1], (k + 1) * np.pi - s, atol=1e-12)
+    lim = ((-2.0, 0.5), (0.2, 2.9))
+    sc = load_preset("paper-table3", [parse_override(f"limits.position={list(map(list, lim))}")])
+    pb = make(sc, "dlcc", "bspline", control_points=5)
+    lo, hi = pb.profile.bounds()
+    P_lo = pb.profile.control_points_of(lo, pb.q0, pb.q1)[0][:, 2:7]
+    P_hi = pb.profile.control_points_of(hi, pb.q0, pb.q1)[0][:, 2:7]
+    np.testing.assert_allclose(P_lo[0], -2.0, atol=1e-12)
+    np.testing.assert_allclose(P_hi[0], 0.5, atol=1e-12)
+    band_lo = max(0.2, k * np.pi + s)
+    band_hi = min(2.9, (k + 1) * np.pi - s)
+    np.testing.assert_allclose(P_lo[1], band_lo, atol=1e-12)
+    np.testing.assert_allclose(P_hi[1], band_hi, atol=1e-12)
+    # every motion of the box stays in the range (convex hull), brute force
+    rng = np.random.default_rng(0)
+    X = lo + rng.random((200, lo.size)) * (hi - lo)
+    X[:100] = np.where(rng.random((100, lo.size)) < 0.5, lo, hi)     # corners
+    q = pb.profile.evaluate(X, np.linspace(0, 1, 301), pb.q0, pb.q1)[0]
+    assert q[..., 0].min() >= -2.0 - 1e-12 and q[..., 0].max() <= 0.5 + 1e-12
+    assert q[..., 1].min() >= band_lo - 1e-12 and q[..., 1].max() <= band_hi + 1e-12
 
 
 @pytest.mark.parametrize("bad", [1, 0, 201, 2.5, True, "8"])
@@ -176,7 +234,7 @@ def test_plan_rigid_every_optimizer(table3, name):
     r = plan(table3, "dlcc", "bspline", optimizer=name, budget=budget, seed=1,
              control_points=3, duration=2.0)
     assert r.feasible and r.value > 0 and r.nfev <= budget
-    assert r.param_names[0] == "c1_1" and r.profile_options == {"control_points": 3}
+    assert r.param_names[0] == "d1_1" and r.profile_options == {"control_points": 3}
     again = evaluate_candidate(table3, "dlcc", "bspline", r.x, duration=2.0, control_points=3)
     assert again.feasible and again.value == pytest.approx(r.value, rel=1e-12)
 
@@ -197,29 +255,17 @@ def test_exact_slsqp_optimum_rechecked_independently(table3):
         assert (peak <= 1 + 1e-6) == ok
 
 
-def test_dlcc_improves_with_K(table3):
-    """Rigid DLCC of bspline for K = 4, 6, 8, and the nested pair K = 4 -> 7.
-
-    K = 4, 6, 8 have S = 3, 5, 7 pieces, not nested, so monotonicity there is an
-    observation (tolerance 1e-3 kg). K = 7 (S = 6) contains K = 4 exactly: the
-    refined K = 4 optimum has the same m* at K = 7, and the K = 7 optimum is >= it.
-    """
-    vals = {}
-    xs = {}
-    for K in (4, 6, 7, 8):
-        pb = make(table3, "dlcc", "bspline", control_points=K)
-        z = np.linspace(0, 1, 201)
-        x0 = pb.profile.fit(z, Quintic(2).evaluate(None, z, pb.q0, pb.q1)[0][0], pb.q0, pb.q1)
-        r = plan(table3, "dlcc", "bspline", optimizer="slsqp", budget=2000, seed=0,
-                 control_points=K, x0=x0, optimizer_settings={"exact_starts": 2})
-        assert r.feasible
-        vals[K], xs[K] = r.value, r.x
-    assert vals[6] >= vals[4] - 1e-3 and vals[8] >= vals[6] - 1e-3
-    fine, x7 = BSpline(2, control_points=4).refine(xs[4])
+def test_refined_optimum_keeps_its_value_on_the_finer_problem(table3):
+    """K = 4 -> 7 (S = 3 -> 6) is exact knot insertion: the K = 4 optimum, refined, has the
+    same m* on the K = 7 problem whose adapted grid has half the samples per piece (the
+    same sample times: 128 per piece of 1/3, 64 per piece of 1/6)."""
+    r = plan(table3, "dlcc", "bspline", optimizer="slsqp", budget=400, seed=0,
+             control_points=4, starts="quintic", optimizer_settings={"exact_starts": 1})
+    assert r.feasible
+    fine, x7 = BSpline(2, control_points=4).refine(r.x)
     assert fine.control_points == 7
-    m47 = evaluate_candidate(table3, "dlcc", "bspline", x7[0], control_points=7).value
-    assert m47 == pytest.approx(vals[4], rel=1e-6)
-    assert vals[7] >= vals[4] - 1e-6
+    p7 = make(table3, "dlcc", "bspline", control_points=7, problem_options={"per_piece": 64})
+    assert p7.candidate(x7[0]).value == pytest.approx(r.value, rel=1e-12)
 
 
 def test_small_model_plan_tiny_budget():

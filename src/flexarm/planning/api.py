@@ -5,7 +5,7 @@ from __future__ import annotations
 import logging
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
@@ -17,6 +17,7 @@ from flexarm.profiles import get_profile
 
 from .problems import OBJECTIVES, Candidate, PlanningProblem, TipInertia, make_problem
 from .result import PlanResult
+from .starts import free_form_starts, resolve_starts
 
 __all__ = ["DEFAULT_BUDGETS", "default_budget", "evaluate_candidate", "make", "plan",
            "planned_evaluations", "run_fingerprint"]
@@ -105,7 +106,7 @@ def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", optimiz
          problem_options: dict | None = None, min_samples: int = 2001,
          after_optimize: Callable[[], Any] | None = None,
          mass_max: float | None = None, x0: np.ndarray | None = None,
-         fidelity: str = "auto", multifidelity=None,
+         fidelity: str = "auto", multifidelity=None, starts: str | Sequence[str] = "auto",
          **profile_options: Any) -> PlanResult:
     """Plan an optimal point-to-point motion.
 
@@ -163,6 +164,14 @@ def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", optimiz
     multifidelity : MultiFidelity, optional
         Settings of the pipeline (:class:`~.multifidelity.MultiFidelity`;
         default its defaults).
+    starts : "auto", "none" or sequence of str
+        Warm starts of a free-form family (:mod:`.starts`), evaluated first after
+        ``x0``: "auto" (default) gives a free-form family (bspline) without ``x0``
+        its :data:`~.starts.DEFAULT_STARTS`, with any optimizer (the quintic, the fit
+        of the rigid bound's motion,
+        K-continuation by knot insertion; on a flexible model the rigid optimum at
+        the same K instead of the continuation), and nothing otherwise. With
+        starts and SLSQP, ``exact_starts`` defaults to their number plus one.
     **profile_options
         Options of the profile family.
 
@@ -189,9 +198,22 @@ def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", optimiz
     if budget is None:
         budget = (multi.screen_budget if multi is not None
                   else default_budget(objective, scenario.model.kind))
-    opt = get_optimizer(optimizer, **(optimizer_settings or {}))
     # the profile validates the warm start and the problem repairs it into its box
     x0v = None if x0 is None else problem.repair(problem.profile.validate(x0))
+    kinds = resolve_starts("none" if (starts == "auto" and x0 is not None) else starts,
+                           problem.profile, scenario.model.kind)
+    start_record: list[dict] = []
+    optimizer_settings = dict(optimizer_settings or {})
+    if kinds:
+        X0, start_record = free_form_starts(problem, kinds, plan, seed=int(seed))
+        if X0.shape[0]:
+            X0 = problem.repair(X0)
+            x0v = X0 if x0v is None else np.vstack([x0v, X0])
+            if optimizer == "slsqp":
+                # the warm starts and one random start (unless set): random starts in
+                # the wide free-form box cost more than they find (docs/bspline.md)
+                optimizer_settings.setdefault("exact_starts", int(x0v.shape[0]) + 1)
+    opt = get_optimizer(optimizer, **optimizer_settings)
     fingerprint = run_fingerprint(scenario, objective, profile, profile_options,
                                   duration=duration, payload=payload, tip_inertia=tip_inertia,
                                   effort=effort,
@@ -215,6 +237,8 @@ def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", optimiz
             after_optimize()
         x = np.asarray(res.x, float)
         extra = {}
+    if start_record:
+        extra["starts"] = start_record
     if not np.all(np.isfinite(x)):
         if res.status.name == "INTERRUPTED":  # Ctrl-C before any evaluation: nothing to plan
             raise KeyboardInterrupt

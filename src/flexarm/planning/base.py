@@ -96,6 +96,42 @@ def joint_endpoints(scenario: Scenario) -> tuple[np.ndarray, np.ndarray]:
     return np.asarray(q0, float), np.asarray(q1, float)
 
 
+def control_ranges(scenario: Scenario, q0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Absolute range of each joint's motion for a profile's box, rad.
+
+    ``limits.position`` where given, intersected for the inner joints (2..m) with
+    the singularity band of the start, ``(k pi + s, (k + 1) pi - s)`` with
+    ``k = floor(q0_j / pi)`` and s = ``task.singularity_margin`` (s > 0 only: with
+    s = 0 a motion may pass a singular configuration). -inf / +inf where a joint
+    has no limit on that side.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    q0 : array, shape (m,)
+        Start joint angles.
+
+    Returns
+    -------
+    lower, upper : arrays, shape (m,)
+    """
+    q0 = np.asarray(q0, dtype=float)
+    m = q0.size
+    lo, hi = np.full(m, -np.inf), np.full(m, np.inf)
+    if scenario.arm.limits.position is not None:
+        lo, hi = (np.array(a, dtype=float) for a in np.array(scenario.arm.limits.position).T)
+    s = float(scenario.task.singularity_margin)
+    if m >= 2 and s > 0:
+        k = np.floor(q0[1:] / np.pi)
+        lo[1:] = np.maximum(lo[1:], k * np.pi + s)
+        hi[1:] = np.minimum(hi[1:], (k + 1) * np.pi - s)
+    bad = lo >= hi
+    if np.any(bad):         # a position range outside the band: the band alone (infeasible
+        lo[bad] = -np.inf   # either way; the margins say so)
+        hi[bad] = np.inf
+    return lo, hi
+
+
 @dataclass(frozen=True)
 class Candidate:
     """Full evaluation of one design vector (used for the optimum and re-checks).
@@ -171,6 +207,11 @@ class ObjectiveSpec:
         Default optimizer budgets per model class, ``(("rigid", n), ("flexible", n))``.
     options : tuple of ObjectiveOption
         Extra keyword options of the problem class.
+    rigid_surrogate : str, optional
+        The objective of the rigid arm whose optima (the rigid bound's motion, a
+        trapezoid's) start a free-form family on this one
+        (:mod:`flexarm.planning.starts`): one of "dlcc", "min-time", "min-effort";
+        None: the objective itself.
     """
 
     name: str
@@ -180,6 +221,7 @@ class ObjectiveSpec:
     fixes: tuple[str, ...]
     budgets: tuple[tuple[str, int], ...]
     options: tuple[ObjectiveOption, ...] = ()
+    rigid_surrogate: str | None = None
 
     def __post_init__(self) -> None:
         if self.sense not in ("max", "min"):
@@ -189,6 +231,14 @@ class ObjectiveSpec:
             raise ValueError(f"ObjectiveSpec.fixes {sorted(bad)} not in duration, payload")
         if {k for k, _ in self.budgets} != {"rigid", "flexible"}:
             raise ValueError("ObjectiveSpec.budgets needs 'rigid' and 'flexible'")
+        if self.rigid_surrogate not in (None, "dlcc", "min-time", "min-effort"):
+            raise ValueError(f"ObjectiveSpec.rigid_surrogate {self.rigid_surrogate!r} not in "
+                             "dlcc, min-time, min-effort")
+
+    @property
+    def surrogate(self) -> str:
+        """The rigid objective whose optima start a free-form family (``rigid_surrogate``)."""
+        return self.name if self.rigid_surrogate is None else self.rigid_surrogate
 
     def budget(self, kind: str) -> int:
         """Default budget for a model kind ("rigid", "small", "large")."""
@@ -299,7 +349,6 @@ class PlanningProblem:
             raise ConfigError("profile", profile.n_joints,
                               f"needs {scenario.arm.n_links} joints")
         self.scenario = scenario
-        self.profile = profile
         # the config's own checks: finite, positive (>= 0), magnitude <= MAX_MAGNITUDE
         self.duration = _positive("duration", scenario.task.duration if duration is None
                                   else duration)
@@ -308,6 +357,9 @@ class PlanningProblem:
         self.tip_inertia = (TipInertia(constant=scenario.arm.payload.inertia)
                             if tip_inertia is None else tip_inertia)
         self.q0, self.q1 = joint_endpoints(scenario)
+        # a family whose box depends on the task (bspline) is bound to it here
+        profile = profile.for_task(self.q0, self.q1, *control_ranges(scenario, self.q0))
+        self.profile = profile
         self.zeta = constraint_grid(scenario.model.grid, min_samples)
         if isinstance(per_piece, bool) or not isinstance(per_piece, (int, np.integer)) \
                 or per_piece < 1:

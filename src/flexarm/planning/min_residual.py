@@ -45,7 +45,8 @@ class MinResidualProblem(PlanningProblem):
 
     spec = ObjectiveSpec(
         name="min-residual", label="minimum residual amplitude", unit="m", sense="min",
-        fixes=("duration", "payload"), budgets=(("rigid", 200), ("flexible", 300)))
+        fixes=("duration", "payload"), budgets=(("rigid", 200), ("flexible", 300)),
+        rigid_surrogate="min-effort")
     objective = spec.name
     unit = spec.unit
     con_names = ("position", "velocity", "acceleration", "torque", "singularity", "order")

@@ -95,7 +95,8 @@ class MinSettledTimeProblem(PlanningProblem):
         sense="min", fixes=("payload",), budgets=(("rigid", 4000), ("flexible", 120)),
         options=(ObjectiveOption("time_points", 6, "scan points of the search on T"),
                  ObjectiveOption("time_span", 2.0, "scan up to time_span x the rigid T*"),
-                 ObjectiveOption("time_refine", 6, "Brent polish iterations on T")))
+                 ObjectiveOption("time_refine", 6, "Brent polish iterations on T")),
+        rigid_surrogate="min-time")
     objective = spec.name
     unit = spec.unit
     con_names = ("position", "singularity", "order", "torque", "settled")

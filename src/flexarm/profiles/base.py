@@ -53,6 +53,10 @@ class Profile:
     #: then run by default. Measured per family (``docs/performance.md``).
     flexible_survey: ClassVar[bool] = False
 
+    #: Whether the family is free-form (design vectors in joint angles with ``fit`` and
+    #: ``refine``): :func:`flexarm.planning.plan` then gives it default warm starts.
+    free_form: ClassVar[bool] = False
+
     def __post_init__(self) -> None:
         if isinstance(self.n_joints, bool) or not isinstance(self.n_joints, (int, np.integer)) \
                 or self.n_joints < 1:
@@ -73,6 +77,19 @@ class Profile:
         """Lower and upper bounds of the design vector, each shape (n_params,)."""
         eps = 1e-3
         return np.full(self.n_params, eps), np.full(self.n_params, 1.0 - eps)
+
+    def for_task(self, q0: np.ndarray, q1: np.ndarray, lower: np.ndarray,
+                 upper: np.ndarray) -> Profile:
+        """The family bound to a task, for a box that depends on it (default: itself).
+
+        Parameters
+        ----------
+        q0, q1 : array, shape (m,)
+            Start and goal joint angles, rad.
+        lower, upper : array, shape (m,)
+            Absolute range of each joint's motion, rad (-inf / +inf: none).
+        """
+        return self
 
     def repair(self, X: np.ndarray) -> np.ndarray:
         """Map a batch (B, n_params) into the feasible design set (clip to the bounds)."""

@@ -18,26 +18,45 @@ n = K + 4 (K + 6 with smooth ends) and the curve has n - p polynomial pieces.
 
 Design vector
 -------------
-The free control points as fractions of the motion,
-``c_{j,k} = (P_{j,k} - q0_j) / (q1_j - q0_j)``, joint-major
-``(c1_1, ..., c1_K, c2_1, ..., c2_K, ...)``; names ``c{j}_{k}``. The same box
-``[-0.5, 1.5]`` (:data:`BOUNDS`) fits every task: a control point may
-overshoot the start or the goal by half the motion. A joint with q1 = q0 has
-``P = q0`` whatever c (the motion of a joint that does not move stays zero).
-There is no ordering constraint (``order_margin`` is +inf); ``repair`` clips
-to the box; ``validate`` accepts any finite vector of the right length (as
+The free control points as joint angles: offsets in radians from the quintic
+rest-to-rest motion along the joint-space segment between the poses,
+
+.. math:: P_{j,i} = q_{0,j} + (q_{1,j} - q_{0,j})\\, c_i + d_{j,i},
+
+where c_i are the control points of the quintic 10 z^3 - 15 z^4 + 6 z^5 in this
+spline space (:func:`quintic_control_points`; a single quintic lies in every
+space of degree 5, with c = 0 at the fixed start points and 1 at the fixed goal
+points). Joint-major ``(d1_1, ..., d1_K, d2_1, ..., d2_K, ...)``; names
+``d{j}_{k}``. So d = 0 is the quintic, q(z) = q0 + (q1 - q0) s(z) + sum_k
+N_k(z) d_k, and the offsets do not depend on the travel: a joint with q1 = q0
+moves too.
+
+The box (:meth:`BSpline.bounds`): without a task, ``[-pi, pi]``
+(:data:`DEFAULT_SPAN`). Bound to a task with :meth:`BSpline.for_task` (the
+planning problem does it), joint j's control points are kept in its absolute
+range ``[lo_j, hi_j]`` on each side where that is finite (``limits.position``,
+and the singularity band of an inner joint), else within ``DEFAULT_SPAN`` of
+the quintic's control point. A clamped B-spline lies in the convex hull of its
+control points, so a motion whose control points are in the box stays in the
+range; the exact kinematic margins check the motion itself in any case. There
+is no ordering constraint (``order_margin`` is +inf); ``repair`` clips to the
+box; ``validate`` accepts any finite vector of the right length (as
 ``simulate --params``).
 
 Nested refinements: the pieces have width 1/S, S = K - 1 (K + 1 with smooth
 ends), so the spline of K points is exactly representable with K' points when
 S' is a multiple of S, e.g. K' = 2K - 1 (:meth:`BSpline.refine`, knot
-insertion). K = 4, 6, 8 are *not* nested (S = 3, 5, 7).
+insertion). K = 4, 6, 8 are *not* nested (S = 3, 5, 7). Knot insertion maps
+the offsets linearly and independently of the poses (the quintic is in every
+space) by convex combinations, so a refined design vector stays in the box.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+from dataclasses import dataclass, replace
 from functools import lru_cache
+from typing import ClassVar
 
 import numpy as np
 
@@ -46,13 +65,16 @@ from flexarm.errors import ConfigError
 from .base import Profile, as_batch
 from .piecewise import PiecewisePoly
 
-__all__ = ["BOUNDS", "DEGREE", "BSpline", "basis_power_coefficients"]
+__all__ = ["DEFAULT_SPAN", "DEGREE", "BSpline", "JointBox", "basis_power_coefficients",
+           "quintic_control_points"]
 
 DEGREE = 5
 """Polynomial degree p of the B-spline (C4)."""
 
-BOUNDS = (-0.5, 1.5)
-"""Box of every normalized control point c = (P - q0)/(q1 - q0)."""
+DEFAULT_SPAN = math.pi
+"""Half-width, rad, of the box of an offset d whose joint range is not finite: a
+control point may sit up to half a turn off the quintic's, so every joint may fold
+through any angle (the motion itself is checked by the exact kinematic margins)."""
 
 
 @lru_cache(maxsize=64)
@@ -107,6 +129,74 @@ def basis_power_coefficients(n: int, p: int) -> tuple[np.ndarray, np.ndarray]:
     return breaks, M
 
 
+@lru_cache(maxsize=64)
+def quintic_control_points(n: int, p: int = DEGREE) -> np.ndarray:
+    """Control points c of the quintic s(z) = 10 z^3 - 15 z^4 + 6 z^5 in the space of n points.
+
+    A polynomial of degree <= p lies in every clamped spline space of degree p,
+    so s is represented exactly (interpolation at n distinct points; checked).
+    c[0] = c[1] = c[2] = 0 and c[-3:] = 1, since s, s', s'' vanish at both ends.
+
+    Returns
+    -------
+    array, shape (n,)
+    """
+    br, M = basis_power_coefficients(n, p)
+    z = np.linspace(0.0, 1.0, 4 * n)
+    A = _design_matrix(br, M, z)
+    target = z**3 * (10.0 - 15.0 * z + 6.0 * z**2)
+    c, *_ = np.linalg.lstsq(A, target, rcond=None)
+    if not np.allclose(A @ c, target, rtol=0.0, atol=1e-12):   # pragma: no cover
+        raise AssertionError("the quintic is not in the spline space")
+    c[:3], c[-3:] = 0.0, 1.0                    # exact values (rounding of lstsq)
+    c.setflags(write=False)
+    return c
+
+
+def _design_matrix(br: np.ndarray, M: np.ndarray, zeta: np.ndarray) -> np.ndarray:
+    """Basis values N_{i,p}(zeta), shape (N, n), from :func:`basis_power_coefficients`."""
+    S = br.size - 1
+    s = np.clip(np.searchsorted(br, zeta, side="right") - 1, 0, S - 1)
+    u = zeta - br[s]
+    powers = u[:, None] ** np.arange(M.shape[1])                # (N, p + 1)
+    return np.einsum("nd,ndi->ni", powers, M[s])
+
+
+@dataclass(frozen=True)
+class JointBox:
+    """The task a B-spline's box is computed for (:meth:`BSpline.for_task`).
+
+    Parameters
+    ----------
+    q0, q1 : tuple of float, shape (m,)
+        Start and goal joint angles, rad.
+    lower, upper : tuple of float, shape (m,)
+        Absolute range of each joint's control points, rad; -inf / +inf where the
+        joint has no limit on that side.
+    """
+
+    q0: tuple[float, ...]
+    q1: tuple[float, ...]
+    lower: tuple[float, ...]
+    upper: tuple[float, ...]
+
+    def __post_init__(self) -> None:
+        arrs = [np.asarray(getattr(self, k), dtype=float).ravel()
+                for k in ("q0", "q1", "lower", "upper")]
+        if len({a.size for a in arrs}) != 1:
+            raise ConfigError("joint box", [a.size for a in arrs],
+                              "q0, q1, lower and upper need one value per joint")
+        if not (np.all(np.isfinite(arrs[0])) and np.all(np.isfinite(arrs[1]))):
+            raise ConfigError("joint box poses", [arrs[0].tolist(), arrs[1].tolist()],
+                              "must be finite")
+        if np.any(np.isnan(arrs[2])) or np.any(np.isnan(arrs[3])) \
+                or np.any(arrs[2] >= arrs[3]):
+            raise ConfigError("joint box range", [arrs[2].tolist(), arrs[3].tolist()],
+                              "needs lower < upper for every joint")
+        for k, a in zip(("q0", "q1", "lower", "upper"), arrs, strict=True):
+            object.__setattr__(self, k, tuple(float(v) for v in a))
+
+
 @dataclass(frozen=True)
 class BSpline(Profile):
     """Clamped quintic B-spline per joint with K free control points (module docstring).
@@ -118,10 +208,18 @@ class BSpline(Profile):
         K, free control points per joint, 2 <= K <= 200 (1 <= K with smooth ends).
     smooth_ends : bool
         Also zero end accelerations (three fixed control points at each end).
+    task : JointBox, optional
+        The poses and joint ranges the box is computed for (:meth:`for_task`);
+        None: the box is ``[-DEFAULT_SPAN, DEFAULT_SPAN]``.
     """
 
     control_points: int = 8
     smooth_ends: bool = False
+    task: JointBox | None = None
+
+    #: Free-form family: :func:`flexarm.planning.starts.free_form_starts` gives it its
+    #: default warm starts (it has ``fit``, ``refine`` and ``coarser``).
+    free_form: ClassVar[bool] = True
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -131,6 +229,13 @@ class BSpline(Profile):
             raise ConfigError("--control-points", K, f"must be an integer in [{lo}, 200]")
         if not isinstance(self.smooth_ends, (bool, np.bool_)):
             raise ConfigError("--smooth-ends", self.smooth_ends, "must be true or false")
+        if self.task is not None:
+            if not isinstance(self.task, JointBox):
+                raise ConfigError("bspline task", type(self.task).__name__,
+                                  "must be a JointBox")
+            if len(self.task.q0) != self.n_joints:
+                raise ConfigError("bspline task", len(self.task.q0),
+                                  f"needs {self.n_joints} joints")
 
     # -- layout ----------------------------------------------------------------------
     @property
@@ -149,7 +254,7 @@ class BSpline(Profile):
 
     @property
     def param_names(self) -> list[str]:
-        return [f"c{j + 1}_{k + 1}" for j in range(self.n_joints)
+        return [f"d{j + 1}_{k + 1}" for j in range(self.n_joints)
                 for k in range(int(self.control_points))]
 
     def knots(self) -> np.ndarray:
@@ -157,27 +262,56 @@ class BSpline(Profile):
         br, _ = basis_power_coefficients(self.n_control, DEGREE)
         return np.concatenate([np.zeros(DEGREE), br, np.ones(DEGREE)])
 
+    def _free(self) -> slice:
+        e = self.n_fixed
+        return slice(e, e + int(self.control_points))
+
     # -- the design vector -----------------------------------------------------------
+    def for_task(self, q0: np.ndarray, q1: np.ndarray, lower: np.ndarray,
+                 upper: np.ndarray) -> BSpline:
+        """The same family with its box computed for a task (module docstring).
+
+        Parameters
+        ----------
+        q0, q1 : array, shape (m,)
+            Start and goal joint angles, rad.
+        lower, upper : array, shape (m,)
+            Absolute range of each joint's control points, rad (+-inf: none).
+        """
+        return replace(self, task=JointBox(tuple(np.ravel(q0)), tuple(np.ravel(q1)),
+                                           tuple(np.ravel(lower)), tuple(np.ravel(upper))))
+
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
-        """[-0.5, 1.5] for every normalized control point, each shape (n_params,)."""
-        return np.full(self.n_params, BOUNDS[0]), np.full(self.n_params, BOUNDS[1])
+        """The box of the offsets (module docstring), each shape (n_params,), joint-major."""
+        m, K = self.n_joints, int(self.control_points)
+        lo = np.full((m, K), -DEFAULT_SPAN)
+        hi = np.full((m, K), DEFAULT_SPAN)
+        if self.task is not None:
+            q0 = np.asarray(self.task.q0)
+            d = np.asarray(self.task.q1) - q0
+            base = q0[:, None] + d[:, None] * quintic_control_points(self.n_control)[self._free()]
+            plo, phi = np.asarray(self.task.lower), np.asarray(self.task.upper)
+            lo = np.where(np.isfinite(plo)[:, None], plo[:, None] - base, lo)
+            hi = np.where(np.isfinite(phi)[:, None], phi[:, None] - base, hi)
+        return lo.reshape(-1), hi.reshape(-1)
 
     def validate(self, X: np.ndarray) -> np.ndarray:
         """Finite design vectors of length K m, shape (B, K m)."""
         return as_batch(X, self.n_params)
 
-    def normalized_control_points(self, X: np.ndarray) -> np.ndarray:
-        """All n normalized control points (fixed ends included), shape (B, m, n)."""
+    def offsets(self, X: np.ndarray) -> np.ndarray:
+        """All n offsets d (zero at the fixed end points), shape (B, m, n)."""
         X = self.validate(X)
         B, m, K, e = X.shape[0], self.n_joints, int(self.control_points), self.n_fixed
-        return np.concatenate([np.zeros((B, m, e)), X.reshape(B, m, K), np.ones((B, m, e))],
-                              axis=-1)
+        z = np.zeros((B, m, e))
+        return np.concatenate([z, X.reshape(B, m, K), z], axis=-1)
 
     def control_points_of(self, X: np.ndarray, q0: np.ndarray, q1: np.ndarray) -> np.ndarray:
-        """Control points in joint angles, P = q0 + (q1 - q0) c, shape (B, m, n)."""
+        """Control points in joint angles, P = q0 + (q1 - q0) c + d, shape (B, m, n)."""
         q0 = np.asarray(q0, dtype=float)
         d = np.asarray(q1, dtype=float) - q0
-        return q0[None, :, None] + d[None, :, None] * self.normalized_control_points(X)
+        c = quintic_control_points(self.n_control)
+        return (q0[None, :, None] + d[None, :, None] * c[None, None, :]) + self.offsets(X)
 
     # -- the motion -------------------------------------------------------------------
     def pieces(self, X, q0, q1):
@@ -198,8 +332,8 @@ class BSpline(Profile):
     def fit(self, zeta: np.ndarray, q: np.ndarray, q0: np.ndarray, q1: np.ndarray) -> np.ndarray:
         """Least-squares design vector of samples of a motion (warm starts).
 
-        The fixed end control points stay at q0 / q1; the free ones minimize
-        sum_k |q(zeta_k) - q_k|^2 per joint, then are clipped to the bounds.
+        The fixed end control points stay at q0 / q1; the free offsets minimize
+        sum_k |q(zeta_k) - q_k|^2 per joint, then are clipped to the box.
 
         Parameters
         ----------
@@ -218,50 +352,69 @@ class BSpline(Profile):
         q0 = np.asarray(q0, dtype=float)
         d = np.asarray(q1, dtype=float) - q0
         A = self.design_matrix(zeta)                               # (N, n)
-        e, K = self.n_fixed, int(self.control_points)
-        free = A[:, e:e + K]
-        end = A[:, -e:].sum(axis=1)
-        safe = np.where(d != 0, d, 1.0)
-        rhs = (q - q0) / safe - end[:, None]                       # (N, m)
-        c, *_ = np.linalg.lstsq(free, rhs, rcond=None)             # (K, m)
-        c = np.where(d != 0, c, 0.5)
+        smooth = zeta**3 * (10.0 - 15.0 * zeta + 6.0 * zeta**2)
+        rhs = q - q0[None, :] - smooth[:, None] * d[None, :]       # (N, m)
+        c, *_ = np.linalg.lstsq(A[:, self._free()], rhs, rcond=None)  # (K, m)
         lo, hi = self.bounds()
         return np.clip(c.T.reshape(-1), lo, hi)
 
     def design_matrix(self, zeta: np.ndarray) -> np.ndarray:
         """Basis values N_{i,p}(zeta), shape (N, n)."""
-        zeta = np.asarray(zeta, dtype=float)
         br, M = basis_power_coefficients(self.n_control, DEGREE)
-        S = br.size - 1
-        s = np.clip(np.searchsorted(br, zeta, side="right") - 1, 0, S - 1)
-        u = zeta - br[s]
-        powers = u[:, None] ** np.arange(DEGREE + 1)               # (N, p + 1)
-        return np.einsum("nd,ndi->ni", powers, M[s])
+        return _design_matrix(br, M, np.asarray(zeta, dtype=float))
 
-    def refine(self, X: np.ndarray) -> tuple[BSpline, np.ndarray]:
-        """The same motions with 2 S pieces: K' = 2K - 1 (2K + 1 with smooth ends).
+    def refine(self, X: np.ndarray,
+               control_points: int | None = None) -> tuple[BSpline, np.ndarray]:
+        """The same motions on finer pieces (exact knot insertion).
 
-        Exact knot insertion at the midpoints of the pieces (the refined basis
-        spans the coarse one), computed by interpolating the coarse spline at
-        n' Greville-like points.
+        Default 2 S pieces: K' = 2K - 1 (2K + 1 with smooth ends). With
+        ``control_points`` K', any K' whose piece count S' is a multiple of S
+        (the refined space then contains this one). Computed by interpolating the
+        offset spline at 8 n' points. The quintic part is the same in both spaces,
+        so the map does not depend on the poses; the refined profile keeps the task.
+
+        Parameters
+        ----------
+        X : array, shape (B, K m) or (K m,)
+        control_points : int, optional
+            K' of the refined profile.
 
         Returns
         -------
         profile : BSpline
             With K' free control points.
         X' : array, shape (B, K' m)
+
+        Raises
+        ------
+        ConfigError
+            K' whose space does not contain this one.
         """
         X = self.validate(X)
         S = self.n_control - DEGREE
-        K2 = 2 * S + DEGREE - 2 * self.n_fixed
-        fine = BSpline(self.n_joints, control_points=K2, smooth_ends=self.smooth_ends)
+        K2 = 2 * S + DEGREE - 2 * self.n_fixed if control_points is None else control_points
+        fine = replace(self, control_points=K2)
+        S2 = fine.n_control - DEGREE
+        if S2 % S:
+            raise ConfigError("--control-points", K2,
+                              f"is not a refinement of K = {self.control_points}: its "
+                              f"{S2} pieces are not a multiple of {S}")
         zeta = np.linspace(0.0, 1.0, 8 * fine.n_control)
-        Ac = self.design_matrix(zeta)
-        Af = fine.design_matrix(zeta)
-        C = self.normalized_control_points(X)                       # (B, m, n)
-        vals = np.einsum("ni,bmi->bmn", Ac, C)
-        e = fine.n_fixed
-        free = Af[:, e:e + K2]
-        rhs = vals - Af[:, -e:].sum(axis=1)
-        sol = np.linalg.lstsq(free, rhs.reshape(-1, zeta.size).T, rcond=None)[0]  # (K2, B m)
+        vals = np.einsum("ni,bmi->bmn", self.design_matrix(zeta), self.offsets(X))
+        free = fine.design_matrix(zeta)[:, fine._free()]
+        sol = np.linalg.lstsq(free, vals.reshape(-1, zeta.size).T, rcond=None)[0]  # (K2, B m)
         return fine, sol.T.reshape(X.shape[0], -1)
+
+    def coarser(self) -> int | None:
+        """The largest K' < K whose space this one contains (for continuation), or None.
+
+        The piece count S' is the largest proper divisor of S (S' = 1 is a single
+        quintic, K' = 2, or K' = 0 with smooth ends: then None).
+        """
+        S = self.n_control - DEGREE
+        for S2 in range(S // 2, 0, -1):
+            if S % S2 == 0:
+                K2 = S2 + DEGREE - 2 * self.n_fixed
+                lo = 1 if self.smooth_ends else 2
+                return K2 if K2 >= lo else None
+        return None
