@@ -146,7 +146,8 @@ def presets() -> None:
 @click.option("--smooth-ends", is_flag=True, default=None,
               help="bspline: also zero end accelerations.")
 @click.option("--params", default=None,
-              help="Design vector, e.g. za1,zb1,za2,zb2 for the trapezoid (eq. 4.1).")
+              help="Design vector, e.g. za1,zb1,za2,zb2 for the trapezoid (eq. 4.1); for the "
+                   "bspline the K offsets of joint 1 (rad, from the quintic), then joint 2's.")
 @click.option("--duration", type=float, default=None, help="Transfer time T, s.")
 @click.option("--payload", type=float, default=None, help="Tip mass m_tip, kg.")
 @click.option("--elements", type=int, default=None, help="Finite elements per link.")
@@ -371,13 +372,19 @@ def _profile_options(profile: str, spline_param: str | None, control_points: int
               show_default=True,
               help="Flexible dlcc/min-time: multi = screen on a coarse model, polish and "
                    "verify on the full one (auto); full = optimize on the full model.")
+@click.option("--starts", default="auto", show_default=True, metavar="auto|none|KIND,...",
+              help="bspline: warm starts evaluated first: quintic, bound (the fit of the rigid "
+                   "bound's motion), continuation (the optimum at the largest nested K' < K, "
+                   "refined), rigid (flexible models: the rigid optimum at this K), "
+                   "trapezoid. auto: quintic,bound,continuation on the rigid model, "
+                   "quintic,bound,rigid on a flexible one.")
 @click.option("--quiet", "-q", is_flag=True, help="No progress bar, no summary.")
 @click.option("--out", default=None, type=click.Path(file_okay=False),
               help="Output directory (default: the --resume directory).")
 def plan(preset, config_file, sets, objective, model, profile, spline_param, control_points,
          smooth_ends, duration, payload,
          elements, budget, workers, scheduler, optimizer, seed, mass_max, opt_sets, resume_dir,
-         fmt, no_plots, fidelity, quiet, out) -> None:
+         fmt, no_plots, fidelity, starts, quiet, out) -> None:
     """Plan an optimal motion (DLCC, minimum time or minimum effort)."""
     from flexarm import io
     from flexarm.planning.api import plan as run_plan
@@ -420,7 +427,7 @@ def plan(preset, config_file, sets, objective, model, profile, spline_param, con
                                   checkpoint_dir=ckpt, resume=resume_dir is not None,
                                   callback=bar, duration=duration,
                                   optimizer_settings=opt_settings, fidelity=fidelity,
-                                  after_optimize=guard.defer, **extra, **popts)
+                                  after_optimize=guard.defer, starts=starts, **extra, **popts)
             finally:
                 bar.close()
             with io.output_dir(out) as stage:

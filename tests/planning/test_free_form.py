@@ -127,3 +127,27 @@ def test_rigid_dlcc_monotone_4_7_13_and_at_the_bound(table3, dlcc_bound):
          for K in (4, 7, 13)}
     assert v[7] >= v[4] * (1 - 1e-12) and v[13] >= v[7] * (1 - 1e-12), v
     assert v[13] >= dlcc_bound * (1 - 1e-5)
+
+
+def test_cli_starts_option(tmp_path, capsys):
+    from flexarm.cli import main
+
+    out = tmp_path / "p"
+    base = ["plan", "--preset", "paper-table3", "--objective", "dlcc", "--model", "rigid",
+            "--profile", "bspline", "--control-points", "3", "--optimizer", "slsqp",
+            "--no-plots", "-q"]
+    assert main([*base, "--starts", "quintic,bound", "--out", str(out)]) == 0
+    import json
+
+    res = json.loads((out / "result.json").read_text())
+    assert [s["kind"] for s in res["info"]["starts"]] == ["quintic", "bound"]
+    assert res["feasible"] and res["param_names"][:2] == ["d1_1", "d1_2"]
+    for bad, msg in ((["--starts", "quintic,nope"], "comma-separated list of quintic"),
+                     (["--starts", "rigid"], "start of a flexible model"),
+                     (["--profile", "trapezoid", "--starts", "bound"], "free-form profile only")):
+        o = tmp_path / "bad"
+        args = [a for a in base if a not in ("--control-points", "3")]
+        code = main([*args, *bad, "--out", str(o)])
+        err = capsys.readouterr().err
+        assert code == 2 and msg in err and "Traceback" not in err, err
+        assert not o.exists()
