@@ -396,18 +396,41 @@ def _point_dir(out: Path, index: int, n: int) -> Path:
     return out / POINTS_DIR / f"{index:0{max(4, len(str(n - 1)))}d}"
 
 
-def load_points(out: Path) -> dict[int, dict]:
-    """Rows of the finished points of a sweep directory, ``{index: row}``."""
+def load_points(out: Path, spec: SweepSpec | None = None) -> dict[int, dict]:
+    """Rows of the finished points of a sweep directory, ``{index: row}``.
+
+    A ``point.json`` that cannot be read, is not a record of this layout, or (with
+    ``spec``) whose row is not the point of its directory (index, varied values,
+    columns) is skipped: that point counts as not finished and runs again.
+    """
     rows = {}
     pdir = Path(out) / POINTS_DIR
+    points = spec.points() if spec is not None else None
     if pdir.is_dir():
         for f in sorted(pdir.glob("*/point.json")):
             try:
                 rec = json.loads(f.read_text("utf-8"))
             except (OSError, ValueError):
                 continue
-            rows[int(rec["row"]["index"])] = rec["row"]
+            row = rec.get("row") if isinstance(rec, dict) else None
+            index = row.get("index") if isinstance(row, dict) else None
+            if isinstance(index, bool) or not isinstance(index, int):
+                continue
+            if points is not None and not _row_matches(row, index, f.parent.name, points,
+                                                       spec):
+                continue
+            rows[index] = row
     return rows
+
+
+def _row_matches(row: dict, index: int, dirname: str, points: list[dict],
+                 spec: SweepSpec) -> bool:
+    """``row`` is a complete sweep.csv row of point ``index``, stored in its own directory."""
+    if not (0 <= index < len(points)) or not dirname.isdigit() or int(dirname) != index:
+        return False
+    if any(c not in row for c in [*spec.labels, *RESULT_COLUMNS]):
+        return False
+    return io.to_jsonable(points[index]) == {k: row[k] for k in spec.labels}
 
 
 def _write_point(out: Path, spec: SweepSpec, outcome: PointOutcome, sc: Scenario) -> None:
@@ -484,12 +507,21 @@ def run_sweep(spec: SweepSpec, out: str | Path, workers: int | str | Executor = 
     if resume:
         if not stored.is_file():
             raise ConfigError("--resume", str(out), f"holds no {SPEC_NAME} of an earlier sweep")
-        old = json.loads(stored.read_text("utf-8"))
+        try:
+            old = json.loads(stored.read_text("utf-8"))
+        except (OSError, ValueError) as exc:
+            raise ConfigError("--resume", str(out), f"its {SPEC_NAME} cannot be read "
+                              f"({getattr(exc, 'strerror', None) or exc}); it is not the "
+                              "record of an earlier sweep: give another --out") from None
+        if not isinstance(old, dict):
+            raise ConfigError("--resume", str(out), f"its {SPEC_NAME} holds a JSON "
+                              f"{type(old).__name__}, not the record of an earlier sweep: "
+                              "give another --out")
         if old != spec.to_dict():
             diff = sorted(k for k in spec.to_dict() if old.get(k) != spec.to_dict()[k])
             raise ConfigError("--resume", str(out), "was a different sweep (differs in "
                               + ", ".join(diff) + "); give the same options")
-        rows = {i: r for i, r in load_points(out).items() if r.get("status") == "ok"}
+        rows = {i: r for i, r in load_points(out, spec).items() if r.get("status") == "ok"}
     else:
         if stored.exists():
             raise ConfigError("--out", str(out), f"already holds a sweep ({SPEC_NAME}); use "

@@ -1,0 +1,78 @@
+"""Bad inputs of ``flexarm sweep`` (issue 22, part 10): each test failed before its fix."""
+
+from __future__ import annotations
+
+import json
+import shutil
+
+import pytest
+
+from flexarm.cli import main
+from flexarm.study.sweep import read_sweep_csv
+
+SWEEP = ["sweep", "--preset", "paper-table3", "--model", "rigid", "--simulate", "--params",
+         "0.25,0.75,0.25,0.75", "--vary", "duration=1.5,2", "--no-plots", "-q"]
+
+
+@pytest.fixture(scope="module")
+def finished(tmp_path_factory):
+    out = tmp_path_factory.mktemp("sweep") / "sw"
+    assert main(SWEEP + ["--out", str(out)]) == 0
+    return out
+
+
+def _copy(finished, tmp_path):
+    out = tmp_path / "sw"
+    shutil.copytree(finished, out)
+    return out
+
+
+# ----------------------------------------------------------------------------- 3. tracebacks
+@pytest.mark.parametrize("text,needle", [
+    ("{", "sweep.json cannot be read"),
+    ("", "sweep.json cannot be read"),
+    ("[1, 2]", "holds a JSON list"),
+    ("\"x\"", "holds a JSON str"),
+])
+def test_resume_over_a_corrupted_sweep_json_is_a_user_error(finished, tmp_path, capsys, text,
+                                                            needle):
+    # before: JSONDecodeError / AttributeError tracebacks
+    out = _copy(finished, tmp_path)
+    (out / "sweep.json").write_text(text)
+    before = sorted(p.name for p in out.rglob("*"))
+    assert main(SWEEP + ["--resume", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert needle in err and "--resume" in err and "Traceback" not in err
+    assert sorted(p.name for p in out.rglob("*")) == before
+
+
+@pytest.mark.parametrize("text", [
+    "{", "[]", "{}", '{"row": 5}', '{"row": {"index": "x"}}', '{"row": {"index": true}}',
+    '{"row": {"index": 1, "status": "ok"}}',                  # columns missing
+    '{"row": {"index": 7, "status": "ok"}}',                  # another point's index
+])
+def test_resume_over_a_corrupted_point_json_runs_that_point_again(finished, tmp_path, capsys,
+                                                                  text):
+    # before: TypeError / KeyError / ValueError tracebacks
+    out = _copy(finished, tmp_path)
+    good = json.loads((finished / "points" / "0001" / "point.json").read_text())
+    (out / "points" / "0001" / "point.json").write_text(text)
+    assert main(SWEEP + ["--resume", str(out)]) == 0
+    assert "Traceback" not in capsys.readouterr().err
+    rows = read_sweep_csv(out / "sweep.csv")
+    assert [r["index"] for r in rows] == ["0", "1"] and all(r["status"] == "ok" for r in rows)
+    again = json.loads((out / "points" / "0001" / "point.json").read_text())
+    assert again["row"]["value"] == good["row"]["value"]
+
+
+def test_resume_ignores_a_stray_point_json_of_no_point(finished, tmp_path, capsys):
+    # before: a complete row with index 7 in a sweep of 2 points became a third row of
+    # sweep.csv
+    out = _copy(finished, tmp_path)
+    rec = json.loads((out / "points" / "0001" / "point.json").read_text())
+    rec["row"]["index"] = 7
+    (out / "points" / "0007").mkdir()
+    (out / "points" / "0007" / "point.json").write_text(json.dumps(rec))
+    assert main(SWEEP + ["--resume", str(out)]) == 0
+    rows = read_sweep_csv(out / "sweep.csv")
+    assert [r["index"] for r in rows] == ["0", "1"]
