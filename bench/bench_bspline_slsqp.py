@@ -7,7 +7,9 @@ Usage::
 paper-table3, rigid model, DLCC at T = 2 s and min time at 1.5 kg, ``bspline``
 with K control points, seed 0. Baseline: SLSQP with forward differences on
 (F, G) (``gradients="fd"``) for ``--budget`` evaluations. Against it: SLSQP on
-the smooth NLP with exact gradients (``gradients="auto"``), one start. Prints
+the smooth NLP with exact gradients (``gradients="auto"``), one start. Both start
+from the quintic (``starts="quintic"``: the same first point; the free-form family's
+other default starts would land the exact mode on the bound before it moved). Prints
 both values and wall times, the wall-time ratio, and the time the exact mode
 takes to beat the baseline's final value.
 """
@@ -35,7 +37,8 @@ def main() -> None:
                                        ("exact", {"exact_starts": 1}, a.budget)):
             t0 = time.perf_counter()
             r = plan(sc, objective, "bspline", optimizer="slsqp", budget=budget, seed=0,
-                     control_points=a.K, optimizer_settings=settings, **kw)
+                     control_points=a.K, optimizer_settings=settings, starts="quintic",
+                     **kw)
             out[mode] = (r, time.perf_counter() - t0)
         (rf, tf), (re, te) = out["fd"], out["exact"]
         sign = -1.0 if objective == "dlcc" else 1.0     # minimized = sign * natural
