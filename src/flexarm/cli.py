@@ -398,6 +398,8 @@ def plan(preset, config_file, sets, objective, model, profile, spline_param, con
     from flexarm.optim import CheckpointError
     from flexarm.optim.checkpoint import CHECKPOINT_NAME
 
+    if resume_dir is not None:
+        io.check_output_dir(resume_dir, "--resume")  # e.g. a name longer than NAME_MAX
     if resume_dir is not None and not (Path(resume_dir) / ".checkpoint" / CHECKPOINT_NAME
                                        ).is_file():
         raise ConfigError("--resume", resume_dir, "holds no checkpoint (.checkpoint/"

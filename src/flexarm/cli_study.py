@@ -76,6 +76,7 @@ def sweep(preset, config_file, sets, varies, mode, objective, model, profile, pa
           out) -> None:
     """Run a plan or a simulation at every point of a grid of config values."""
     from flexarm import config as cfg
+    from flexarm import io
     from flexarm.study.sweep import SweepSpec, parse_vary, run_sweep
 
     if out is None:
@@ -84,6 +85,8 @@ def sweep(preset, config_file, sets, varies, mode, objective, model, profile, pa
         out = resume_dir
     elif resume_dir is not None and Path(out).resolve() != Path(resume_dir).resolve():
         raise ConfigError("--out", out, f"differs from --resume {resume_dir}; give one of them")
+    # the sweep's folder is not staged (its points are): NAME_MAX is its only limit
+    io.check_output_dir(out, "--resume" if resume_dir is not None else "--out", staged=False)
     if mode is None:
         raise ConfigError("--plan/--simulate", None, "give one of --plan or --simulate")
     if not varies:
@@ -163,10 +166,12 @@ def pareto(preset, config_file, sets, models, profile, payloads, tighten, optimi
            seed, workers, scheduler, fmt, no_plots, quiet, out) -> None:
     """Payload-time Pareto front: minimum time for each payload, per model."""
     from flexarm import config as cfg
+    from flexarm import io
     from flexarm.optim import get_optimizer
     from flexarm.study.pareto import run_pareto
     from flexarm.study.sweep import parse_vary
 
+    io.check_output_dir(out)  # before any computation
     source = _source(preset, config_file)
     base = [cfg.parse_override(s) for s in sets]
     sc = (cfg.load_preset(source[7:], base) if source.startswith("preset:")

@@ -140,31 +140,36 @@ def read_timeseries(path: str | Path) -> tuple[list[str], np.ndarray]:
 MANIFEST = ".flexarm-files"
 
 
-def check_output_dir(path: str | Path, option: str = "--out") -> Path:
+def check_output_dir(path: str | Path, option: str = "--out", staged: bool = True) -> Path:
     """Check, before any computation, that ``path`` can be created or reused.
 
     Nothing is created: the nearest existing ancestor must be a directory in which
     a folder can be made (probed with a temporary folder that is removed again).
 
+    Every folder still to be created must fit the file system's NAME_MAX, the last one
+    (with ``staged``, as :func:`output_dir` stages it) with room for its staging name.
+
     Raises
     ------
     ConfigError
-        ``path`` is an existing file, lies under an existing file, or its
-        parent does not accept new folders (read-only, ``/proc``, no permission).
+        ``path`` is an existing file, lies under an existing file, its
+        parent does not accept new folders (read-only, ``/proc``, no permission), or a
+        name is longer than the file system allows.
     """
     from flexarm.errors import ConfigError
 
     if not str(path).strip():
         raise ConfigError(option, str(path), "must name a directory (it is empty)")
     path = Path(path)
-    if path.exists() and not path.is_dir():
+    if _exists(path) and not path.is_dir():
         raise ConfigError(option, str(path), "is an existing file; give a directory")
-    probe = path if path.exists() else path.parent
-    while not probe.exists() and probe != probe.parent:
+    probe = path if _exists(path) else path.parent
+    while not _exists(probe) and probe != probe.parent:
         probe = probe.parent
     probe = probe if str(probe) else Path(".")
     if not probe.is_dir():
         raise ConfigError(option, str(path), f"cannot be created: {probe} is a file")
+    _check_name_lengths(path, probe, option, STAGE_EXTRA if staged else 0)
     try:
         tmp = tempfile.mkdtemp(prefix=".flexarm-probe-", dir=probe)
         os.rmdir(tmp)
@@ -172,6 +177,53 @@ def check_output_dir(path: str | Path, option: str = "--out") -> Path:
         raise ConfigError(option, str(path), f"cannot be created in {probe}: "
                           f"{exc.strerror or exc}") from None
     return path
+
+
+STAGE_EXTRA = len(".") + len(".partial-") + 8
+"""Bytes the staging folder of :func:`output_dir` adds to the output directory's name
+(``.NAME.partial-XXXXXXXX``)."""
+
+
+def _exists(path: Path) -> bool:
+    """``path.exists()``, False for a name the file system cannot hold (ENAMETOOLONG)."""
+    try:
+        return path.exists()
+    except OSError:
+        return False
+
+
+def _check_name_lengths(path: Path, existing: Path, option: str, stage_extra: int) -> None:
+    """Every folder still to be created fits the file system's NAME_MAX (the last one with
+    room for its staging name) and the whole path its PATH_MAX."""
+    from flexarm.errors import ConfigError
+
+    try:
+        name_max = os.pathconf(existing, "PC_NAME_MAX")
+        path_max = os.pathconf(existing, "PC_PATH_MAX")
+    except (OSError, ValueError):  # pragma: no cover - no pathconf: the POSIX values
+        name_max, path_max = 255, 4096
+    new = path.parts[len(existing.parts):] if existing != Path(".") else path.parts
+    for i, part in enumerate(new):
+        size = len(os.fsencode(part))
+        last = i == len(new) - 1
+        room = name_max - (stage_extra if last else 0)
+        if size > room:
+            what = "its name" if part == str(path) else f"the name {_short(part)!r}"
+            why = (f"; an output directory's name at most {room} (its staging folder "
+                   f".NAME.partial-XXXXXXXX adds {stage_extra})" if last and stage_extra
+                   else "")
+            raise ConfigError(option, _short(str(path)),
+                              f"{what} is {size} bytes long: the file system allows "
+                              f"{name_max} bytes per name{why}")
+    full = len(os.fsencode(os.path.abspath(path))) + stage_extra + 64  # + files inside
+    if full > path_max:
+        raise ConfigError(option, _short(str(path)), f"the path is too long: the file system "
+                          f"allows {path_max} bytes, the output needs about {full}")
+
+
+def _short(text: str, keep: int = 40) -> str:
+    """``text`` cut to ``keep`` characters with its length, for messages about long names."""
+    return text if len(text) <= keep else f"{text[:keep]}... ({len(text)} characters)"
 
 
 def _umask() -> int:
