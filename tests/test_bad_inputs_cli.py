@@ -21,6 +21,25 @@ def _err(capsys) -> str:
 
 
 # ----------------------------------------------------------------------------- 3. tracebacks
+@pytest.mark.parametrize("value", ["1e300", "-1e300", "1e16"])
+def test_simulate_torques_beyond_the_config_bound_are_refused(tmp_path, capsys, value):
+    # before: AttributeError in the rigid forward simulation ('list' has no 'size')
+    csv = tmp_path / "t.csv"
+    csv.write_text(f"t,tau1,tau2\n0,0,0\n0.5,0,{value}\n1,0,0\n")
+    out = tmp_path / "s"
+    assert main(SIM + ["--torques", str(csv), "--out", str(out)]) == 2
+    err = _err(capsys)
+    assert f"--torques {csv}" in err and "row 2" in err and "tau2" in err and "1e+15" in err
+    assert not out.exists()
+
+
+def test_simulate_torques_at_the_config_bound_still_run(tmp_path, capsys):
+    csv = tmp_path / "t.csv"
+    csv.write_text("t,tau1,tau2\n0,0,0\n0.5,1e15,0\n1,0,0\n")
+    assert main(SIM + ["--torques", str(csv), "--out", str(tmp_path / "s")]) == 2
+    assert "diverged" in _err(capsys)  # a simulation error, not a refused input
+
+
 @pytest.mark.parametrize("args", [
     SIM + PARAMS + ["--out", LONG],
     SIM + PARAMS + ["--out", f"{LONG}/inner"],
