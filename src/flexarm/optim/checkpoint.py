@@ -26,7 +26,8 @@ nothing of them).  Resuming with any difference in the fingerprint raises
 :class:`CheckpointError` naming the first differing entry.  The *budget* is
 not part of the fingerprint: resuming with a larger budget continues the run
 (that is what resume is for); with a budget at or below the evaluations
-already made the run ends at once with the checkpoint's best point.
+already made the run ends at once with the checkpoint's best point (a replay
+checkpoint is replayed to its end: its evaluations are served from the log).
 
 A missing, empty, truncated, foreign or corrupted file raises
 :class:`CheckpointError` as well, never another exception.
@@ -281,6 +282,11 @@ def restore_checkpoint(path: Path, opt: Optimizer, ctx: RunContext, meta_extra: 
                     or LT.shape != (n,)):
                 raise ValueError("log shapes")
             ctx._replay = (LX, LF, LG, LT)
+            if n > ctx.budget.max_nfev:
+                # a budget below the logged evaluations ends with the checkpoint's best
+                # point: replay the whole log (no new evaluation), do not stop inside it at
+                # a worse best-so-far
+                ctx.budget = dataclasses.replace(ctx.budget, max_nfev=n)
             return None
         nfev = int(meta["nfev"])
         hb, ht = np.asarray(arrays["hist_best"], float), np.asarray(arrays["hist_time"], float)
