@@ -76,3 +76,54 @@ def test_resume_ignores_a_stray_point_json_of_no_point(finished, tmp_path, capsy
     assert main(SWEEP + ["--resume", str(out)]) == 0
     rows = read_sweep_csv(out / "sweep.csv")
     assert [r["index"] for r in rows] == ["0", "1"]
+
+
+# ----------------------------------------------------------------------------- 5. sizes
+SIM_SWEEP = ["sweep", "--preset", "paper-table3", "--model", "rigid", "--simulate",
+             "--params", "0.25,0.75,0.25,0.75", "--no-plots", "-q"]
+
+
+@pytest.mark.parametrize("varies,needles", [
+    # before: numpy's MemoryError / ValueError from linspace, with a traceback
+    (["duration=1:3:100000000000"], ["N = 100,000,000,000 values", "10,000"]),
+    (["duration=1:3:10001"], ["N = 10,001 values", "MAX_POINTS"]),
+    # before: a million scenarios built and checked for over 10 minutes with no output
+    (["duration=1:3:1000", "payload=0:2:1000"],
+     ["1,000 (duration) x 1,000 (payload)", "1,000,000 points", "10,000"]),
+])
+def test_sweep_larger_than_max_points_is_refused_at_once(tmp_path, capsys, varies, needles):
+    import time
+
+    from flexarm.study import sweep as sw
+
+    out = tmp_path / "q"
+    args = SIM_SWEEP + [a for v in varies for a in ("--vary", v)] + ["--out", str(out)]
+    t0 = time.perf_counter()
+    assert main(args) == 2
+    assert time.perf_counter() - t0 < 5.0
+    err = capsys.readouterr().err
+    assert "--vary" in err and "Traceback" not in err
+    for needle in needles:
+        assert needle in err
+    assert not out.exists() and sw.MAX_POINTS == 10_000
+
+
+def test_sweep_at_max_points_is_accepted_and_checked_quickly():
+    import time
+
+    from flexarm.study.sweep import MAX_POINTS, SweepSpec, parse_vary
+
+    spec = SweepSpec(source="preset:paper-table3", sets=(("model.kind", "rigid"),),
+                     varies=(parse_vary("duration=1:3:100"), parse_vary("payload=0:2:100")),
+                     mode="simulate", params=(0.25, 0.75, 0.25, 0.75))
+    assert spec.n_points == MAX_POINTS
+    t0 = time.perf_counter()
+    scs = spec.scenarios()
+    assert len(scs) == MAX_POINTS
+    assert time.perf_counter() - t0 < 120  # 5 ms a point before, ~1.3 ms now
+    from flexarm import config as cfg
+
+    p = spec.points()[4321]
+    assert scs[4321] == cfg.load_preset("paper-table3", [
+        ("model.kind", "rigid"), ("task.duration", p["duration"]), ("payload.mass",
+                                                                     p["payload"])])

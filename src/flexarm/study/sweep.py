@@ -44,6 +44,7 @@ from flexarm.executors import Executor, executor_context
 
 __all__ = [
     "ALIASES",
+    "MAX_POINTS",
     "PointOutcome",
     "SweepSpec",
     "Vary",
@@ -63,6 +64,13 @@ CSV_NAME = "sweep.csv"
 POINTS_DIR = "points"
 CSV_EVERY = 2.0
 """Seconds between rewrites of sweep.csv while a sweep runs (and once at the end)."""
+MAX_POINTS = 10_000
+"""Largest sweep that is run (points of the Cartesian product, and values of one LO:HI:N);
+a larger one is refused before any work, naming its size. Each point is a plan or a
+simulation (about a second at least, on the rigid model) with its own directory, and
+building and checking its scenario takes 2-5 ms (a million points: over 10 minutes of
+silent checks, then a million directories). A library user may raise it
+(``flexarm.study.sweep.MAX_POINTS = 100_000``)."""
 RESULT_COLUMNS = ["value", "unit", "feasible", "active", "tightest", "wall_s", "status", "error"]
 
 
@@ -152,6 +160,9 @@ def parse_vary(text: str) -> Vary:
         if not (math.isfinite(lo) and math.isfinite(hi)) or n < 1 or (n == 1 and lo != hi):
             raise ConfigError("--vary", text, "LO:HI:N needs finite LO, HI and N >= 2 "
                               "(N = 1 only with LO = HI)")
+        if n > MAX_POINTS:
+            raise ConfigError("--vary", text, f"N = {n:,} values: a sweep runs at most "
+                              f"{MAX_POINTS:,} points (flexarm.study.sweep.MAX_POINTS)")
         values = tuple(float(v) for v in np.linspace(lo, hi, n))
     elif len(parts) in (2, 4) and all(_is_number(p) for p in parts if p):
         raise ConfigError("--vary", text, forms)
@@ -217,6 +228,11 @@ class SweepSpec:
         for i, k in enumerate(keys):
             if k in keys[:i]:
                 raise ConfigError("--vary", labels[i], "is varied twice")
+        if self.n_points > MAX_POINTS:
+            sizes = " x ".join(f"{len(v.values):,} ({v.label})" for v in self.varies)
+            raise ConfigError("--vary", sizes, f"{self.n_points:,} points: a sweep runs at "
+                              f"most {MAX_POINTS:,} (flexarm.study.sweep.MAX_POINTS); split "
+                              "it or use fewer values")
         if self.mode not in ("plan", "simulate"):
             raise ConfigError("mode", self.mode, "must be plan or simulate")
         if self.mode == "plan":
@@ -244,20 +260,41 @@ class SweepSpec:
 
     @property
     def n_points(self) -> int:
-        return int(np.prod([len(v.values) for v in self.varies]))
+        return math.prod(len(v.values) for v in self.varies)
 
     def points(self) -> list[dict[str, Any]]:
         """The varied values of every point, ``[{label: value}]`` in sweep order."""
         combos = itertools.product(*(v.values for v in self.varies))
         return [dict(zip(self.labels, c, strict=True)) for c in combos]
 
-    def scenario(self, point: dict[str, Any]) -> Scenario:
-        """The scenario of one point (base overrides, then the varied keys)."""
+    def scenario(self, point: dict[str, Any], base: dict | None = None) -> Scenario:
+        """The scenario of one point (base overrides, then the varied keys).
+
+        ``base`` is the source's parsed document (:meth:`base_document`), to read it once
+        for many points.
+        """
         overrides = list(self.sets) + [(v.key, point[v.label]) for v in self.varies]
+        if base is not None:
+            return cfg.scenario_from_dict(cfg.apply_overrides(base, overrides))
         kind, _, name = self.source.partition(":")
         if kind == "preset":
             return cfg.load_preset(name, overrides)
         return cfg.load_config(name, overrides)
+
+    def base_document(self) -> dict:
+        """The parsed TOML of the source, without its description (as ``load_preset``)."""
+        import tomllib
+        from importlib import resources
+
+        kind, _, name = self.source.partition(":")
+        if kind == "preset":
+            text = resources.files("flexarm.presets").joinpath(f"{name}.toml").read_text(
+                "utf-8")
+        else:
+            text = Path(name).read_text("utf-8")
+        data = tomllib.loads(text)
+        data.pop("description", None)
+        return data
 
     def scenarios(self) -> list[Scenario]:
         """Every point's scenario; a bad key or value fails here, before anything runs.
@@ -267,13 +304,11 @@ class SweepSpec:
         ConfigError
             Naming the ``--vary`` value that was rejected and why.
         """
-        out = []
-        for point in self.points():
-            try:
-                out.append(self.scenario(point))
-            except ConfigError as exc:
-                shown = ", ".join(f"{k}={v!r}" for k, v in point.items())
-                raise ConfigError("--vary", shown, str(exc)) from None
+        points = self.points()
+        out = [self._checked_scenario(points[0], None)]  # reads the source, with its errors
+        base = self.base_document()
+        for point in points[1:]:
+            out.append(self._checked_scenario(point, base))
         if self.mode == "simulate":
             from flexarm.profiles import get_profile
 
@@ -283,6 +318,13 @@ class SweepSpec:
                                   f"needs {prof.n_params} values: " + ",".join(prof.param_names))
             prof.validate(np.asarray(self.params, dtype=float))
         return out
+
+    def _checked_scenario(self, point: dict[str, Any], base: dict | None) -> Scenario:
+        try:
+            return self.scenario(point, base)
+        except ConfigError as exc:
+            shown = ", ".join(f"{k}={v!r}" for k, v in point.items())
+            raise ConfigError("--vary", shown, str(exc)) from None
 
     def to_dict(self) -> dict:
         d = dataclasses.asdict(self)
