@@ -127,3 +127,19 @@ def test_sweep_at_max_points_is_accepted_and_checked_quickly():
     assert scs[4321] == cfg.load_preset("paper-table3", [
         ("model.kind", "rigid"), ("task.duration", p["duration"]), ("payload.mass",
                                                                      p["payload"])])
+
+
+# ----------------------------------------------------------------------------- 6. messages
+@pytest.mark.parametrize("varies,needle", [
+    # before: "--vary = 'task.foo=1': task.foo = 1: unknown key ..."
+    (["task.foo=1,2"], "--vary task.foo = 1: unknown key"),
+    (["duration=1,-2"], "--vary duration = -2.0: must be a positive number"),
+    (["duration=1,2", "links.elements=2,x"], "--vary links.elements = 'x': must be an integer"),
+    (["links.2.elements=2,0"], "--vary links.2.elements = 0: must be an integer"),
+])
+def test_sweep_bad_vary_value_names_the_varied_key(tmp_path, capsys, varies, needle):
+    out = tmp_path / "q"
+    args = SIM_SWEEP + [a for v in varies for a in ("--vary", v)] + ["--out", str(out)]
+    assert main(args) == 2
+    err = capsys.readouterr().err
+    assert needle in err and "Traceback" not in err and not out.exists()

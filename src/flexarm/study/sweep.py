@@ -302,7 +302,8 @@ class SweepSpec:
         Raises
         ------
         ConfigError
-            Naming the ``--vary`` value that was rejected and why.
+            Naming the ``--vary`` key and value that were rejected and why (or the
+            whole point when no single varied key is to blame).
         """
         points = self.points()
         out = [self._checked_scenario(points[0], None)]  # reads the source, with its errors
@@ -323,8 +324,24 @@ class SweepSpec:
         try:
             return self.scenario(point, base)
         except ConfigError as exc:
+            vary = self._vary_of_key(exc.key)
+            if vary is not None:
+                raise ConfigError(f"--vary {vary.label}", exc.value, exc.allowed) from None
             shown = ", ".join(f"{k}={v!r}" for k, v in point.items())
             raise ConfigError("--vary", shown, str(exc)) from None
+
+    def _vary_of_key(self, key: str) -> Vary | None:
+        """The varied key a config error's key names (``links.2.elements`` is
+        ``links.elements``), or None."""
+        def plain(k: str) -> str:
+            parts = k.split("[")[0].split(".")
+            return f"links.{parts[2]}" if len(parts) == 3 and parts[0] == "links" else \
+                ".".join(parts)
+
+        for v in self.varies:
+            if key == v.key or plain(key) == plain(v.key):
+                return v
+        return None
 
     def to_dict(self) -> dict:
         d = dataclasses.asdict(self)
