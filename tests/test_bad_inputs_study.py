@@ -143,3 +143,13 @@ def test_sweep_bad_vary_value_names_the_varied_key(tmp_path, capsys, varies, nee
     assert main(args) == 2
     err = capsys.readouterr().err
     assert needle in err and "Traceback" not in err and not out.exists()
+
+
+def test_sweep_plan_and_simulate_together_is_an_error(tmp_path, capsys):
+    # before: the later flag won silently (a simulate sweep, or a plan sweep)
+    for flags in (["--plan", "--simulate"], ["--simulate", "--plan"]):
+        out = tmp_path / "q"
+        assert main(["sweep", "--preset", "paper-table3", *flags, "--objective", "dlcc",
+                     "--vary", "duration=1,2", "--out", str(out)]) == 2
+        err = capsys.readouterr().err
+        assert "--plan/--simulate" in err and "not both" in err and not out.exists()

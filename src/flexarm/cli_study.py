@@ -48,8 +48,8 @@ def _executor_options(func):
 @click.option("--vary", "varies", multiple=True, metavar="KEY=V1,V2,...|KEY=LO:HI:N",
               help="Varied key (any --set key, or duration, payload); repeatable: the "
                    "points are the Cartesian product.")
-@click.option("--plan", "mode", flag_value="plan", help="Plan an optimal motion at each point.")
-@click.option("--simulate", "mode", flag_value="simulate",
+@click.option("--plan", "plan_flag", is_flag=True, help="Plan an optimal motion at each point.")
+@click.option("--simulate", "simulate_flag", is_flag=True,
               help="Simulate the motion of --params at each point.")
 @click.option("--objective", type=RegistryChoice("objective"), default=None,
               help="Objective of --plan.")
@@ -71,9 +71,9 @@ def _executor_options(func):
 @click.option("--quiet", "-q", is_flag=True, help="No progress, no summary.")
 @click.option("--out", default=None, type=click.Path(file_okay=False),
               help="Output directory (default: the --resume directory).")
-def sweep(preset, config_file, sets, varies, mode, objective, model, profile, params,
-          optimizer, budget, seed, workers, scheduler, resume_dir, fmt, no_plots, quiet,
-          out) -> None:
+def sweep(preset, config_file, sets, varies, plan_flag, simulate_flag, objective, model,
+          profile, params, optimizer, budget, seed, workers, scheduler, resume_dir, fmt,
+          no_plots, quiet, out) -> None:
     """Run a plan or a simulation at every point of a grid of config values."""
     from flexarm import config as cfg
     from flexarm import io
@@ -87,8 +87,12 @@ def sweep(preset, config_file, sets, varies, mode, objective, model, profile, pa
         raise ConfigError("--out", out, f"differs from --resume {resume_dir}; give one of them")
     # the sweep's folder is not staged (its points are): NAME_MAX is its only limit
     io.check_output_dir(out, "--resume" if resume_dir is not None else "--out", staged=False)
-    if mode is None:
+    if plan_flag and simulate_flag:
+        raise ConfigError("--plan/--simulate", "--plan --simulate", "give one of them, not "
+                          "both")
+    if not (plan_flag or simulate_flag):
         raise ConfigError("--plan/--simulate", None, "give one of --plan or --simulate")
+    mode = "plan" if plan_flag else "simulate"
     if not varies:
         raise ConfigError("--vary", None, "give at least one --vary KEY=V1,V2,... or "
                           "KEY=LO:HI:N")
