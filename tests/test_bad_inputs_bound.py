@@ -152,3 +152,13 @@ def test_interrupt_bound_during_solver_setup_stops_at_once_exit_130_nothing_writ
     assert stopped < 5.0  # measured 1.4-2 s on a loaded 2-core host (most of it the exit)
     assert "interrupted" in rest and "no feasible" not in rest and "Traceback" not in rest
     assert not out.exists() and not list(tmp_path.iterdir())
+
+
+# ----------------------------------------------------------------------------- 6. messages
+@pytest.mark.parametrize("value", ["0", "-3"])
+def test_cli_max_iter_error_names_the_option(tmp_path, capsys, value):
+    # before: "max_iter = 0: ...", the keyword, not the option the user typed
+    out = tmp_path / "b"
+    assert main(BOUND + ["--objective", "dlcc", "--max-iter", value, "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert f"--max-iter = {value}: must be a positive integer" in err and not out.exists()

@@ -114,7 +114,7 @@ class TranscriptionSettings:
             object.__setattr__(self, "jerk", float(j))
         if isinstance(self.max_iter, bool) or not isinstance(self.max_iter, int) \
                 or self.max_iter < 1:
-            raise ConfigError("max_iter", self.max_iter, "must be a positive integer")
+            raise ConfigError("--max-iter", self.max_iter, "must be a positive integer")
         tp = self.torque_points
         if isinstance(tp, bool) or not isinstance(tp, int) or not 2 <= tp <= 50:
             raise ConfigError("torque_points", tp, "must be an integer in [2, 50]")
