@@ -73,3 +73,38 @@ def test_longest_allowed_out_name_is_written(tmp_path, capsys, monkeypatch):
     assert (tmp_path / name / "result.json").is_file()
     with pytest.raises(ConfigError, match="at most 237"):
         io.check_output_dir(name + "y")
+
+
+# ----------------------------------------------------------------------------- 6. messages
+def test_messages_show_numpy_scalars_as_plain_values():
+    # before (numpy 2): "tau1 = np.float64(nan) is not a finite number"
+    import numpy as np
+
+    from flexarm.errors import InfeasibleTaskError, SimulationError
+
+    exc = ConfigError("--torques t.csv", np.float64("nan"),
+                      "tau1 = np.float64(nan) is not a finite number; np.int64(3) rows, "
+                      "np.True_, np.float32(1.5)")
+    text = str(exc)
+    assert text == ("--torques t.csv = nan: tau1 = nan is not a finite number; 3 rows, True, "
+                    "1.5")
+    assert str(ConfigError("x", np.array([1.0, np.nan]), "ok")) == "x = [1.0, nan]: ok"
+    assert str(ConfigError("x", np.int64(2), "ok")) == "x = 2: ok"
+    assert str(SimulationError("diverged at np.float64(0.5)", np.float64(1))) == \
+        "diverged at 0.5 (at t = 1 s)"
+    assert "np." not in str(InfeasibleTaskError("T = np.float64(inf)"))
+
+
+def test_cli_prints_plain_values(tmp_path, capsys, monkeypatch):
+    import numpy as np
+
+    import flexarm.cli as cli_mod
+
+    def boom(*a, **k):
+        raise ConfigError("--duration", np.float64("nan"), f"got {np.float64('nan')!r}"
+                          " (np.float64(nan))")
+
+    monkeypatch.setattr(cli_mod, "_load_scenario", boom)
+    assert main(SIM + PARAMS + ["--out", str(tmp_path / "s")]) == 2
+    err = _err(capsys)
+    assert "np." not in err and "--duration = nan" in err
