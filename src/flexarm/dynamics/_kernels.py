@@ -1,6 +1,14 @@
 """Compiled (numba) kernels of the flexible chain: inertia/gravity assembly,
 elastic assembly, a small dense LU solver and quintic Hermite interpolation.
 
+Two kinds of evaluation: the assembled matrices (:func:`chain_inertia` for M and
+h, :func:`chain_elastic` for f and K; the iteration matrix, the statics and the
+reference integrator) and the matrix-free forces of the fast integrator
+(:func:`chain_forces` for ``M qdd + h`` without forming M, O(n) instead of
+O(n^2) per Gauss point; :func:`chain_elastic_fast` with the closed-form element of
+:func:`flexarm.dynamics.beam.element_forces_reduced`). Both are checked against
+each other to rounding in ``tests/dynamics/test_fast_integrator.py``.
+
 Generalized coordinates ``q = [theta_1..theta_m, (w, psi) of nodes 1..n_e of
 link 1, ..., of link m]`` (node 0 of each link is clamped to its joint). Link i
 occupies ``q[off[i] : off[i] + 2 ne[i]]``.
@@ -17,7 +25,7 @@ import math
 import numpy as np
 from numba import njit
 
-from flexarm.dynamics.beam import element_forces_ws
+from flexarm.dynamics.beam import element_forces_reduced, element_forces_ws
 
 _R3 = 0.5 / math.sqrt(3.0)
 
@@ -226,6 +234,294 @@ def chain_elastic_t(q, lk, ne, off, EA, EI, kGA, flags, f, K, tangent):
 
 
 @njit(cache=True)
+def chain_elastic_fast(q, lk, ne, off, EA, EI, kGA, flags, f, K, tangent, fe, Ke):
+    """:func:`chain_elastic_t` with the closed-form element, no allocation.
+
+    The element is :func:`flexarm.dynamics.beam.element_forces_reduced` (one-point
+    shear, the models' rule); with ``flags[3]`` (full shear, tests only) the
+    generic :func:`flexarm.dynamics.beam.element_forces_ws`. fe (4,) and Ke (4, 4)
+    are work arrays. Returns U.
+    """
+    m = lk.shape[0]
+    n = q.shape[0]
+    large = flags[2]
+    full = flags[3]
+    for a in range(n):
+        f[a] = 0.0
+    if tangent:
+        for a in range(m, n):
+            for b in range(m, n):
+                K[a, b] = 0.0
+    U = 0.0
+    for i in range(m):
+        he = lk[i] / ne[i]
+        for e in range(ne[i]):
+            ib = off[i] + 2 * e
+            ia = ib - 2 if e > 0 else -1            # -1: node 0 clamped to the joint
+            wa = q[ia] if ia >= 0 else 0.0
+            pa = q[ia + 1] if ia >= 0 else 0.0
+            if full:
+                u = np.empty(4)
+                u[0] = wa
+                u[1] = pa
+                u[2] = q[ib]
+                u[3] = q[ib + 1]
+                U += element_forces_ws(u, he, EA[i], EI[i], kGA[i], large, full, fe, Ke,
+                                       np.empty(3), np.empty((3, 3)), np.zeros((3, 4)), tangent)
+            else:
+                U += element_forces_reduced(wa, pa, q[ib], q[ib + 1], he, EA[i], EI[i], kGA[i],
+                                            large, fe, Ke, tangent)
+            if ia >= 0:
+                f[ia] += fe[0]
+                f[ia + 1] += fe[1]
+            f[ib] += fe[2]
+            f[ib + 1] += fe[3]
+            if tangent:
+                a0 = 0 if ia >= 0 else 2
+                for a in range(a0, 4):
+                    ga = ia + a if a < 2 else ib + a - 2
+                    for b in range(a0, 4):
+                        gb = ia + b if b < 2 else ib + b - 2
+                        K[ga, gb] += Ke[a, b]
+    return U
+
+
+@njit(cache=True)
+def chain_forces(q, dq, ddq, y, lk, ne, off, rhoA, rhoI, sc, flags, F, FY, Jrx, Jrz, isphi,
+                 cols, out):
+    """Inertia and gravity forces ``F = M(q) ddq + h(q, dq)`` without forming M.
+
+    The virtual work of :func:`chain_inertia` at the same Gauss points, summed
+    as forces: at each point the absolute acceleration ``p_ddot = J ddq + Jdot dq``
+    (recursively along the chain, the root acceleration of link i carried from the
+    tip of link i-1) gives the force ``rhoA w (p_ddot + g e_z)`` and, with rotary
+    inertia, the moment ``rhoI w (phi_ddot + psi_ddot)``. The local coordinates take
+    them with their shape functions, the upstream ones (joints, upstream tip
+    nodes) through the link's resultant force and moment, so the cost is O(n) per
+    link instead of O(n^2) per point. The kinetic energy ``1/2 dq^T M dq`` is summed
+    on the way.
+
+    Parameters
+    ----------
+    q, dq, ddq : (n,) coordinates, rates and accelerations.
+    y : (n,) or (0,)
+        With n entries, also ``FY = M(q) y`` (the mass-proportional damping term).
+    F, FY : (n,) outputs (overwritten; FY only with y).
+    Jrx, Jrz, isphi : (n,) float, cols : (n,) int
+        Work arrays.
+    out : (4,) output
+        Tip x, tip z, gravity potential energy, kinetic energy.
+    """
+    m = lk.shape[0]
+    n = q.shape[0]
+    complete = flags[0]
+    rotary = flags[1]
+    mt = sc[0]
+    It = sc[1]
+    g = sc[2]
+    use_y = y.shape[0] == n
+    for a in range(n):
+        F[a] = 0.0
+        if use_y:
+            FY[a] = 0.0
+        Jrx[a] = 0.0
+        Jrz[a] = 0.0
+        isphi[a] = 0.0
+    nup = 0
+    phi = 0.0
+    dphi = 0.0
+    ddphi = 0.0
+    yphi = 0.0
+    rx = 0.0        # root of link i: position, velocity, acceleration, (M y)-"acceleration"
+    rz = 0.0
+    vrx = 0.0
+    vrz = 0.0
+    arx = 0.0
+    arz = 0.0
+    ryx = 0.0
+    ryz = 0.0
+    pe = 0.0
+    ke = 0.0
+    itw = 0
+    for i in range(m):
+        phi += q[i]
+        dphi += dq[i]
+        ddphi += ddq[i]
+        if use_y:
+            yphi += y[i]
+        cols[nup] = i
+        isphi[i] = 1.0
+        nup += 1
+        c = math.cos(phi)
+        s = math.sin(phi)
+        enx = -s
+        enz = c
+        he = lk[i] / ne[i]
+        mA = 0.5 * he * rhoA[i]
+        mI = 0.5 * he * rhoI[i] if rotary else 0.0
+        SFx = 0.0       # resultant force and moment (about the root) of link i
+        SFz = 0.0
+        Smo = 0.0
+        SYx = 0.0
+        SYz = 0.0
+        SYm = 0.0
+        for e in range(ne[i]):
+            ib = off[i] + 2 * e
+            ia = ib - 2 if e > 0 else -1
+            wa = 0.0
+            wad = 0.0
+            wadd = 0.0
+            pad = 0.0
+            padd = 0.0
+            ywa = 0.0
+            ypa = 0.0
+            ywb = 0.0
+            ypb = 0.0
+            if ia >= 0:
+                wa = q[ia]
+                wad = dq[ia]
+                wadd = ddq[ia]
+                pad = dq[ia + 1]
+                padd = ddq[ia + 1]
+                if use_y:
+                    ywa = y[ia]
+                    ypa = y[ia + 1]
+            if use_y:
+                ywb = y[ib]
+                ypb = y[ib + 1]
+            wb = q[ib]
+            wbd = dq[ib]
+            wbdd = ddq[ib]
+            pbd = dq[ib + 1]
+            pbdd = ddq[ib + 1]
+            ga = 0.0        # generalized forces on the element's own coordinates
+            gpa = 0.0
+            gb = 0.0
+            gpb = 0.0
+            ya = 0.0
+            ypsa = 0.0
+            yb = 0.0
+            ypsb = 0.0
+            for ip in range(2):
+                xi = 0.5 - _R3 if ip == 0 else 0.5 + _R3
+                Na = 1.0 - xi
+                Nb = xi
+                x = (e + xi) * he
+                w = Na * wa + Nb * wb
+                wd = Na * wad + Nb * wbd
+                wdd = Na * wadd + Nb * wbdd
+                Rsx = c * x - s * w
+                Rsz = s * x + c * w
+                vx = vrx - dphi * Rsz + wd * enx
+                vz = vrz + dphi * Rsx + wd * enz
+                ax = arx - ddphi * Rsz - dphi * dphi * Rsx - 2.0 * dphi * wd * c + wdd * enx
+                az = arz + ddphi * Rsx - dphi * dphi * Rsz - 2.0 * dphi * wd * s + wdd * enz
+                pe += mA * g * (rz + Rsz)
+                Fx = mA * ax
+                Fz = mA * (az + g)
+                om = dphi + Na * pad + Nb * pbd
+                Mr = mI * (ddphi + Na * padd + Nb * pbdd)
+                ke += 0.5 * (mA * (vx * vx + vz * vz) + mI * om * om)
+                Fn = Fx * enx + Fz * enz
+                ga += Na * Fn
+                gb += Nb * Fn
+                gpa += Na * Mr
+                gpb += Nb * Mr
+                SFx += Fx
+                SFz += Fz
+                Smo += Rsx * Fz - Rsz * Fx + Mr
+                if use_y:   # M y: the same with y in place of ddq, no velocity or gravity
+                    wy = Na * ywa + Nb * ywb
+                    Yx = mA * (ryx - yphi * Rsz + wy * enx)
+                    Yz = mA * (ryz + yphi * Rsx + wy * enz)
+                    Ym = mI * (yphi + Na * ypa + Nb * ypb)
+                    Yn = Yx * enx + Yz * enz
+                    ya += Na * Yn
+                    yb += Nb * Yn
+                    ypsa += Na * Ym
+                    ypsb += Nb * Ym
+                    SYx += Yx
+                    SYz += Yz
+                    SYm += Rsx * Yz - Rsz * Yx + Ym
+            if ia >= 0:
+                F[ia] += ga
+                F[ia + 1] += gpa
+            F[ib] += gb
+            F[ib + 1] += gpb
+            if use_y:
+                if ia >= 0:
+                    FY[ia] += ya
+                    FY[ia + 1] += ypsa
+                FY[ib] += yb
+                FY[ib + 1] += ypsb
+        for j in range(nup):
+            cc = cols[j]
+            F[cc] += Jrx[cc] * SFx + Jrz[cc] * SFz + isphi[cc] * Smo
+            if use_y:
+                FY[cc] += Jrx[cc] * SYx + Jrz[cc] * SYz + isphi[cc] * SYm
+        # advance to the tip of link i
+        itw = off[i] + 2 * (ne[i] - 1)
+        wtip = q[itw]
+        wtipd = dq[itw]
+        wtipdd = ddq[itw]
+        Rsx = c * lk[i] - s * wtip
+        Rsz = s * lk[i] + c * wtip
+        for j in range(nup):
+            cc = cols[j]
+            Jrx[cc] -= isphi[cc] * Rsz
+            Jrz[cc] += isphi[cc] * Rsx
+        vrx += -dphi * Rsz + wtipd * enx
+        vrz += dphi * Rsx + wtipd * enz
+        arx += -ddphi * Rsz - dphi * dphi * Rsx - 2.0 * dphi * wtipd * c + wtipdd * enx
+        arz += ddphi * Rsx - dphi * dphi * Rsz - 2.0 * dphi * wtipd * s + wtipdd * enz
+        if use_y:
+            ryx += -yphi * Rsz + y[itw] * enx
+            ryz += yphi * Rsx + y[itw] * enz
+        rx += Rsx
+        rz += Rsz
+        Jrx[itw] = enx
+        Jrz[itw] = enz
+        cols[nup] = itw
+        nup += 1
+        cols[nup] = itw + 1
+        nup += 1
+        if complete:
+            isphi[itw + 1] = 1.0
+            if i < m - 1:
+                phi += q[itw + 1]
+                dphi += dq[itw + 1]
+                ddphi += ddq[itw + 1]
+                if use_y:
+                    yphi += y[itw + 1]
+    # payload: point mass at the tip and its rotary inertia (turning with the tip section
+    # under "complete" kinematics)
+    om = dphi
+    al = ddphi
+    if complete:
+        om += dq[itw + 1]
+        al += ddq[itw + 1]
+        if use_y:
+            yphi += y[itw + 1]
+    Fx = mt * arx
+    Fz = mt * (arz + g)
+    Mo = It * al
+    Yx = mt * ryx
+    Yz = mt * ryz
+    Ym = It * yphi
+    for j in range(nup):
+        cc = cols[j]
+        F[cc] += Jrx[cc] * Fx + Jrz[cc] * Fz + isphi[cc] * Mo
+        if use_y:
+            FY[cc] += Jrx[cc] * Yx + Jrz[cc] * Yz + isphi[cc] * Ym
+    ke += 0.5 * (mt * (vrx * vrx + vrz * vrz) + It * om * om)
+    pe += mt * g * rz
+    out[0] = rx
+    out[1] = rz
+    out[2] = pe
+    out[3] = ke
+
+
+@njit(cache=True)
 def lu_factor(A, piv):
     """In-place LU factorization with partial pivoting; returns 0 or 1 if singular."""
     n = A.shape[0]
@@ -274,6 +570,24 @@ def lu_solve(A, piv, b):
         for cidx in range(r + 1, n):
             acc -= A[r, cidx] * b[cidx]
         b[r] = acc / A[r, r]
+
+
+@njit(cache=True)
+def lu_inverse(A, piv, Ainv, work):
+    """Ainv = A^-1 from the factors of :func:`lu_factor` (work: (n,) scratch).
+
+    For an iteration matrix kept over many solves: a product with the inverse has
+    independent rows (it vectorizes), the triangular solves are chains of dependent
+    updates.
+    """
+    n = A.shape[0]
+    for b in range(n):
+        for a in range(n):
+            work[a] = 0.0
+        work[b] = 1.0
+        lu_solve(A, piv, work)
+        for a in range(n):
+            Ainv[a, b] = work[a]
 
 
 @njit(cache=True)

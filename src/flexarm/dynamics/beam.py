@@ -27,6 +27,12 @@ points (exact for the small model), the axial term one (it is constant in the
 element).
 ``full_shear=True`` integrates the shear term with two points: that element
 locks and is only there for the locking test.
+
+Two implementations of the same element: :func:`element_forces_ws` evaluates the
+densities generically (``f = sum w B^T g``, ``K = sum w B^T H B``, any shear rule)
+and is the reference; :func:`element_forces_reduced` is the closed form of the
+default rule (one-point shear), used by the time integrator, equal to it to
+rounding (``tests/dynamics/test_fast_integrator.py``).
 """
 
 from __future__ import annotations
@@ -39,6 +45,7 @@ from numba import njit
 __all__ = [
     "GAUSS2",
     "element_forces",
+    "element_forces_reduced",
     "shape_functions",
     "shear_stiffness",
 ]
@@ -228,4 +235,153 @@ def element_forces_ws(u, h, EA, EI, kGA, large, full_shear, f, K, g, H, B, tange
                 ha2 = H[2, 0] * B[0, a] + H[2, 1] * B[1, a] + H[2, 2] * B[2, a]
                 for b in range(4):
                     K[a, b] += wt * (B[0, b] * ha0 + B[1, b] * ha1 + B[2, b] * ha2)
+    return U
+
+
+_R3 = 0.5 / math.sqrt(3.0)
+
+
+@njit(cache=True)
+def _add_btHb(Ke, wt, Na, Nb, ih, H00, H01, H02, H11, H12, H22):
+    """Upper triangle of ``Ke += wt B^T H B`` for one quadrature point.
+
+    B (3, 4) maps ``u_e`` to the strain inputs ``(w_x, psi, psi_x)``; its columns are
+    ``(-1/h, 0, 0), (0, N_a, -1/h), (1/h, 0, 0), (0, N_b, 1/h)`` (``ih = 1/h``) and H
+    is symmetric (its six distinct entries are passed).
+    """
+    p0 = -ih * H00                      # H b_0 (H b_2 = -H b_0)
+    p1 = -ih * H01
+    p2 = -ih * H02
+    q0 = Na * H01 - ih * H02            # H b_1
+    q1 = Na * H11 - ih * H12
+    q2 = Na * H12 - ih * H22
+    r0 = Nb * H01 + ih * H02            # H b_3
+    r1 = Nb * H11 + ih * H12
+    r2 = Nb * H12 + ih * H22
+    k00 = -ih * p0
+    Ke[0, 0] += wt * k00
+    Ke[0, 1] += wt * (-ih * q0)
+    Ke[0, 2] -= wt * k00
+    Ke[0, 3] += wt * (-ih * r0)
+    Ke[1, 1] += wt * (Na * q1 - ih * q2)
+    Ke[1, 2] += wt * (-Na * p1 + ih * p2)
+    Ke[1, 3] += wt * (Na * r1 - ih * r2)
+    Ke[2, 2] += wt * k00
+    Ke[2, 3] += wt * (ih * r0)
+    Ke[3, 3] += wt * (Nb * r1 + ih * r2)
+
+
+@njit(cache=True)
+def element_forces_reduced(wa, pa, wb, pb, h, EA, EI, kGA, large, f, K, tangent):
+    """Internal forces and tangent of one element, closed form of the default rule.
+
+    The same energy as :func:`element_forces_ws` with ``full_shear = 0``: bending at
+    the two Gauss points, axial and shear at the midpoint, written out for the
+    two strain measures (no generic density/B-matrix loops, no work arrays). The
+    bending points' ``cos, sin`` of ``psi = psi_m -/+ d`` come from those of the
+    midpoint ``psi_m`` and of ``d = (psi_b - psi_a) / (2 sqrt 3)`` by the addition
+    theorems, so one element takes two sine/cosine pairs instead of three.
+
+    Parameters
+    ----------
+    wa, pa, wb, pb : float
+        Nodal coordinates ``u_e = (w_a, psi_a, w_b, psi_b)``.
+    h : float
+        Element length.
+    EA, EI, kGA : float
+        Axial, bending and effective shear stiffness (kGA c^2).
+    large : int
+        1 for the Green-strain (large-deformation) energy, 0 for the linear beam.
+    f : array (4,), K : array (4, 4)
+        Output: dU/du and d2U/du2 (overwritten; K only if ``tangent``).
+    tangent : int
+        0 skips the tangent K (left untouched).
+
+    Returns
+    -------
+    float
+        Element strain energy U_e.
+    """
+    ih = 1.0 / h
+    wx = (wb - wa) * ih
+    psx = (pb - pa) * ih
+    pm = 0.5 * (pa + pb)
+    f0 = 0.0
+    f1 = 0.0
+    f2 = 0.0
+    f3 = 0.0
+    if tangent:
+        for a in range(4):
+            for b in range(4):
+                K[a, b] = 0.0
+    U = 0.0
+    if large:
+        cm = math.cos(pm)
+        sm = math.sin(pm)
+        if EA != 0.0:               # axial, one point: 1/8 EA w_x^4
+            U += h * 0.125 * EA * wx ** 4
+            g0 = 0.5 * EA * wx ** 3
+            f0 -= g0
+            f2 += g0
+            if tangent:
+                _add_btHb(K, h, 0.5, 0.5, ih, 1.5 * EA * wx * wx, 0.0, 0.0, 0.0, 0.0, 0.0)
+        d = _R3 * (pb - pa)
+        cd = math.cos(d)
+        sd = math.sin(d)
+        wt = 0.5 * h
+        ps2 = psx * psx
+        for ip in range(2):         # bending, two points: 1/2 EI psi_x^2 (cos psi + w_x sin psi)^2
+            sg = -1.0 if ip == 0 else 1.0
+            Na = 0.5 - sg * _R3
+            Nb = 0.5 + sg * _R3
+            c = cm * cd - sg * sm * sd
+            s = sm * cd + sg * cm * sd
+            F = c + wx * s
+            Gp = -s + wx * c
+            U += wt * 0.5 * EI * ps2 * F * F
+            g0 = EI * ps2 * F * s
+            g1 = EI * ps2 * F * Gp
+            g2 = EI * psx * F * F
+            f0 -= wt * ih * g0
+            f1 += wt * (Na * g1 - ih * g2)
+            f2 += wt * ih * g0
+            f3 += wt * (Nb * g1 + ih * g2)
+            if tangent:
+                _add_btHb(K, wt, Na, Nb, ih, EI * ps2 * s * s, EI * ps2 * (Gp * s + F * c),
+                          2.0 * EI * psx * F * s, EI * ps2 * (Gp * Gp - F * F),
+                          2.0 * EI * psx * F * Gp, EI * F * F)
+        gam = -sm + wx * cm         # shear, one point: 1/2 kGA (-sin psi + w_x cos psi)^2
+        d1 = -cm - wx * sm
+        U += h * 0.5 * kGA * gam * gam
+        g0 = kGA * gam * cm
+        g1 = kGA * gam * d1
+        f0 -= g0
+        f1 += 0.5 * h * g1
+        f2 += g0
+        f3 += 0.5 * h * g1
+        if tangent:
+            _add_btHb(K, h, 0.5, 0.5, ih, kGA * cm * cm, kGA * (cm * d1 - gam * sm), 0.0,
+                      kGA * (d1 * d1 - gam * gam), 0.0, 0.0)
+    else:
+        U += h * 0.5 * EI * psx * psx   # bending (constant: both points alike)
+        g2 = EI * psx
+        f1 -= g2
+        f3 += g2
+        gam = wx - pm                   # shear at the midpoint
+        U += h * 0.5 * kGA * gam * gam
+        g0 = kGA * gam
+        f0 -= g0
+        f1 -= 0.5 * h * g0
+        f2 += g0
+        f3 -= 0.5 * h * g0
+        if tangent:
+            _add_btHb(K, h, 0.5, 0.5, ih, kGA, -kGA, 0.0, kGA, 0.0, EI)
+    f[0] = f0
+    f[1] = f1
+    f[2] = f2
+    f[3] = f3
+    if tangent:
+        for a in range(1, 4):
+            for b in range(a):
+                K[a, b] = K[b, a]
     return U

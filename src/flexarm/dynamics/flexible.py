@@ -42,7 +42,8 @@ from flexarm.dynamics.beam import shear_stiffness
 from flexarm.dynamics.protocol import Response, Trajectory, register_model
 from flexarm.errors import ConfigError, SimulationError
 
-__all__ = ["RHO_INF", "Chain", "FlexibleModel", "LargeModel", "SmallModel", "build_chain"]
+__all__ = ["INTEGRATORS", "RHO_INF", "Chain", "FlexibleModel", "LargeModel", "SmallModel",
+           "build_chain"]
 
 #: Spectral radius at infinite frequency of the generalized-alpha integrator.
 RHO_INF = 0.9
@@ -148,12 +149,28 @@ def build_chain(arm: Arm, options: ModelOptions, large: bool,
     )
 
 
+#: Prescribed-motion loops by ``FlexibleModel.integrator`` (see :mod:`flexarm.dynamics.integrate`).
+INTEGRATORS = {"fast": integrate.prescribed_loop, "reference": integrate.prescribed_loop_reference}
+
+
 @dataclass(frozen=True)
 class FlexibleModel:
-    """Flexible-link model behind the :class:`flexarm.dynamics.protocol.Model` protocol."""
+    """Flexible-link model behind the :class:`flexarm.dynamics.protocol.Model` protocol.
+
+    ``integrator`` selects the prescribed-motion loop: "fast" (default: the
+    iteration matrix kept over steps, matrix-free residuals) or "reference" (the
+    matrix assembled and factored every step); both solve each step to
+    ``options.newton_tol`` (:mod:`flexarm.dynamics.integrate`).
+    """
 
     options: ModelOptions = field(default_factory=ModelOptions)
     name: str = "large"
+    integrator: str = "fast"
+
+    def __post_init__(self) -> None:
+        if self.integrator not in INTEGRATORS:
+            raise ConfigError("integrator", self.integrator,
+                              "must be one of " + ", ".join(sorted(INTEGRATORS)))
 
     @property
     def large(self) -> bool:
@@ -225,7 +242,7 @@ class FlexibleModel:
         v0 = np.concatenate([dth[0], np.zeros(ch.nf)])
         a0 = _initial_accelerations(ch, x0, v0, ddth[0], None, K0, o,
                                     _first_step(t, o.time_step), beta)
-        integrate.run_loop(integrate.prescribed_loop, t, th, dth, ddth, qf0, v0[ch.m:],
+        integrate.run_loop(INTEGRATORS[self.integrator], t, th, dth, ddth, qf0, v0[ch.m:],
                            a0[ch.m:], o.time_step, *ch.args(), o.damping_mass,
                            beta, K0, RHO_INF, o.newton_tol, MAX_NEWTON, *out,
                            work=steps * ch.n**2)
@@ -280,11 +297,13 @@ class FlexibleModel:
             "rotary_inertia": self.options.rotary_inertia,
             "shear": self.options.shear,
             "initial": self.options.initial,
-            "integrator": f"generalized-alpha (rho_inf = {RHO_INF})",
+            "integrator": f"generalized-alpha (rho_inf = {RHO_INF})"
+                          + (f", {self.integrator}" if tau_in is None else ""),
             "time_step": self.options.time_step,
             "steps": int(stats[2]),
             "newton_iterations": int(stats[3]),
             "newton_max": int(stats[4]),
+            "factorizations": int(stats[5]),
             "static_iterations": nstat,
             "initial_deflection": qf0[ch.tip_w_index - m].copy(),
             "initial_tip_offset": float(np.hypot(*(TIP[0] - rigid_tip[0]))),
@@ -343,7 +362,7 @@ def _check_samples(t, x, m):
 def _outputs(N, ch):
     n = ch.n
     return (np.zeros((N, n)), np.zeros((N, n)), np.zeros((N, n)), np.zeros((N, ch.m)),
-            np.zeros((N, 2)), np.zeros((N, 4)), np.zeros(5))
+            np.zeros((N, 2)), np.zeros((N, 4)), np.zeros(6))
 
 
 @dataclass(frozen=True)

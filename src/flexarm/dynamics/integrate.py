@@ -19,10 +19,32 @@ alpha_m, beta = (gamma + 1/2)^2 / 4 (second order, unconditionally stable,
 spectral radius rho at infinite frequency; rho = 1 is the trapezoidal rule).
 
 Each step is solved by a modified Newton iteration on the accelerations with
-the iteration matrix ``S = M + gamma' D + beta' K_T`` (factored once per step;
-the derivatives of the inertia and velocity terms are left out of S, which
-only slows convergence by a factor ~1e-3 per iteration at h = 1 ms).
-Convergence: ``|dq|_inf <= tol * max(|q_f|_inf, 1e-6)``.
+the iteration matrix ``S = M + gamma' D + beta' K_T`` (the derivatives of the
+inertia and velocity terms are left out of S, which only slows convergence by a
+factor ~1e-3 per iteration at h = 1 ms).
+Convergence: ``|dq|_inf <= tol * max(|q_f|_inf, 1e-6)`` for the last correction dq.
+
+Two prescribed-motion loops solve the same equations to that tolerance:
+
+* :func:`prescribed_loop` (the models' default, "fast"): S is kept over steps and
+  refactored when the contraction of the iteration, ``theta = |dq_k| /
+  |dq_{k-1}|``, exceeds :data:`THETA_REFRESH` with a matrix from an earlier step,
+  when the step size changed by more than :data:`STEP_RTOL`, and at the latest
+  after :data:`MAX_AGE` steps; it is kept as an
+  explicit inverse (:func:`flexarm.dynamics._kernels.lu_inverse`). The residual is
+  matrix-free (:func:`flexarm.dynamics._kernels.chain_forces`,
+  :func:`~flexarm.dynamics._kernels.chain_elastic_fast`): no mass matrix or
+  tangent is assembled in a step that keeps S. The outputs at the samples are
+  evaluated at the converged state.
+* :func:`prescribed_loop_reference` (``integrator = "reference"``): S assembled and
+  factored at the first iterate of every step, the residual from the assembled M
+  and h, the sample outputs from the last iterate (the algorithm before issue 20).
+
+On the bench (paper-table3, 2 s, 4 + 4 elements, 1 ms) the fast loop takes ~2.7
+iterations and 0.1 factorizations per step against 2.6 and 1, at about a fourth
+of the cost per iteration; its torques are as close to a solution at newton_tol
+1e-13 as the reference's (``tests/dynamics/test_fast_integrator.py``,
+docs/performance.md).
 
 Status codes returned in ``stats[0]``: 0 ok, 1 Newton did not converge,
 2 non-finite or diverged state, 3 singular iteration matrix, 4 aborted.
@@ -58,16 +80,20 @@ from numba import njit
 
 from flexarm.dynamics._kernels import (
     chain_elastic,
+    chain_elastic_fast,
     chain_elastic_t,
+    chain_forces,
     chain_inertia,
     hermite5,
     lu_factor,
+    lu_inverse,
     lu_solve,
 )
 from flexarm.errors import ConfigError
 
-__all__ = ["DIRECT_WORK", "MAX_STEPS", "alpha_parameters", "check_steps", "count_steps",
-           "open_loop_loop", "prescribed_loop", "run_loop", "static_equilibrium"]
+__all__ = ["DIRECT_WORK", "MAX_AGE", "MAX_STEPS", "STEP_RTOL", "THETA_REFRESH", "alpha_parameters",
+           "check_steps", "count_steps", "open_loop_loop", "prescribed_loop",
+           "prescribed_loop_reference", "run_loop", "static_equilibrium"]
 
 MAX_STEPS = 50_000_000
 """Largest number of integration steps one simulation may take (about 10-30 min of
@@ -75,6 +101,33 @@ computing on the paper's arm); :func:`check_steps` refuses longer runs up front.
 
 ABORTED = 4
 """``stats[0]`` of a loop stopped through its ``abort`` flag."""
+
+THETA_REFRESH = 0.01
+"""Contraction ``|dq_k| / |dq_{k-1}|`` of the Newton iteration above which
+:func:`prescribed_loop` refactors an iteration matrix kept from an earlier step.
+A fresh S contracts by ~1e-3 at h = 1 ms and the first correction of a step is
+~1e3-3e4 x the tolerance (measured on the bench run), so at most 0.01 keeps a step
+at 3 iterations. With :data:`MAX_AGE` it does not trigger on the bench run (0.003
+to 1: the same 5469 iterations, 200 factorizations); it refreshes a matrix that
+goes stale faster (the soft, damped run of the tests: 332 factorizations in 2000
+steps)."""
+
+MAX_AGE = 10
+"""Steps after which :func:`prescribed_loop` refactors S whatever the contraction. The
+contraction test sees the max-norm of the corrections, which the stiff coordinates
+dominate; a matrix kept for long (the joint angles, so M, having moved) converges
+slowly in the massive directions, whose remaining error then passes the tolerance
+test and adds up over the steps. Measured against the reference at newton_tol 1e-13
+on five runs (large/small, G = 1.6e10/1.6e6, damping, payload, adapted grid): without
+a limit the torques differed by up to 7e-8 of the peak (small, G = 1.6e6, S kept for
+~200 steps), with 50 / 20 / 10 steps by up to 6e-9 / 9e-10 / 3e-10, the last no more
+than the reference's own (3.4e-10), for 4 % more work than no limit on the bench."""
+
+STEP_RTOL = 1e-3
+"""Relative change of the step size above which :func:`prescribed_loop` refactors S
+(``beta' K`` scales with h^2, so S changes by ~2e-3 at most below it: the order of
+the terms S leaves out anyway). Output intervals of equal length give step sizes
+that differ in the last bits."""
 
 _WAIT_S = 0.05
 
@@ -263,9 +316,13 @@ def _dissipation(vf, M, K0, m, ad, bd):
 
 
 @njit(cache=True, nogil=True)
-def prescribed_loop(t, th, dth, ddth, qf0, vf0, af0, dt, lk, ne, off, rhoA, rhoI, EA, EI, kGA, sc,
-                    flags, ad, bd, K0, rho, tol, maxit, Q, V, A, TAU, TIP, EN, stats, abort):
-    """Prescribed joint motion: integrate the flexible rows of eq. (5.2).
+def prescribed_loop_reference(t, th, dth, ddth, qf0, vf0, af0, dt, lk, ne, off, rhoA, rhoI, EA,
+                              EI, kGA, sc, flags, ad, bd, K0, rho, tol, maxit, Q, V, A, TAU, TIP,
+                              EN, stats, abort):
+    """Prescribed joint motion, the reference algorithm (see the module docstring).
+
+    Arguments and outputs as :func:`prescribed_loop` (``stats[5]``, the
+    factorizations, is the step count here).
 
     t (N,), th/dth/ddth (N, m): the joint motion at the output samples; between
     samples it is the quintic Hermite interpolant. qf0, vf0, af0 (n_f,): initial
@@ -414,6 +471,256 @@ def prescribed_loop(t, th, dth, ddth, qf0, vf0, af0, dt, lk, ne, off, rhoA, rhoI
     stats[2] = steps
     stats[3] = nit_tot
     stats[4] = nit_max
+    stats[5] = steps
+
+
+@njit(cache=True)
+def _power(vf, FY, K0, m, ad, bd):
+    """Rayleigh dissipation power ``vf^T (alpha M_ff + beta K0) vf`` with ``FY = M [0; vf]``."""
+    nf = vf.shape[0]
+    p = 0.0
+    for a in range(nf):
+        if ad != 0.0:
+            p += ad * vf[a] * FY[m + a]
+        if bd != 0.0:
+            for b in range(nf):
+                p += bd * vf[a] * K0[a, b] * vf[b]
+    return p
+
+
+@njit(cache=True)
+def _store_forces(k, q, v, acc, m, F, out, U, Q, V, A, TAU, TIP, EN, edis):
+    """Store output sample k from :func:`flexarm.dynamics._kernels.chain_forces` at the state."""
+    n = q.shape[0]
+    for a in range(n):
+        Q[k, a] = q[a]
+        V[k, a] = v[a]
+        A[k, a] = acc[a]
+    for a in range(m):
+        TAU[k, a] = F[a]       # the elastic forces have no joint rows
+    TIP[k, 0] = out[0]
+    TIP[k, 1] = out[1]
+    EN[k, 0] = out[3]
+    EN[k, 1] = U
+    EN[k, 2] = out[2]
+    EN[k, 3] = edis
+
+
+@njit(cache=True, nogil=True)
+def prescribed_loop(t, th, dth, ddth, qf0, vf0, af0, dt, lk, ne, off, rhoA, rhoI, EA, EI, kGA, sc,
+                    flags, ad, bd, K0, rho, tol, maxit, Q, V, A, TAU, TIP, EN, stats, abort):
+    """Prescribed joint motion: integrate the flexible rows of eq. (5.2).
+
+    t (N,), th/dth/ddth (N, m): the joint motion at the output samples; between
+    samples it is the quintic Hermite interpolant. qf0, vf0, af0 (n_f,): initial
+    flexible state and accelerations (see ``flexible._initial_accelerations``).
+    Outputs Q, V, A (N, n), TAU (N, m), TIP (N, 2), EN (N, 4)
+    [kinetic, strain, gravity, dissipated]; stats (6,) [status, time reached,
+    steps, Newton iterations, max Newton iterations per step, factorizations of
+    S]. abort (1,) int64: the loop returns with status 4 at the next step once
+    ``abort[0] != 0``.
+
+    The iteration matrix is kept over steps (module docstring): it is refactored
+    at the current iterate when the iteration contracts by less than
+    :data:`THETA_REFRESH` with a matrix of an earlier step, when the step size
+    changed by more than :data:`STEP_RTOL`, and, from the predictor again, when a
+    kept matrix makes the iteration grow or leave the finite numbers. ``maxit``
+    bounds all iterations of a step.
+    """
+    N = t.shape[0]
+    m = lk.shape[0]
+    nf = qf0.shape[0]
+    n = m + nf
+    am, af, gam, bet = alpha_parameters(rho)
+    M = np.zeros((n, n))
+    K = np.zeros((n, n))
+    hM = np.zeros(n)
+    oM = np.zeros(4)
+    F = np.zeros(n)
+    FY = np.zeros(n)
+    fel = np.zeros(n)
+    Jrx = np.zeros(n)
+    Jrz = np.zeros(n)
+    isphi = np.zeros(n)
+    cols = np.zeros(n, dtype=np.int64)
+    out = np.zeros(4)
+    fe = np.zeros(4)
+    Ke = np.zeros((4, 4))
+    S = np.empty((nf, nf))
+    Si = np.empty((nf, nf))
+    piv = np.empty(nf, dtype=np.int64)
+    r = np.empty(nf)
+    res = np.empty(nf)
+    apred = np.empty(nf)
+    use_y = ad != 0.0
+    y = np.zeros(n if use_y else 0)
+    q = np.zeros(n)
+    v = np.zeros(n)
+    acc = np.zeros(n)
+    thq = np.empty(m)
+    thv = np.empty(m)
+    tha = np.empty(m)
+    for j in range(m):
+        q[j] = th[0, j]
+        v[j] = dth[0, j]
+        acc[j] = ddth[0, j]
+    for a in range(nf):
+        q[m + a] = qf0[a]
+        v[m + a] = vf0[a]
+        acc[m + a] = af0[a]
+        if use_y:
+            y[m + a] = vf0[a]
+    qo = q[m:].copy()
+    vo = v[m:].copy()
+    ao = acc[m:].copy()        # qddot_n
+    aoo = acc[m:].copy()       # qddot_{n-1}
+    alo = acc[m:].copy()       # a_n (generalized-alpha variable)
+    an = np.empty(nf)
+    chain_forces(q, v, acc, y, lk, ne, off, rhoA, rhoI, sc, flags, F, FY, Jrx, Jrz, isphi, cols,
+                 out)
+    U = chain_elastic_fast(q, lk, ne, off, EA, EI, kGA, flags, fel, K, 0, fe, Ke)
+    edis = 0.0
+    pdis_old = _power(vo, FY, K0, m, ad, bd)
+    _store_forces(0, q, v, acc, m, F, out, U, Q, V, A, TAU, TIP, EN, edis)
+    steps = 0
+    nit_tot = 0
+    nit_max = 0
+    nfac = 0
+    h_fac = -1.0               # step size of the factored S; -1: none, or refactor
+    age = 0                    # steps completed with the factored S
+    for k in range(N - 1):
+        d = t[k + 1] - t[k]
+        ns = max(1, int(math.ceil(d / dt - 1e-9)))
+        hs = d / ns
+        c1 = (1.0 - af) / (1.0 - am)
+        bp = hs * hs * bet * c1
+        gp = hs * gam * c1
+        for js in range(ns):
+            tt = t[k] + (js + 1) * hs
+            if abort[0] != 0:
+                stats[0] = 4
+                stats[1] = tt - hs
+                stats[2] = steps
+                return
+            if js == ns - 1:
+                for j in range(m):
+                    thq[j] = th[k + 1, j]
+                    thv[j] = dth[k + 1, j]
+                    tha[j] = ddth[k + 1, j]
+            else:
+                hermite5((js + 1.0) / ns, d, th[k], dth[k], ddth[k], th[k + 1], dth[k + 1],
+                         ddth[k + 1], thq, thv, tha)
+            for j in range(m):
+                q[j] = thq[j]
+                v[j] = thv[j]
+                acc[j] = tha[j]
+            for a in range(nf):          # predictor: linear extrapolation of qddot
+                apred[a] = 2.0 * ao[a] - aoo[a] if steps > 0 else ao[a]
+                acc[m + a] = apred[a]
+            if abs(h_fac - hs) > STEP_RTOL * hs or age >= MAX_AGE:
+                h_fac = -1.0
+            conv = False
+            fresh = False              # S factored in this step
+            err_old = 0.0
+            scale = 0.0
+            for it in range(maxit + 1):
+                scale = 0.0
+                for a in range(nf):
+                    an[a] = ((1.0 - af) * acc[m + a] + af * ao[a] - am * alo[a]) / (1.0 - am)
+                    q[m + a] = qo[a] + hs * vo[a] + hs * hs * ((0.5 - bet) * alo[a] + bet * an[a])
+                    v[m + a] = vo[a] + hs * ((1.0 - gam) * alo[a] + gam * an[a])
+                    scale = max(scale, abs(q[m + a]))
+                if conv or it == maxit:
+                    break
+                if h_fac < 0.0:
+                    chain_inertia(q, v, lk, ne, off, rhoA, rhoI, sc, flags, M, hM, oM)
+                    chain_elastic_fast(q, lk, ne, off, EA, EI, kGA, flags, fel, K, 1, fe, Ke)
+                    for a in range(nf):
+                        for b in range(nf):
+                            S[a, b] = (M[m + a, m + b] * (1.0 + gp * ad)
+                                       + gp * bd * K0[a, b] + bp * K[m + a, m + b])
+                    if lu_factor(S, piv) != 0:
+                        stats[0] = 3
+                        stats[1] = tt - hs
+                        return
+                    lu_inverse(S, piv, Si, r)
+                    h_fac = hs
+                    fresh = True
+                    err_old = 0.0
+                    nfac += 1
+                    age = 0
+                if use_y:
+                    for a in range(nf):
+                        y[m + a] = v[m + a]
+                chain_forces(q, v, acc, y, lk, ne, off, rhoA, rhoI, sc, flags, F, FY, Jrx, Jrz,
+                             isphi, cols, out)
+                U = chain_elastic_fast(q, lk, ne, off, EA, EI, kGA, flags, fel, K, 0, fe, Ke)
+                for a in range(nf):
+                    rr = F[m + a] + fel[m + a]
+                    if use_y:
+                        rr += ad * FY[m + a]
+                    if bd != 0.0:
+                        for b in range(nf):
+                            rr += bd * K0[a, b] * v[m + b]
+                    res[a] = rr
+                err = 0.0
+                for a in range(nf):
+                    da = 0.0
+                    for b in range(nf):
+                        da += Si[a, b] * res[b]
+                    acc[m + a] -= da
+                    err = max(err, abs(da))
+                    if not math.isfinite(da):
+                        err = math.inf
+                err *= bp
+                nit_tot += 1
+                if not fresh and (not math.isfinite(err) or (err_old > 0.0 and err >= err_old)):
+                    for a in range(nf):        # a kept S that does not contract: start again
+                        acc[m + a] = apred[a]
+                    h_fac = -1.0
+                    continue
+                if not math.isfinite(err):
+                    stats[0] = 2
+                    stats[1] = tt - hs
+                    return
+                if err <= tol * max(scale, 1e-6):
+                    conv = True
+                    nit_max = max(nit_max, it + 1)
+                elif not fresh and err_old > 0.0 and err > THETA_REFRESH * err_old:
+                    h_fac = -1.0           # refactor at the current iterate
+                err_old = err
+            if not conv:
+                stats[0] = 1
+                stats[1] = tt - hs
+                stats[2] = steps
+                stats[3] = nit_tot
+                stats[5] = nfac
+                return
+            if scale > 10.0 * (lk.sum() + 1.0):
+                stats[0] = 2
+                stats[1] = tt
+                return
+            for a in range(nf):
+                qo[a] = q[m + a]
+                vo[a] = v[m + a]
+                aoo[a] = ao[a]
+                ao[a] = acc[m + a]
+                alo[a] = an[a]
+            pdis = _power(vo, FY, K0, m, ad, bd)
+            edis += 0.5 * hs * (pdis + pdis_old)
+            pdis_old = pdis
+            steps += 1
+            age += 1
+        # the outputs at the converged state (U: the last iterate's, within the tolerance)
+        chain_forces(q, v, acc, y[:0], lk, ne, off, rhoA, rhoI, sc, flags, F, FY, Jrx, Jrz, isphi,
+                     cols, out)
+        _store_forces(k + 1, q, v, acc, m, F, out, U, Q, V, A, TAU, TIP, EN, edis)
+    stats[0] = 0
+    stats[1] = t[N - 1]
+    stats[2] = steps
+    stats[3] = nit_tot
+    stats[4] = nit_max
+    stats[5] = nfac
 
 
 @njit(cache=True, nogil=True)
@@ -422,7 +729,8 @@ def open_loop_loop(t, tau, q0, v0, a0, dt, lk, ne, off, rhoA, rhoI, EA, EI, kGA,
     """Joint torques tau (N, m) given (linear between samples): integrate all of eq. (5.2).
 
     q0, v0, a0 (n,): initial state and accelerations. Outputs as :func:`prescribed_loop` (TAU is
-    filled with the residual joint torque M qdd + h, equal to tau on exit).
+    filled with the residual joint torque M qdd + h, equal to tau on exit). The algorithm of
+    :func:`prescribed_loop_reference` (S factored every step) on all n coordinates.
     """
     N = t.shape[0]
     m = lk.shape[0]
@@ -542,3 +850,4 @@ def open_loop_loop(t, tau, q0, v0, a0, dt, lk, ne, off, rhoA, rhoI, EA, EI, kGA,
     stats[2] = steps
     stats[3] = nit_tot
     stats[4] = nit_max
+    stats[5] = steps
