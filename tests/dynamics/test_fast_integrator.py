@@ -97,16 +97,17 @@ def test_matrix_free_forces_equal_assembled(rng):
         F, FY, out2 = np.zeros(n), np.zeros(n), np.zeros(4)
         work = (np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n, dtype=np.int64))
         _kernels.chain_forces(q, v, a, y, ch.lk, ch.ne, ch.off, ch.rhoA, ch.rhoI, ch.sc,
-                              ch.flags, F, FY, *work, out2)
+                              ch.flags, F, FY, *work, out2, 1)
         ref = M @ a + h
         np.testing.assert_allclose(F, ref, rtol=0, atol=1e-13 * np.abs(ref).max())
         np.testing.assert_allclose(FY, M @ y, rtol=0, atol=1e-13 * np.abs(M @ y).max())
         np.testing.assert_allclose(out2[:3], out[:3], rtol=1e-13)
         assert out2[3] == pytest.approx(0.5 * v @ M @ v, rel=1e-13)
-        F2 = np.zeros(n)
+        F2, out3 = np.zeros(n), np.zeros(4)
         _kernels.chain_forces(q, v, a, y[:0], ch.lk, ch.ne, ch.off, ch.rhoA, ch.rhoI, ch.sc,
-                              ch.flags, F2, FY, *work, out2)
+                              ch.flags, F2, FY, *work, out3, 0)     # no M y, no energies
         np.testing.assert_array_equal(F2, F)
+        np.testing.assert_array_equal(out3, [out2[0], out2[1], 0.0, 0.0])
 
 
 def test_fast_elastic_assembly_equals_reference(rng):

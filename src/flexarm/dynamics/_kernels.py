@@ -288,7 +288,7 @@ def chain_elastic_fast(q, lk, ne, off, EA, EI, kGA, flags, f, K, tangent, fe, Ke
 
 @njit(cache=True)
 def chain_forces(q, dq, ddq, y, lk, ne, off, rhoA, rhoI, sc, flags, F, FY, Jrx, Jrz, isphi,
-                 cols, out):
+                 cols, out, energy):
     """Inertia and gravity forces ``F = M(q) ddq + h(q, dq)`` without forming M.
 
     The virtual work of :func:`chain_inertia` at the same Gauss points, summed
@@ -311,6 +311,9 @@ def chain_forces(q, dq, ddq, y, lk, ne, off, rhoA, rhoI, sc, flags, F, FY, Jrx, 
         Work arrays.
     out : (4,) output
         Tip x, tip z, gravity potential energy, kinetic energy.
+    energy : int
+        0 skips the two energies (out[2] = out[3] = 0): the Newton iterations need
+        the forces only.
     """
     m = lk.shape[0]
     n = q.shape[0]
@@ -412,16 +415,17 @@ def chain_forces(q, dq, ddq, y, lk, ne, off, rhoA, rhoI, sc, flags, F, FY, Jrx, 
                 wdd = Na * wadd + Nb * wbdd
                 Rsx = c * x - s * w
                 Rsz = s * x + c * w
-                vx = vrx - dphi * Rsz + wd * enx
-                vz = vrz + dphi * Rsx + wd * enz
                 ax = arx - ddphi * Rsz - dphi * dphi * Rsx - 2.0 * dphi * wd * c + wdd * enx
                 az = arz + ddphi * Rsx - dphi * dphi * Rsz - 2.0 * dphi * wd * s + wdd * enz
-                pe += mA * g * (rz + Rsz)
+                if energy:
+                    vx = vrx - dphi * Rsz + wd * enx
+                    vz = vrz + dphi * Rsx + wd * enz
+                    om = dphi + Na * pad + Nb * pbd
+                    ke += 0.5 * (mA * (vx * vx + vz * vz) + mI * om * om)
+                    pe += mA * g * (rz + Rsz)
                 Fx = mA * ax
                 Fz = mA * (az + g)
-                om = dphi + Na * pad + Nb * pbd
                 Mr = mI * (ddphi + Na * padd + Nb * pbdd)
-                ke += 0.5 * (mA * (vx * vx + vz * vz) + mI * om * om)
                 Fn = Fx * enx + Fz * enz
                 ga += Na * Fn
                 gb += Nb * Fn
@@ -470,8 +474,9 @@ def chain_forces(q, dq, ddq, y, lk, ne, off, rhoA, rhoI, sc, flags, F, FY, Jrx, 
             cc = cols[j]
             Jrx[cc] -= isphi[cc] * Rsz
             Jrz[cc] += isphi[cc] * Rsx
-        vrx += -dphi * Rsz + wtipd * enx
-        vrz += dphi * Rsx + wtipd * enz
+        if energy:
+            vrx += -dphi * Rsz + wtipd * enx
+            vrz += dphi * Rsx + wtipd * enz
         arx += -ddphi * Rsz - dphi * dphi * Rsx - 2.0 * dphi * wtipd * c + wtipdd * enx
         arz += ddphi * Rsx - dphi * dphi * Rsz - 2.0 * dphi * wtipd * s + wtipdd * enz
         if use_y:
@@ -513,8 +518,9 @@ def chain_forces(q, dq, ddq, y, lk, ne, off, rhoA, rhoI, sc, flags, F, FY, Jrx, 
         F[cc] += Jrx[cc] * Fx + Jrz[cc] * Fz + isphi[cc] * Mo
         if use_y:
             FY[cc] += Jrx[cc] * Yx + Jrz[cc] * Yz + isphi[cc] * Ym
-    ke += 0.5 * (mt * (vrx * vrx + vrz * vrz) + It * om * om)
-    pe += mt * g * rz
+    if energy:
+        ke += 0.5 * (mt * (vrx * vrx + vrz * vrz) + It * om * om)
+        pe += mt * g * rz
     out[0] = rx
     out[1] = rz
     out[2] = pe

@@ -577,7 +577,7 @@ def prescribed_loop(t, th, dth, ddth, qf0, vf0, af0, dt, lk, ne, off, rhoA, rhoI
     alo = acc[m:].copy()       # a_n (generalized-alpha variable)
     an = np.empty(nf)
     chain_forces(q, v, acc, y, lk, ne, off, rhoA, rhoI, sc, flags, F, FY, Jrx, Jrz, isphi, cols,
-                 out)
+                 out, 1)
     U = chain_elastic_fast(q, lk, ne, off, EA, EI, kGA, flags, fel, K, 0, fe, Ke)
     edis = 0.0
     pdis_old = _power(vo, FY, K0, m, ad, bd)
@@ -653,7 +653,7 @@ def prescribed_loop(t, th, dth, ddth, qf0, vf0, af0, dt, lk, ne, off, rhoA, rhoI
                     for a in range(nf):
                         y[m + a] = v[m + a]
                 chain_forces(q, v, acc, y, lk, ne, off, rhoA, rhoI, sc, flags, F, FY, Jrx, Jrz,
-                             isphi, cols, out)
+                             isphi, cols, out, 0)
                 U = chain_elastic_fast(q, lk, ne, off, EA, EI, kGA, flags, fel, K, 0, fe, Ke)
                 for a in range(nf):
                     rr = F[m + a] + fel[m + a]
@@ -713,7 +713,7 @@ def prescribed_loop(t, th, dth, ddth, qf0, vf0, af0, dt, lk, ne, off, rhoA, rhoI
             age += 1
         # the outputs at the converged state (U: the last iterate's, within the tolerance)
         chain_forces(q, v, acc, y[:0], lk, ne, off, rhoA, rhoI, sc, flags, F, FY, Jrx, Jrz, isphi,
-                     cols, out)
+                     cols, out, 1)
         _store_forces(k + 1, q, v, acc, m, F, out, U, Q, V, A, TAU, TIP, EN, edis)
     stats[0] = 0
     stats[1] = t[N - 1]
