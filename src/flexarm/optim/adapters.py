@@ -21,15 +21,23 @@ SLSQP multistart
     Starts drawn uniformly from the Generator; each start runs
     ``scipy.optimize.minimize(method='SLSQP')`` with forward-difference
     gradients computed as one batch of ``n_var`` points (so they parallelize),
-    until the budget is used up or ``n_starts`` starts are done.
+    until the budget is used up or ``n_starts`` starts are done.  BLAS runs
+    single-threaded in this process while SLSQP works (:func:`single_threaded_blas`):
+    scipy's SLSQP updates its BFGS factors with BLAS ``dtpmv``, which OpenBLAS
+    threads at small sizes and whose threaded path rounds differently, so the
+    iterates (and the plan) otherwise depend on the number of CPUs.
 Random search
     Uniform samples in batches.
 """
 
 from __future__ import annotations
 
+import contextlib
+import ctypes
 import dataclasses
+import os
 import warnings
+from collections.abc import Callable, Iterator
 
 import numpy as np
 import scipy.optimize as so
@@ -50,6 +58,7 @@ __all__ = [
     "DifferentialEvolution",
     "SLSQPSettings",
     "SLSQPMultistart",
+    "single_threaded_blas",
 ]
 
 
@@ -282,6 +291,86 @@ class DifferentialEvolution(Optimizer):
 
 
 # ---------------------------------------------------------------------------
+# BLAS thread count
+# ---------------------------------------------------------------------------
+
+_OPENBLAS_NAMES = tuple((f"{pre}openblas_get_num_threads{suf}",
+                         f"{pre}openblas_set_num_threads{suf}")
+                        for pre in ("", "scipy_") for suf in ("", "64_"))
+"""(get, set) symbol names of OpenBLAS builds: plain, numpy's ILP64 (``64_``) and the
+scipy-openblas wheels' (``scipy_`` prefix)."""
+
+
+def _loaded_openblas() -> list[tuple[Callable[[], int], Callable[[int], None]]]:
+    """(get, set) thread-count functions of each OpenBLAS loaded in this process.
+
+    Found by path in ``/proc/self/maps`` (Linux; elsewhere none are found) and
+    opened with ``RTLD_NOLOAD``, so nothing new is loaded.
+    """
+    try:
+        with open("/proc/self/maps", encoding="utf-8", errors="replace") as fh:
+            paths = {f[5] for f in (line.split(None, 5) for line in fh) if len(f) == 6}
+    except OSError:
+        return []
+    found = []
+    for path in sorted(p.strip() for p in paths):
+        if "openblas" not in os.path.basename(path).lower():
+            continue
+        try:
+            lib = ctypes.CDLL(path, mode=os.RTLD_NOLOAD | os.RTLD_LAZY)
+        except OSError:
+            continue
+        for get_name, set_name in _OPENBLAS_NAMES:
+            get, put = getattr(lib, get_name, None), getattr(lib, set_name, None)
+            if get is not None and put is not None:
+                get.restype, get.argtypes = ctypes.c_int, []
+                put.restype, put.argtypes = None, [ctypes.c_int]
+                found.append((get, put))
+                break
+    return found
+
+
+@contextlib.contextmanager
+def single_threaded_blas() -> Iterator[None]:
+    """Run the block with every BLAS of this process on one thread, then restore.
+
+    scipy's SLSQP updates its BFGS factors with ``dtpmv`` (L D L' s, one call per
+    iteration). The OpenBLAS 0.3.29 of scipy 1.16's wheels threads ``dtpmv`` at
+    any size (later sources from n = 50 on, still reached by a large design
+    vector), and its threaded no-transpose path (per-thread partial results,
+    then added) rounds differently from the serial one: from n = 4 on, the
+    product differs in its last bits between 1 and 2 threads. SLSQP's iterates,
+    and the plan, then depended on OpenBLAS's thread count, i.e. on the number
+    of CPUs in the affinity mask (``taskset``, containers, another host) and on
+    ``OPENBLAS_NUM_THREADS`` / ``OMP_NUM_THREADS``. On one thread the arithmetic
+    is the serial arithmetic on every machine; the problems here are far too
+    small for BLAS threads to pay.
+
+    Uses threadpoolctl if it is installed (any BLAS vendor, any platform), else
+    sets the thread count of each loaded OpenBLAS through its own
+    ``openblas_set_num_threads`` (Linux). The count is process-wide while the
+    block runs.
+    """
+    try:
+        from threadpoolctl import threadpool_limits
+    except ImportError:
+        threadpool_limits = None
+    if threadpool_limits is not None:
+        with threadpool_limits(limits=1, user_api="blas"):
+            yield
+        return
+    libs = _loaded_openblas()
+    before = [get() for get, _ in libs]
+    for _, put in libs:
+        put(1)
+    try:
+        yield
+    finally:
+        for (_, put), n in zip(libs, before, strict=True):
+            put(n)
+
+
+# ---------------------------------------------------------------------------
 # SLSQP multistart
 # ---------------------------------------------------------------------------
 
@@ -337,6 +426,10 @@ class SLSQPMultistart(Optimizer):
     checkpoint_mode = "replay"
 
     def run(self, ctx: RunContext, state: dict | None = None) -> Status | None:
+        with single_threaded_blas():          # SLSQP's dtpmv: see single_threaded_blas
+            return self._run(ctx)
+
+    def _run(self, ctx: RunContext) -> Status | None:
         s = self.settings
         build = getattr(ctx.problem, "smooth_nlp", None) if s.gradients == "auto" else None
         nlp = build() if callable(build) else None
