@@ -77,14 +77,16 @@ def test_a_joint_with_zero_travel_moves_when_it_pays(table3):
     sc = load_preset("paper-table3", [parse_override(f"task.goal={goal}")])
     pb = make(sc, "dlcc", "bspline", control_points=4)
     assert abs(pb.q1[1] - pb.q0[1]) < 1e-9                  # zero travel of joint 2
-    r = plan(sc, "dlcc", "bspline", optimizer="slsqp", seed=0, control_points=4)
+    r = plan(sc, "dlcc", "bspline", optimizer="slsqp", seed=0, control_points=4,
+             starts="quintic,bound")
     assert r.feasible
     assert np.abs(r.trajectory.q[:, 1] - pb.q0[1]).max() > 0.05
     # with the elbow held within 1 mrad of its angle (limits.position pins its offsets)
     q2 = float(pb.q0[1])
     held = load_preset("paper-table3", [parse_override(f"task.goal={goal}"), parse_override(
         f"limits.position=[[-10.0, 10.0], [{q2 - 1e-3}, {q2 + 1e-3}]]")])
-    r_held = plan(held, "dlcc", "bspline", optimizer="slsqp", seed=0, control_points=4)
+    r_held = plan(held, "dlcc", "bspline", optimizer="slsqp", seed=0, control_points=4,
+                  starts="quintic,bound")
     assert r_held.feasible
     assert np.abs(r_held.trajectory.q[:, 1] - q2).max() <= 1e-3 + 1e-12
     assert r.value > r_held.value * 1.01, (r.value, r_held.value)

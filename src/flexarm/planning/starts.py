@@ -21,9 +21,12 @@ design vectors in or near that basin, each as a least-squares fit
 ``rigid``
     On a flexible model: the rigid optimum of the same family at the same K.
 ``trapezoid``
-    The rigid trapezoid optimum (HS, :data:`TRAPEZOID_BUDGET` evaluations). Not a
-    default: measured on paper-table3 it costs more than the bspline plan itself and
-    starts 19 % below the bound, far below the bound's own fit (docs/bspline.md).
+    The fit of the trapezoid optimum: on the rigid model the rigid one (HS,
+    :data:`TRAPEZOID_BUDGET` evaluations); on a flexible model the trapezoid's default
+    plan on the same model and objective (DE, its multi-fidelity pipeline: minutes). Not
+    a default: on paper-table3's rigid DLCC it costs more than the bspline plan and starts
+    19 % below the bound, far below the bound's own fit. On a settled flexible problem
+    (table3-physical) it is the start that works: docs/bspline.md.
 
 :data:`DEFAULT_STARTS` lists the defaults per model class. A start that cannot be made
 (the task infeasible for the surrogate, IPOPT failing) is skipped and recorded.
@@ -137,16 +140,24 @@ def _bound_start(problem) -> np.ndarray:
     return problem.profile.fit(zeta, sol.q, problem.q0, problem.q1)
 
 
-def _plan_start(problem, plan: Callable[..., Any], seed: int, profile: str, **kw) -> np.ndarray:
-    """The optimum of a rigid plan of the surrogate objective, as a design vector of this K."""
-    res = plan(_rigid(problem.scenario), problem.spec.surrogate, profile, seed=seed,
-               **_surrogate_inputs(problem), **kw)
+def _plan_start(problem, plan: Callable[..., Any], seed: int, profile: str, *,
+                same_model: bool = False, **kw) -> np.ndarray:
+    """The optimum of a plan, as a design vector of this K: on the rigid model with the
+    surrogate objective, or (``same_model``) on the problem's own model and objective."""
+    if same_model:
+        inputs = {k: getattr(problem, k) for k in ("duration", "payload")
+                  if k in problem.spec.fixes}
+        res = plan(problem.scenario, problem.spec.name, profile, seed=seed, **inputs, **kw)
+    else:
+        res = plan(_rigid(problem.scenario), problem.spec.surrogate, profile, seed=seed,
+                   **_surrogate_inputs(problem), **kw)
     if not res.feasible:
         raise FlexarmError("no feasible motion")
     if profile == "bspline":
         return np.asarray(res.x, float)
-    t = res.trajectory.t
-    return problem.profile.fit(t / t[-1], res.trajectory.q, problem.q0, problem.q1)
+    t, q = res.trajectory.t, res.trajectory.q
+    keep = t <= res.duration * (1 + 1e-12)            # the motion, not a hold after it
+    return problem.profile.fit(t[keep] / res.duration, q[keep], problem.q0, problem.q1)
 
 
 def free_form_starts(problem, kinds: Sequence[str], plan: Callable[..., Any], *,
@@ -195,9 +206,12 @@ def free_form_starts(problem, kinds: Sequence[str], plan: Callable[..., Any], *,
                 x = _plan_start(problem, plan, seed, "bspline",
                                 control_points=int(prof.control_points), optimizer="slsqp",
                                 **opts)
-            elif kind == "trapezoid":
+            elif kind == "trapezoid" and problem.scenario.model.kind == "rigid":
                 x = _plan_start(problem, plan, seed, "trapezoid", optimizer="hs",
                                 budget=TRAPEZOID_BUDGET)
+            elif kind == "trapezoid":          # the flexible trapezoid optimum, same model
+                x = _plan_start(problem, plan, seed, "trapezoid", same_model=True,
+                                optimizer="de")
             else:                                       # pragma: no cover (resolve_starts)
                 raise ConfigError("--starts", kind, "unknown start")
         except (FlexarmError, np.linalg.LinAlgError) as exc:
