@@ -133,8 +133,9 @@ def test_sweep_at_max_points_is_accepted_and_checked_quickly():
 @pytest.mark.parametrize("varies,needle", [
     # before: "--vary = 'task.foo=1': task.foo = 1: unknown key ..."
     (["task.foo=1,2"], "--vary task.foo = 1: unknown key"),
-    (["duration=1,-2"], "--vary duration = -2.0: must be a positive number"),
-    (["duration=1,2", "links.elements=2,x"], "--vary links.elements = 'x': must be an integer"),
+    (["duration=1,-2"], "--vary duration (task.duration) = -2.0: must be a positive number"),
+    (["duration=1,2", "links.elements=2,x"],
+     "--vary links.elements (links.1.elements) = 'x': must be an integer"),
     (["links.2.elements=2,0"], "--vary links.2.elements = 0: must be an integer"),
 ])
 def test_sweep_bad_vary_value_names_the_varied_key(tmp_path, capsys, varies, needle):

@@ -326,7 +326,8 @@ class SweepSpec:
         except ConfigError as exc:
             vary = self._vary_of_key(exc.key)
             if vary is not None:
-                raise ConfigError(f"--vary {vary.label}", exc.value, exc.allowed) from None
+                named = vary.label if exc.key == vary.label else f"{vary.label} ({exc.key})"
+                raise ConfigError(f"--vary {named}", exc.value, exc.allowed) from None
             shown = ", ".join(f"{k}={v!r}" for k, v in point.items())
             raise ConfigError("--vary", shown, str(exc)) from None
 
