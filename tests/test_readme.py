@@ -37,7 +37,8 @@ def test_main_job_command_runs(tmp_path):
     out = argv.index("--out")
     argv[out + 1] = str(tmp_path / "main-job")
     if argv[0] == "reproduce":
-        # exactly what tests/test_reproduce.py runs end to end (no need to run it twice)
+        # exactly what tests/test_reproduce.py runs end to end (no need to run it twice;
+        # with -m slow at this budget, by default at its reduced budgets)
         from test_reproduce import quick_args
 
         assert argv + ["--quiet"] == quick_args(argv[out + 1])

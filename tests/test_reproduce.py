@@ -1,5 +1,5 @@
 """`flexarm reproduce --budget quick` end to end (the reduced-budget version of the full
-paper study, which is marked slow)."""
+paper study, which is marked slow), in the default suite at still smaller budgets."""
 
 import csv
 import json
@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from flexarm.cli import main
-from flexarm.report.reproduce import PAPER_TABLE4, PAPER_TABLE5
+from flexarm.report.reproduce import BUDGETS, PAPER_TABLE4, PAPER_TABLE5
 
 
 def _rows(path):
@@ -21,10 +21,24 @@ def quick_args(out):
     return ["reproduce", "--budget", "quick", "--workers", "2", "--out", str(out), "--quiet"]
 
 
-@pytest.fixture(scope="module")
-def quick(tmp_path_factory):
+# The default suite runs the main job at reduced budgets on a cheaper model (2 elements,
+# 4 ms step, 501 samples): every row type (18 rows over the three models, the bound, the
+# Table-2 validation, the figures) and every check below. The main job itself (budget
+# quick, the README's command) runs the same checks with -m slow.
+REDUCED = {"rigid": 40, "flexible": 10, "effort": 30, "warm": 4}
+REDUCED_SETS = ["--set", "links.elements=2", "--set", "model.time_step=0.004",
+                "--set", "model.grid=501"]
+
+
+@pytest.fixture(scope="module", params=["reduced", pytest.param("quick", marks=pytest.mark.slow)])
+def quick(request, tmp_path_factory):
     out = tmp_path_factory.mktemp("rep") / "quick"
-    assert main(quick_args(out)) == 0
+    if request.param == "quick":
+        assert main(quick_args(out)) == 0
+    else:
+        with pytest.MonkeyPatch.context() as mp:
+            mp.setitem(BUDGETS, "quick", REDUCED)
+            assert main(quick_args(out) + REDUCED_SETS) == 0
     return out
 
 
