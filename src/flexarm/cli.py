@@ -629,6 +629,15 @@ def run() -> None:
         signal.signal(signal.SIGINT, signal.SIG_IGN)
     except KeyboardInterrupt:  # landed between the return and the line above: output is done
         signal.signal(signal.SIGINT, signal.SIG_IGN)
+    bound = sys.modules.get("flexarm.bound.transcription")
+    if bound is not None and bound.abandoned_solves():
+        # an interrupted IPOPT solve still runs in its thread: finalizing under it aborts
+        # the process, and joining it waits for the solver's construction
+        import os
+
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(code)
     sys.exit(code)
 
 

@@ -40,6 +40,7 @@ ends at rest with zero acceleration) and bounds its slope, ``|a1_k - a0_k| <= J 
 
 from __future__ import annotations
 
+import atexit
 import logging
 import math
 import threading
@@ -56,8 +57,8 @@ from flexarm.errors import ConfigError, InfeasibleTaskError
 
 from .dynamics import inverse_dynamics_function
 
-__all__ = ["OBJECTIVES", "Solution", "TranscriptionSettings", "joint_boxes",
-           "static_mass_limit", "solve_transcription"]
+__all__ = ["OBJECTIVES", "Solution", "TranscriptionSettings", "abandoned_solves",
+           "joint_boxes", "static_mass_limit", "solve_transcription"]
 
 log = logging.getLogger(__name__)
 
@@ -72,6 +73,26 @@ _SUCCESS = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 
 _WAIT_S = 0.05
 """Slice of the main thread's wait for the solver thread, s (its Ctrl-C latency)."""
+
+_ABANDONED: list[threading.Thread] = []
+
+
+def abandoned_solves() -> list[threading.Thread]:
+    """Solver threads an interrupt left running (each stops at IPOPT's next iteration).
+
+    The interpreter must not finalize under them: a thread that calls back into Python
+    then is killed by a forced unwind through CasADi's C++ frames and the process aborts
+    ("terminate called without an active exception"). At exit they are joined
+    (:func:`_join_abandoned`); the command line leaves with ``os._exit`` instead
+    (:func:`flexarm.cli.run`), its output being complete.
+    """
+    return [t for t in _ABANDONED if t.is_alive()]
+
+
+@atexit.register
+def _join_abandoned() -> None:
+    for thread in abandoned_solves():
+        thread.join()
 
 
 @dataclass(frozen=True)
@@ -468,6 +489,7 @@ def _solve(opti: ca.Opti):
             worker.join(_WAIT_S)
     except BaseException:
         stop.set()
+        _ABANDONED.append(worker)
         raise
     if isinstance(box[0], BaseException):  # pragma: no cover - run() catches the solver's
         raise box[0]
