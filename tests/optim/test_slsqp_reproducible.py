@@ -25,6 +25,7 @@ from collections.abc import Iterator
 
 import numpy as np
 import pytest
+import threadpoolctl
 
 from flexarm.config import load_preset
 from flexarm.optim import adapters, get_optimizer, minimize
@@ -66,31 +67,26 @@ def _child_env(**extra: str) -> dict[str, str]:
 
 
 def _blas_threads() -> list[int]:
-    return [get() for get, _ in adapters._loaded_openblas()]
+    return [lib["num_threads"] for lib in threadpoolctl.threadpool_info()
+            if lib["user_api"] == "blas"]
 
 
 @contextlib.contextmanager
 def _caller_blas_threads(n: int) -> Iterator[bool]:
-    """Every OpenBLAS loaded now on n threads (as a caller might have set them), then restored.
+    """Every BLAS loaded now on n threads (as a caller might have set them), then restored.
 
     Yields False if none is found. A library loaded inside the block (casadi's, by the
     rigid bound behind the default starts) is left as it is.
     """
-    libs = adapters._loaded_openblas()
-    before = [get() for get, _ in libs]
-    for _, put in libs:
-        put(n)
-    try:
-        yield bool(libs)
-    finally:
-        for (_, put), k in zip(libs, before, strict=True):
-            put(k)
+    found = bool(_blas_threads())
+    with threadpoolctl.threadpool_limits(limits=n, user_api="blas"):
+        yield found
 
 
 def test_single_threaded_blas_sets_one_thread_and_restores():
     before = _blas_threads()
     if not before:
-        pytest.skip("no OpenBLAS found in this process (not Linux, or another BLAS)")
+        pytest.skip("no BLAS found by threadpoolctl in this process")
     with adapters.single_threaded_blas():
         assert _blas_threads() == [1] * len(before)
     assert _blas_threads() == before
@@ -104,7 +100,7 @@ def test_slsqp_does_not_depend_on_the_blas_thread_count(problem, budget):
     for n in (1, max(2, os.cpu_count() or 1)):          # OpenBLAS caps n at its CPU count
         with _caller_blas_threads(n) as found:
             if not found:
-                pytest.skip("no OpenBLAS found in this process (not Linux, or another BLAS)")
+                pytest.skip("no BLAS found by threadpoolctl in this process")
             r = minimize(problem, get_optimizer("slsqp"), budget, seed=0)
         runs.append((r.x.tobytes(), float(r.fun).hex(), r.nfev))
     assert runs[0] == runs[1]

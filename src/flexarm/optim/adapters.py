@@ -33,14 +33,13 @@ Random search
 from __future__ import annotations
 
 import contextlib
-import ctypes
 import dataclasses
-import os
 import warnings
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 
 import numpy as np
 import scipy.optimize as so
+from threadpoolctl import threadpool_limits
 
 from flexarm.errors import ConfigError
 from flexarm.validate import check_range
@@ -294,42 +293,6 @@ class DifferentialEvolution(Optimizer):
 # BLAS thread count
 # ---------------------------------------------------------------------------
 
-_OPENBLAS_NAMES = tuple((f"{pre}openblas_get_num_threads{suf}",
-                         f"{pre}openblas_set_num_threads{suf}")
-                        for pre in ("", "scipy_") for suf in ("", "64_"))
-"""(get, set) symbol names of OpenBLAS builds: plain, numpy's ILP64 (``64_``) and the
-scipy-openblas wheels' (``scipy_`` prefix)."""
-
-
-def _loaded_openblas() -> list[tuple[Callable[[], int], Callable[[int], None]]]:
-    """(get, set) thread-count functions of each OpenBLAS loaded in this process.
-
-    Found by path in ``/proc/self/maps`` (Linux; elsewhere none are found) and
-    opened with ``RTLD_NOLOAD``, so nothing new is loaded.
-    """
-    try:
-        with open("/proc/self/maps", encoding="utf-8", errors="replace") as fh:
-            paths = {f[5] for f in (line.split(None, 5) for line in fh) if len(f) == 6}
-    except OSError:
-        return []
-    found = []
-    for path in sorted(p.strip() for p in paths):
-        if "openblas" not in os.path.basename(path).lower():
-            continue
-        try:
-            lib = ctypes.CDLL(path, mode=os.RTLD_NOLOAD | os.RTLD_LAZY)
-        except OSError:
-            continue
-        for get_name, set_name in _OPENBLAS_NAMES:
-            get, put = getattr(lib, get_name, None), getattr(lib, set_name, None)
-            if get is not None and put is not None:
-                get.restype, get.argtypes = ctypes.c_int, []
-                put.restype, put.argtypes = None, [ctypes.c_int]
-                found.append((get, put))
-                break
-    return found
-
-
 @contextlib.contextmanager
 def single_threaded_blas() -> Iterator[None]:
     """Run the block with every BLAS of this process on one thread, then restore.
@@ -346,28 +309,11 @@ def single_threaded_blas() -> Iterator[None]:
     is the serial arithmetic on every machine; the problems here are far too
     small for BLAS threads to pay.
 
-    Uses threadpoolctl if it is installed (any BLAS vendor, any platform), else
-    sets the thread count of each loaded OpenBLAS through its own
-    ``openblas_set_num_threads`` (Linux). The count is process-wide while the
-    block runs.
+    threadpoolctl limits every BLAS loaded in the process (numpy's, scipy's,
+    casadi's; any vendor, any platform) and restores the former counts.
     """
-    try:
-        from threadpoolctl import threadpool_limits
-    except ImportError:
-        threadpool_limits = None
-    if threadpool_limits is not None:
-        with threadpool_limits(limits=1, user_api="blas"):
-            yield
-        return
-    libs = _loaded_openblas()
-    before = [get() for get, _ in libs]
-    for _, put in libs:
-        put(1)
-    try:
+    with threadpool_limits(limits=1, user_api="blas"):
         yield
-    finally:
-        for (_, put), n in zip(libs, before, strict=True):
-            put(n)
 
 
 # ---------------------------------------------------------------------------
