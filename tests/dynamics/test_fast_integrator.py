@@ -124,11 +124,12 @@ def test_fast_elastic_assembly_equals_reference(rng):
 
 
 def test_lu_inverse(rng):
-    A = rng.normal(size=(9, 9)) + 9 * np.eye(9)
-    F, piv, Ai = A.copy(), np.empty(9, dtype=np.int64), np.empty((9, 9))
-    assert _kernels.lu_factor(F, piv) == 0
-    _kernels.lu_inverse(F, piv, Ai, np.empty(9))
-    np.testing.assert_allclose(Ai @ A, np.eye(9), atol=1e-13)
+    for n in (1, 3, 16):
+        A = rng.normal(size=(n, n)) + 0.5 * np.eye(n)
+        F, piv, AiT = A.copy(), np.empty(n, dtype=np.int64), np.empty((n, n))
+        assert _kernels.lu_factor(F, piv) == 0
+        _kernels.lu_inverse_t(F, piv, AiT)
+        np.testing.assert_allclose(AiT.T @ A, np.eye(n), rtol=0, atol=1e-12)
 
 
 # ----------------------------------------------------------------------------- the loop

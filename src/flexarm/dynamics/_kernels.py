@@ -25,7 +25,7 @@ import math
 import numpy as np
 from numba import njit
 
-from flexarm.dynamics.beam import element_forces_reduced, element_forces_ws
+from flexarm.dynamics.beam import element_forces_ws, element_terms_reduced
 
 _R3 = 0.5 / math.sqrt(3.0)
 
@@ -268,14 +268,16 @@ def chain_elastic_fast(q, lk, ne, off, EA, EI, kGA, flags, f, K, tangent, fe, Ke
                 u[3] = q[ib + 1]
                 U += element_forces_ws(u, he, EA[i], EI[i], kGA[i], large, full, fe, Ke,
                                        np.empty(3), np.empty((3, 3)), np.zeros((3, 4)), tangent)
+                g0, g1, g2, g3 = fe[0], fe[1], fe[2], fe[3]
             else:
-                U += element_forces_reduced(wa, pa, q[ib], q[ib + 1], he, EA[i], EI[i], kGA[i],
-                                            large, fe, Ke, tangent)
+                Ue, g0, g1, g2, g3 = element_terms_reduced(
+                    wa, pa, q[ib], q[ib + 1], he, EA[i], EI[i], kGA[i], large, Ke, tangent)
+                U += Ue
             if ia >= 0:
-                f[ia] += fe[0]
-                f[ia + 1] += fe[1]
-            f[ib] += fe[2]
-            f[ib + 1] += fe[3]
+                f[ia] += g0
+                f[ia + 1] += g1
+            f[ib] += g2
+            f[ib + 1] += g3
             if tangent:
                 a0 = 0 if ia >= 0 else 2
                 for a in range(a0, 4):
@@ -579,21 +581,46 @@ def lu_solve(A, piv, b):
 
 
 @njit(cache=True)
-def lu_inverse(A, piv, Ainv, work):
-    """Ainv = A^-1 from the factors of :func:`lu_factor` (work: (n,) scratch).
+def lu_inverse_t(A, piv, AinvT):
+    """AinvT = (A^-1)^T from the factors of :func:`lu_factor`.
 
-    For an iteration matrix kept over many solves: a product with the inverse has
-    independent rows (it vectorizes), the triangular solves are chains of dependent
-    updates.
+    For an iteration matrix kept over many solves: ``x = A^-1 b`` is then
+    ``x = sum_j b_j AinvT[j, :]``, row updates that vectorize (the triangular solves
+    of :func:`lu_solve` are chains of dependent updates). The inverse is built with
+    whole-row operations as well: ``A^T = U^T L^T P``, so ``(A^T)^-1 = P^T L^-T U^-T``,
+    solved row-wise on the identity.
     """
     n = A.shape[0]
-    for b in range(n):
-        for a in range(n):
-            work[a] = 0.0
-        work[b] = 1.0
-        lu_solve(A, piv, work)
-        for a in range(n):
-            Ainv[a, b] = work[a]
+    X = AinvT
+    for a in range(n):
+        for b in range(n):
+            X[a, b] = 0.0
+        X[a, a] = 1.0
+    # rows of W = U^-T: W[r] = (e_r - sum_{c<r} U[c, r] W[c]) / U[r, r]
+    for r in range(n):
+        for c in range(r):
+            u = A[c, r]
+            if u != 0.0:
+                for b in range(n):
+                    X[r, b] -= u * X[c, b]
+        inv = 1.0 / A[r, r]
+        for b in range(n):
+            X[r, b] *= inv
+    # rows of L^-T W: Z[r] = W[r] - sum_{c>r} L[c, r] Z[c], from the last row up
+    for r in range(n - 1, -1, -1):
+        for c in range(r + 1, n):
+            lv = A[c, r]
+            if lv != 0.0:
+                for b in range(n):
+                    X[r, b] -= lv * X[c, b]
+    # P^T: undo the row interchanges in reverse order
+    for k in range(n - 1, -1, -1):
+        p = piv[k]
+        if p != k:
+            for b in range(n):
+                tmp = X[k, b]
+                X[k, b] = X[p, b]
+                X[p, b] = tmp
 
 
 @njit(cache=True)

@@ -241,7 +241,7 @@ def element_forces_ws(u, h, EA, EI, kGA, large, full_shear, f, K, g, H, B, tange
 _R3 = 0.5 / math.sqrt(3.0)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _add_btHb(Ke, wt, Na, Nb, ih, H00, H01, H02, H11, H12, H22):
     """Upper triangle of ``Ke += wt B^T H B`` for one quadrature point.
 
@@ -302,6 +302,15 @@ def element_forces_reduced(wa, pa, wb, pb, h, EA, EI, kGA, large, f, K, tangent)
     float
         Element strain energy U_e.
     """
+    U, f[0], f[1], f[2], f[3] = element_terms_reduced(wa, pa, wb, pb, h, EA, EI, kGA, large, K,
+                                                       tangent)
+    return U
+
+
+@njit(cache=True, inline="always")
+def element_terms_reduced(wa, pa, wb, pb, h, EA, EI, kGA, large, K, tangent):
+    """:func:`element_forces_reduced` returning ``(U, f_0, f_1, f_2, f_3)`` (inlined into
+    the chain assembly: no array for the forces)."""
     ih = 1.0 / h
     wx = (wb - wa) * ih
     psx = (pb - pa) * ih
@@ -376,12 +385,8 @@ def element_forces_reduced(wa, pa, wb, pb, h, EA, EI, kGA, large, f, K, tangent)
         f3 -= 0.5 * h * g0
         if tangent:
             _add_btHb(K, h, 0.5, 0.5, ih, kGA, -kGA, 0.0, kGA, 0.0, EI)
-    f[0] = f0
-    f[1] = f1
-    f[2] = f2
-    f[3] = f3
     if tangent:
         for a in range(1, 4):
             for b in range(a):
                 K[a, b] = K[b, a]
-    return U
+    return U, f0, f1, f2, f3

@@ -31,7 +31,7 @@ Two prescribed-motion loops solve the same equations to that tolerance:
   |dq_{k-1}|``, exceeds :data:`THETA_REFRESH` with a matrix from an earlier step,
   when the step size changed by more than :data:`STEP_RTOL`, and at the latest
   after :data:`MAX_AGE` steps; it is kept as an
-  explicit inverse (:func:`flexarm.dynamics._kernels.lu_inverse`). The residual is
+  explicit inverse (:func:`flexarm.dynamics._kernels.lu_inverse_t`). The residual is
   matrix-free (:func:`flexarm.dynamics._kernels.chain_forces`,
   :func:`~flexarm.dynamics._kernels.chain_elastic_fast`): no mass matrix or
   tangent is assembled in a step that keeps S. The outputs at the samples are
@@ -86,7 +86,7 @@ from flexarm.dynamics._kernels import (
     chain_inertia,
     hermite5,
     lu_factor,
-    lu_inverse,
+    lu_inverse_t,
     lu_solve,
 )
 from flexarm.errors import ConfigError
@@ -547,7 +547,7 @@ def prescribed_loop(t, th, dth, ddth, qf0, vf0, af0, dt, lk, ne, off, rhoA, rhoI
     fe = np.zeros(4)
     Ke = np.zeros((4, 4))
     S = np.empty((nf, nf))
-    Si = np.empty((nf, nf))
+    Si = np.empty((nf, nf))        # (S^-1)^T
     piv = np.empty(nf, dtype=np.int64)
     r = np.empty(nf)
     res = np.empty(nf)
@@ -643,7 +643,7 @@ def prescribed_loop(t, th, dth, ddth, qf0, vf0, af0, dt, lk, ne, off, rhoA, rhoI
                         stats[0] = 3
                         stats[1] = tt - hs
                         return
-                    lu_inverse(S, piv, Si, r)
+                    lu_inverse_t(S, piv, Si)
                     h_fac = hs
                     fresh = True
                     err_old = 0.0
@@ -663,14 +663,17 @@ def prescribed_loop(t, th, dth, ddth, qf0, vf0, af0, dt, lk, ne, off, rhoA, rhoI
                         for b in range(nf):
                             rr += bd * K0[a, b] * v[m + b]
                     res[a] = rr
+                for a in range(nf):            # r = S^-1 res, by rows of Si = S^-T
+                    r[a] = 0.0
+                for b in range(nf):
+                    rb = res[b]
+                    for a in range(nf):
+                        r[a] += rb * Si[b, a]
                 err = 0.0
                 for a in range(nf):
-                    da = 0.0
-                    for b in range(nf):
-                        da += Si[a, b] * res[b]
-                    acc[m + a] -= da
-                    err = max(err, abs(da))
-                    if not math.isfinite(da):
+                    acc[m + a] -= r[a]
+                    err = max(err, abs(r[a]))
+                    if not math.isfinite(r[a]):
                         err = math.inf
                 err *= bp
                 nit_tot += 1
