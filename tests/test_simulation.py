@@ -79,3 +79,13 @@ def test_cli_spline_parameterization_reaches_the_profile(table3, tmp_path):
     cli = json.loads((out / "result.json").read_text())
     np.testing.assert_allclose(cli["peak_velocity"], via.peak_velocity, rtol=1e-12)
     assert not np.allclose(via.peak_velocity, blend.peak_velocity)
+
+
+def test_torque_table_refuses_torques_beyond_the_config_bound():
+    """The library refuses |tau| > MAX_MAGNITUDE (1e300 overflowed the rigid integrator),
+    naming the row and column, as the command line does."""
+    from flexarm.arm import MAX_MAGNITUDE
+
+    with pytest.raises(ConfigError, match=r"row 2.*tau2 = 1e\+300 N m"):
+        TorqueTable(t=[0.0, 0.5], tau=[[0.0, 0.0], [1.0, 1e300]])
+    TorqueTable(t=[0.0, 0.5], tau=[[0.0, 0.0], [1.0, MAX_MAGNITUDE]])        # at the bound

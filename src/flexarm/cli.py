@@ -182,7 +182,6 @@ def simulate(preset, config_file, sets, model, profile, spline_param, control_po
                         _common_overrides(model, duration, payload, elements))
     if torques_file is not None:
         table = read_torques(torques_file, sc.arm.n_links)
-        _check_torque_magnitude(table)
         res = run_simulation(sc, torques=table)
     else:
         x = _parse_floats(params, "--params")
@@ -195,19 +194,6 @@ def simulate(preset, config_file, sets, model, profile, spline_param, control_po
     with io.output_dir(out) as stage:
         write_simulation(stage, sc, res.response, res.to_dict(), fmt=fmt, plots=not no_plots)
     _echo(quiet, f"{res.summary()} -> {out}")
-
-
-def _check_torque_magnitude(table) -> None:
-    """Refuse torques beyond the config bound MAX_MAGNITUDE (1e300 overflowed the rigid
-    integrator into a traceback), naming the file, row and column."""
-    from flexarm.arm import MAX_MAGNITUDE
-
-    big = np.abs(table.tau) > MAX_MAGNITUDE
-    if big.any():
-        row, col = np.argwhere(big)[0]
-        raise ConfigError(table.source, f"row {row + 1}",
-                          f"tau{col + 1} = {float(table.tau[row, col]):g} N m: torques must "
-                          f"be at most {MAX_MAGNITUDE:g} N m in magnitude")
 
 
 class _Progress:

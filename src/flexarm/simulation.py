@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from flexarm.arm import Scenario
+from flexarm.arm import MAX_MAGNITUDE, Scenario
 from flexarm.errors import ConfigError, SimulationError
 
 __all__ = ["MAX_SAMPLES", "SimulationResult", "TorqueTable", "read_torques", "simulate"]
@@ -71,6 +71,12 @@ class TorqueTable:
             name = "t" if col == 0 else f"tau{col}"
             raise ConfigError(self.source, f"row {row + 1}",
                               f"{name} = {table[row, col]!r} is not a finite number")
+        big = np.abs(tau) > MAX_MAGNITUDE      # 1e300 overflowed the rigid integrator
+        if big.any():
+            row, col = np.argwhere(big)[0]
+            raise ConfigError(self.source, f"row {row + 1}",
+                              f"tau{col + 1} = {float(tau[row, col]):g} N m: torques must "
+                              f"be at most {MAX_MAGNITUDE:g} N m in magnitude")
         if t[0] != 0.0:
             raise ConfigError(self.source, "row 1", f"t = {t[0]!r}: the first time must be 0")
         step = np.diff(t)

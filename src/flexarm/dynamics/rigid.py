@@ -261,7 +261,7 @@ def simulate_torques(arm: Arm, t: np.ndarray, tau: np.ndarray, q0: np.ndarray,
                               f"{MAX_RATE:g} rad/s)", float(sol.t_events[0][0]))
     if not sol.success or not np.all(np.isfinite(sol.y)):
         raise SimulationError(f"rigid forward simulation failed: {sol.message}",
-                              float(sol.t[-1]) if sol.t.size else float(t[0]))
+                              float(sol.t[-1]) if np.size(sol.t) else float(t[0]))
     q = sol.y[:m].T
     dq = sol.y[m:].T
     ddq = forward_dynamics(arm, q, dq, tau)
