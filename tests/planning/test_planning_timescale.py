@@ -37,16 +37,23 @@ def test_interval_set_operations():
     assert s.to_list()[-1] == [5, None]
 
 
+_BRUTE_PEAKS: dict[tuple, tuple] = {}
+
+
 def _kinematic_peaks(pb, x):
     """Peak |q'| and |q''| per joint: closed form for the trapezoid (eq. 4.1), else a
-    1e6-sample brute force of the profile's own evaluate (upper bounds to ~1e-5)."""
+    1e6-sample brute force of the profile's own evaluate (upper bounds to ~1e-5; kept per
+    profile, design and end poses: the payloads of the bisection test share them)."""
     if pb.profile.__class__.__name__ == "Trapezoid":
         za, zb = x[0::2], x[1::2]
         c = 1 / (1 + zb - za)
         D = np.abs(pb.q1 - pb.q0)
         return 2 * c * D, 3 * c * D / np.minimum(za, 1 - zb)
-    _, dq, ddq = pb.profile.evaluate(x, np.linspace(0, 1, 1_000_001), pb.q0, pb.q1)
-    return np.abs(dq[0]).max(0), np.abs(ddq[0]).max(0)
+    key = (repr(pb.profile), np.asarray(x).tobytes(), pb.q0.tobytes(), pb.q1.tobytes())
+    if key not in _BRUTE_PEAKS:
+        _, dq, ddq = pb.profile.evaluate(x, np.linspace(0, 1, 1_000_001), pb.q0, pb.q1)
+        _BRUTE_PEAKS[key] = (np.abs(dq[0]).max(0), np.abs(ddq[0]).max(0))
+    return _BRUTE_PEAKS[key]
 
 
 def _feasible_rigid(pb, x, T, peaks=None):
@@ -83,6 +90,8 @@ def test_band_minimum_time_matches_bisection(profile, mass):
         lo, hi = (Tgrid[k - 1], Tgrid[k]) if k > 0 else (0.01, Tgrid[0])
         if k > 0:
             for _ in range(60):                 # bisection on the direct predicate
+                if hi - lo <= 1e-13 * hi:       # far below the tolerances asserted
+                    break
                 mid = 0.5 * (lo + hi)
                 lo, hi = (lo, mid) if _feasible_rigid(pb, x, mid, peaks) else (mid, hi)
             # brute-force peaks of the spline are low by <= 2e-5 (T_A by <= 1e-5)
