@@ -13,10 +13,10 @@ Two layers, each against an independent evaluation:
   tolerance is.
 
 Measured (2026-12-18, torque difference / peak torque, five runs below), fast vs
-tight: 3.5e-11 (large, G = 1.6e10), 1.3e-10 (small, G = 1.6e6), 1.8e-10 (large,
-G = 1.6e6, Rayleigh damping, complete kinematics, rotary inertia), 2.7e-10 (3 kg
+tight: 1.9e-10 (large, G = 1.6e10), 4.1e-12 (small, G = 1.6e6), 4.1e-11 (large,
+G = 1.6e6, Rayleigh damping, complete kinematics, rotary inertia), 2.1e-11 (3 kg
 payload, damping ratio 0.02), 1.1e-10 (adapted grid); reference vs tight: 3.4e-10,
-9.5e-11, 3.0e-10, 1.8e-10, 2.1e-10. Tip positions within 2e-11 m. The tolerance
+9.5e-11, 3.0e-10, 1.8e-10, 2.1e-10. Tip positions within 2e-13 m. The tolerance
 asserted below, 2e-9 of the peak, is ~10x the largest measured difference and
 ~1e-6 of the time-discretization error (tau vs Exudyn 0.29 % of the peak).
 """
@@ -187,7 +187,7 @@ def test_fast_loop_keeps_the_matrix():
     r = LargeModel(options=replace(sc.model, kind="large")).prescribed(sc.arm, motion(sc))
     steps = r.info["steps"]
     assert steps // integrate.MAX_AGE <= r.info["factorizations"] <= 1.2 * steps / integrate.MAX_AGE
-    assert r.info["newton_iterations"] <= 3 * steps
+    assert 2 * steps <= r.info["newton_iterations"] <= 2.5 * steps   # 4740 measured
 
 
 def test_rest_is_exact_on_the_fast_loop():

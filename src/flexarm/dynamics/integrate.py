@@ -40,8 +40,8 @@ Two prescribed-motion loops solve the same equations to that tolerance:
   factored at the first iterate of every step, the residual from the assembled M
   and h, the sample outputs from the last iterate (the algorithm before issue 20).
 
-On the bench (paper-table3, 2 s, 4 + 4 elements, 1 ms) the fast loop takes ~2.7
-iterations and 0.1 factorizations per step against 2.6 and 1, at about a fourth
+On the bench (paper-table3, 2 s, 4 + 4 elements, 1 ms) the fast loop takes ~2.4
+iterations and 0.1 factorizations per step against 2.6 and 1, at about a third
 of the cost per iteration; its torques are as close to a solution at newton_tol
 1e-13 as the reference's (``tests/dynamics/test_fast_integrator.py``,
 docs/performance.md).
@@ -108,9 +108,9 @@ THETA_REFRESH = 0.01
 A fresh S contracts by ~1e-3 at h = 1 ms and the first correction of a step is
 ~1e3-3e4 x the tolerance (measured on the bench run), so at most 0.01 keeps a step
 at 3 iterations. With :data:`MAX_AGE` it does not trigger on the bench run (0.003
-to 1: the same 5469 iterations, 200 factorizations); it refreshes a matrix that
-goes stale faster (the soft, damped run of the tests: 332 factorizations in 2000
-steps)."""
+to 1: the same 5469 iterations, 200 factorizations, measured with the linear
+predictor); it refreshes a matrix that goes stale faster (the soft, damped run of
+the tests: 332 factorizations in 2000 steps with the linear predictor)."""
 
 MAX_AGE = 10
 """Steps after which :func:`prescribed_loop` refactors S whatever the contraction. The
@@ -121,7 +121,8 @@ test and adds up over the steps. Measured against the reference at newton_tol 1e
 on five runs (large/small, G = 1.6e10/1.6e6, damping, payload, adapted grid): without
 a limit the torques differed by up to 7e-8 of the peak (small, G = 1.6e6, S kept for
 ~200 steps), with 50 / 20 / 10 steps by up to 6e-9 / 9e-10 / 3e-10, the last no more
-than the reference's own (3.4e-10), for 4 % more work than no limit on the bench."""
+than the reference's own (3.4e-10), for 4 % more work than no limit on the bench
+(measured with the linear predictor)."""
 
 STEP_RTOL = 1e-3
 """Relative change of the step size above which :func:`prescribed_loop` refactors S
@@ -526,6 +527,13 @@ def prescribed_loop(t, th, dth, ddth, qf0, vf0, af0, dt, lk, ne, off, rhoA, rhoI
     changed by more than :data:`STEP_RTOL`, and, from the predictor again, when a
     kept matrix makes the iteration grow or leave the finite numbers. ``maxit``
     bounds all iterations of a step.
+
+    The predictor extrapolates qddot quadratically (the reference: linearly), and a
+    step takes at least two iterations: with a kept S the tolerance test on a single
+    correction can pass while the massive directions have barely converged (measured:
+    torques 1.5e-9 of the peak from the tight solution on the soft small model with
+    single-correction steps allowed, 4e-12 without). On the bench run this is 4740
+    iterations instead of 5469 with the linear predictor.
     """
     N = t.shape[0]
     m = lk.shape[0]
@@ -574,6 +582,7 @@ def prescribed_loop(t, th, dth, ddth, qf0, vf0, af0, dt, lk, ne, off, rhoA, rhoI
     vo = v[m:].copy()
     ao = acc[m:].copy()        # qddot_n
     aoo = acc[m:].copy()       # qddot_{n-1}
+    aooo = acc[m:].copy()      # qddot_{n-2}
     alo = acc[m:].copy()       # a_n (generalized-alpha variable)
     an = np.empty(nf)
     chain_forces(q, v, acc, y, lk, ne, off, rhoA, rhoI, sc, flags, F, FY, Jrx, Jrz, isphi, cols,
@@ -614,8 +623,13 @@ def prescribed_loop(t, th, dth, ddth, qf0, vf0, af0, dt, lk, ne, off, rhoA, rhoI
                 q[j] = thq[j]
                 v[j] = thv[j]
                 acc[j] = tha[j]
-            for a in range(nf):          # predictor: linear extrapolation of qddot
-                apred[a] = 2.0 * ao[a] - aoo[a] if steps > 0 else ao[a]
+            for a in range(nf):          # predictor: quadratic extrapolation of qddot
+                if steps > 1:
+                    apred[a] = 3.0 * (ao[a] - aoo[a]) + aooo[a]
+                elif steps == 1:
+                    apred[a] = 2.0 * ao[a] - aoo[a]
+                else:
+                    apred[a] = ao[a]
                 acc[m + a] = apred[a]
             if abs(h_fac - hs) > STEP_RTOL * hs or age >= MAX_AGE:
                 h_fac = -1.0
@@ -686,7 +700,7 @@ def prescribed_loop(t, th, dth, ddth, qf0, vf0, af0, dt, lk, ne, off, rhoA, rhoI
                     stats[0] = 2
                     stats[1] = tt - hs
                     return
-                if err <= tol * max(scale, 1e-6):
+                if it > 0 and err <= tol * max(scale, 1e-6):
                     conv = True
                     nit_max = max(nit_max, it + 1)
                 elif not fresh and err_old > 0.0 and err > THETA_REFRESH * err_old:
@@ -706,6 +720,7 @@ def prescribed_loop(t, th, dth, ddth, qf0, vf0, af0, dt, lk, ne, off, rhoA, rhoI
             for a in range(nf):
                 qo[a] = q[m + a]
                 vo[a] = v[m + a]
+                aooo[a] = aoo[a]
                 aoo[a] = ao[a]
                 ao[a] = acc[m + a]
                 alo[a] = an[a]
