@@ -153,8 +153,15 @@ def test_sigint_to_flexible_plan_at_several_moments(tmp_path, delay):
 def test_sigint_reaches_a_long_flexible_simulation_within_seconds(tmp_path):
     # 2e7 steps would take minutes; the loop must stop within ~1 s of the signal.
     args = ["simulate", "--preset", "paper-table3", "--model", "small", "--params",
-            "0.25,0.75,0.25,0.75", "--duration", "20000", "--no-plots", "-q", "--out", "sim"]
-    p = _popen(args, tmp_path)
+            "0.25,0.75,0.25,0.75", "--no-plots", "-q"]
+    # a signal during the loop's first numba compile waits for the compile (the loop then
+    # stops at its first step): in a fresh clone, with the suite's other worker compiling
+    # too, that took > 30 s once. A short run of the same simulation compiles the loop and
+    # writes numba's cache, from which the long run loads it.
+    warm = _popen(args + ["--duration", "1", "--out", "warm"], tmp_path)
+    _, err = warm.communicate(timeout=600)
+    assert warm.returncode == 0, err
+    p = _popen(args + ["--duration", "20000", "--out", "sim"], tmp_path)
     time.sleep(4.0)  # imports and the (cached) numba compile are done by then
     t0 = time.perf_counter()
     p.send_signal(signal.SIGINT)
