@@ -27,3 +27,14 @@ def table2():
 @pytest.fixture
 def rng():
     return np.random.default_rng(12345)
+
+
+# Files sent to the xdist workers first (``--dist loadfile`` in pyproject.toml hands out
+# whole files in collection order): the longest ones, so that no long file starts last
+# while the other worker runs out of work. The order of the tests within a file is kept.
+LONGEST_FIRST = ("test_reproduce.py",)
+
+
+def pytest_collection_modifyitems(session, config, items):
+    rank = {name: i for i, name in enumerate(LONGEST_FIRST)}
+    items.sort(key=lambda item: rank.get(item.path.name, len(rank)))
