@@ -15,7 +15,7 @@ Two layers, each against an independent evaluation:
 Measured (2026-12-18, torque difference / peak torque, five runs below), fast vs
 tight: 1.9e-10 (large, G = 1.6e10), 4.1e-12 (small, G = 1.6e6), 4.1e-11 (large,
 G = 1.6e6, Rayleigh damping, complete kinematics, rotary inertia), 2.1e-11 (3 kg
-payload, damping ratio 0.02), 1.1e-10 (adapted grid); reference vs tight: 3.4e-10,
+payload, damping ratio 0.02), 2.0e-10 (adapted grid); reference vs tight: 3.4e-10,
 9.5e-11, 3.0e-10, 1.8e-10, 2.1e-10. Tip positions within 2e-13 m. The tolerance
 asserted below, 2e-9 of the peak, is ~10x the largest measured difference and
 ~1e-6 of the time-discretization error (tau vs Exudyn 0.29 % of the peak).

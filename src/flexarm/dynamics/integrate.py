@@ -528,6 +528,11 @@ def prescribed_loop(t, th, dth, ddth, qf0, vf0, af0, dt, lk, ne, off, rhoA, rhoI
     kept matrix makes the iteration grow or leave the finite numbers. ``maxit``
     bounds all iterations of a step.
 
+    Two factored matrices are kept, for the current step size and for the last one
+    used over more than one step: on the planning's adapted grids the regular step
+    alternates with pairs of short steps to the pieces' breaks, and returning to the
+    regular step reuses its S (within :data:`MAX_AGE`).
+
     The predictor extrapolates qddot quadratically (the reference: linearly), and a
     step takes at least two iterations: with a kept S the tolerance test on a single
     correction can pass while the massive directions have barely converged (measured:
@@ -556,6 +561,7 @@ def prescribed_loop(t, th, dth, ddth, qf0, vf0, af0, dt, lk, ne, off, rhoA, rhoI
     Ke = np.zeros((4, 4))
     S = np.empty((nf, nf))
     Si = np.empty((nf, nf))        # (S^-1)^T
+    Si_alt = np.empty((nf, nf))    # the one of the previous step size (uneven output grids)
     piv = np.empty(nf, dtype=np.int64)
     r = np.empty(nf)
     res = np.empty(nf)
@@ -596,7 +602,11 @@ def prescribed_loop(t, th, dth, ddth, qf0, vf0, af0, dt, lk, ne, off, rhoA, rhoI
     nit_max = 0
     nfac = 0
     h_fac = -1.0               # step size of the factored S; -1: none, or refactor
-    age = 0                    # steps completed with the factored S
+    age = 0                    # steps completed since it was factored
+    uses = 0                   # steps taken with it
+    h_alt = -1.0               # the same for Si_alt
+    age_alt = 0
+    uses_alt = 0
     for k in range(N - 1):
         d = t[k + 1] - t[k]
         ns = max(1, int(math.ceil(d / dt - 1e-9)))
@@ -631,7 +641,20 @@ def prescribed_loop(t, th, dth, ddth, qf0, vf0, af0, dt, lk, ne, off, rhoA, rhoI
                 else:
                     apred[a] = ao[a]
                 acc[m + a] = apred[a]
-            if abs(h_fac - hs) > STEP_RTOL * hs or age >= MAX_AGE:
+            if abs(h_fac - hs) > STEP_RTOL * hs:
+                if abs(h_alt - hs) <= STEP_RTOL * hs and age_alt < MAX_AGE:
+                    Si, Si_alt = Si_alt, Si          # back to the previous step size
+                    h_fac, h_alt = h_alt, h_fac
+                    age, age_alt = age_alt, age
+                    uses, uses_alt = uses_alt, uses
+                else:
+                    if h_fac > 0.0 and uses > 1:     # keep a step size used more than once
+                        Si, Si_alt = Si_alt, Si
+                        h_alt = h_fac
+                        age_alt = age
+                        uses_alt = uses
+                    h_fac = -1.0
+            if age >= MAX_AGE:
                 h_fac = -1.0
             conv = False
             fresh = False              # S factored in this step
@@ -663,6 +686,7 @@ def prescribed_loop(t, th, dth, ddth, qf0, vf0, af0, dt, lk, ne, off, rhoA, rhoI
                     err_old = 0.0
                     nfac += 1
                     age = 0
+                    uses = 0
                 if use_y:
                     for a in range(nf):
                         y[m + a] = v[m + a]
@@ -729,6 +753,8 @@ def prescribed_loop(t, th, dth, ddth, qf0, vf0, af0, dt, lk, ne, off, rhoA, rhoI
             pdis_old = pdis
             steps += 1
             age += 1
+            age_alt += 1
+            uses += 1
         # the outputs at the converged state (U: the last iterate's, within the tolerance)
         chain_forces(q, v, acc, y[:0], lk, ne, off, rhoA, rhoI, sc, flags, F, FY, Jrx, Jrz, isphi,
                      cols, out, 1)
