@@ -128,14 +128,29 @@ def test_sigint_to_rigid_plan_process(tmp_path):
     assert res["info"]["optimizer_status"] == "INTERRUPTED"
 
 
+FLEX_PLAN = ["plan", "--preset", "paper-table3", "--objective", "dlcc", "--model", "small",
+             "--budget", "4", "--optimizer", "random", "--opt", "batch_size=2", "-q"]
+
+
+@pytest.fixture(scope="module")
+def flexible_plan_compiled(tmp_path_factory):
+    """The same plan run once to its end, so that the timed runs load the compiled loops from
+    numba's cache: in a fresh clone the first compile takes seconds, and a SIGINT landing in
+    it (inside llvmlite) once ended the process by the signal (exit -2) after printing
+    "interrupted" (seen once under two xdist workers; the timed runs test the plan, not
+    the compiler)."""
+    d = tmp_path_factory.mktemp("warm")
+    p = _popen(FLEX_PLAN + ["--out", "run"], d)
+    _, err = p.communicate(timeout=600)
+    assert p.returncode == 0, err
+
+
 @pytest.mark.parametrize("delay", [1.5, 2.5, 3.5])
-def test_sigint_to_flexible_plan_at_several_moments(tmp_path, delay):
+def test_sigint_to_flexible_plan_at_several_moments(tmp_path, delay, flexible_plan_compiled):
     """A small flexible plan with figures takes ~4-6 s; SIGINT lands in the optimizer, the
     final re-simulation or the writing, depending on the machine: every outcome is 130 with
     the complete output, or no directory (or 0 if the run had already ended)."""
-    args = ["plan", "--preset", "paper-table3", "--objective", "dlcc", "--model", "small",
-            "--budget", "4", "--optimizer", "random", "--opt", "batch_size=2", "-q",
-            "--out", "run"]
+    args = FLEX_PLAN + ["--out", "run"]
     p = _popen(args, tmp_path)
     time.sleep(delay)
     p.send_signal(signal.SIGINT)
