@@ -19,6 +19,7 @@ __all__ = [
     "inverse",
     "jacobian",
     "joint_positions",
+    "singularity_band",
     "singularity_distance",
 ]
 
@@ -99,6 +100,27 @@ def singularity_distance(q: np.ndarray) -> np.ndarray:
     inner = np.asarray(q, dtype=float)[..., 1:]
     r = np.mod(inner, np.pi)
     return np.minimum(r, np.pi - r)
+
+
+def singularity_band(q0: np.ndarray, margin: float) -> tuple[np.ndarray, np.ndarray]:
+    """The band of theta_2..theta_m that holds the start pose, shrunk by the margin.
+
+    ``(k pi + margin, (k + 1) pi - margin)`` with ``k = floor(q0_j / pi)``: the open
+    interval between the singular angles on either side of the start.
+
+    Parameters
+    ----------
+    q0 : array, shape (m,)
+        Start joint angles, rad.
+    margin : float
+        Singularity margin s, rad.
+
+    Returns
+    -------
+    lo, hi : arrays, shape (m - 1,)
+    """
+    k = np.floor(np.asarray(q0, dtype=float)[1:] / np.pi)
+    return k * np.pi + margin, (k + 1) * np.pi - margin
 
 
 def ik_two_link(l1: float, l2: float, point: np.ndarray, elbow: int) -> np.ndarray:

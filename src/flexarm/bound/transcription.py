@@ -51,6 +51,7 @@ from typing import Literal
 import casadi as ca
 import numpy as np
 
+from flexarm import kinematics
 from flexarm.arm import Arm, Limits, Task
 from flexarm.dynamics import rigid
 from flexarm.errors import ConfigError, InfeasibleTaskError
@@ -211,10 +212,9 @@ def joint_boxes(q0: np.ndarray, q1: np.ndarray, limits: Limits,
         pos = np.asarray(limits.position, float)
         lo, hi = pos[:, 0].copy(), pos[:, 1].copy()
     s = float(task.singularity_margin)
-    for j in range(1, m):
-        k = math.floor(q0[j] / math.pi)
-        lo[j] = max(lo[j], k * math.pi + s)
-        hi[j] = min(hi[j], (k + 1) * math.pi - s)
+    band_lo, band_hi = kinematics.singularity_band(q0, s)
+    lo[1:] = np.maximum(lo[1:], band_lo)
+    hi[1:] = np.minimum(hi[1:], band_hi)
     for name, qq in (("start", q0), ("goal", q1)):
         bad = np.flatnonzero((qq < lo - 1e-12) | (qq > hi + 1e-12))
         if bad.size:

@@ -122,9 +122,9 @@ def control_ranges(scenario: Scenario, q0: np.ndarray) -> tuple[np.ndarray, np.n
         lo, hi = (np.array(a, dtype=float) for a in np.array(scenario.arm.limits.position).T)
     s = float(scenario.task.singularity_margin)
     if m >= 2 and s > 0:
-        k = np.floor(q0[1:] / np.pi)
-        lo[1:] = np.maximum(lo[1:], k * np.pi + s)
-        hi[1:] = np.minimum(hi[1:], (k + 1) * np.pi - s)
+        band_lo, band_hi = kinematics.singularity_band(q0, s)
+        lo[1:] = np.maximum(lo[1:], band_lo)
+        hi[1:] = np.minimum(hi[1:], band_hi)
     bad = lo >= hi
     if np.any(bad):         # a position range outside the band: the band alone (infeasible
         lo[bad] = -np.inf   # either way; the margins say so)

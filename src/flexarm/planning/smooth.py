@@ -43,6 +43,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from flexarm import kinematics
 from flexarm.dynamics import rigid
 from flexarm.profiles import adapted_grid
 
@@ -234,8 +235,7 @@ class EpigraphNLP:
         m = problem.q0.size
         if m >= 2 and problem.scenario.task.singularity_margin > 0:
             s = float(problem.scenario.task.singularity_margin)
-            k = np.floor(problem.q0[1:] / np.pi)                         # band of the start
-            lo_b, hi_b = k * np.pi + s, (k + 1) * np.pi - s
+            lo_b, hi_b = kinematics.singularity_band(problem.q0, s)
             rows_A += [p.Jq[:, 1:] / s, -p.Jq[:, 1:] / s]
             rows_b += [(p.q[:, 1:] - lo_b) / s, (hi_b - p.q[:, 1:]) / s]
         if rows_A:
