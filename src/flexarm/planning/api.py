@@ -168,9 +168,9 @@ def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", optimiz
         Warm starts of a free-form family (:mod:`.starts`), evaluated first after
         ``x0``: "auto" (default) gives a free-form family (bspline) without ``x0``
         its :data:`~.starts.DEFAULT_STARTS`, with any optimizer (the quintic, the fit
-        of the rigid bound's motion,
-        K-continuation by knot insertion; on a flexible model the rigid optimum at
-        the same K instead of the continuation), and nothing otherwise. With
+        of the rigid bound's motion, K-continuation by knot insertion; on a flexible
+        model the rigid optimum at the same K instead of the continuation), and
+        nothing otherwise. With
         starts and SLSQP, ``exact_starts`` defaults to their number plus one.
     **profile_options
         Options of the profile family.
