@@ -17,14 +17,14 @@ def _choices(command: str, option: str) -> list[str]:
 def test_choices_equal_the_registries():
     from flexarm.dynamics.protocol import MODELS
     from flexarm.optim import OPTIMIZERS
-    from flexarm.planning.problems import PROBLEMS
+    from flexarm.planning.problems import OBJECTIVES
     from flexarm.profiles import PROFILES
 
     assert _choices("simulate", "--model") == sorted(MODELS) == ["large", "rigid", "small"]
     assert _choices("plan", "--model") == sorted(MODELS)
     assert _choices("simulate", "--profile") == list(PROFILES)
-    assert _choices("plan", "--objective") == list(PROBLEMS)
-    assert _choices("compare", "--objective") == list(PROBLEMS)
+    assert _choices("plan", "--objective") == list(OBJECTIVES)
+    assert _choices("compare", "--objective") == list(OBJECTIVES)
     assert _choices("plan", "--optimizer") == sorted(OPTIMIZERS)
     assert _choices("reproduce", "--optimizer") == sorted(OPTIMIZERS)
     # planning needs a design vector: the parameterless quintic is not offered to plan

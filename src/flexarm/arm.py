@@ -9,7 +9,7 @@ angles (ERRATA item 7).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, fields, replace
+from dataclasses import dataclass, field, replace
 from typing import Any, Literal
 
 import numpy as np
@@ -454,8 +454,3 @@ def _inner_reach(lengths: np.ndarray) -> float:
     """Smallest reachable radius of a planar chain with unlimited joints."""
     longest = float(lengths.max())
     return max(0.0, longest - float(lengths.sum() - longest))
-
-
-def dataclass_keys(cls: type) -> list[str]:
-    """Field names of a dataclass (the config keys of its table)."""
-    return [f.name for f in fields(cls)]

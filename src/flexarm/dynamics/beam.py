@@ -46,29 +46,11 @@ __all__ = [
     "GAUSS2",
     "element_forces",
     "element_forces_reduced",
-    "shape_functions",
     "shear_stiffness",
 ]
 
 #: Two-point Gauss rule on [0, 1]: (abscissae, weights).
 GAUSS2 = (np.array([0.5 - 0.5 / math.sqrt(3.0), 0.5 + 0.5 / math.sqrt(3.0)]), np.array([0.5, 0.5]))
-
-
-def shape_functions(xi: np.ndarray) -> np.ndarray:
-    """Linear shape functions of eq. (5.1).
-
-    Parameters
-    ----------
-    xi : array, shape (...)
-        Local coordinate x / h in [0, 1].
-
-    Returns
-    -------
-    array, shape (..., 2)
-        (N_a, N_b).
-    """
-    xi = np.asarray(xi, dtype=float)
-    return np.stack([1.0 - xi, xi], axis=-1)
 
 
 def shear_stiffness(k: float, G: float, A: float, convention: str, EI: float = 0.0,

@@ -23,7 +23,6 @@ from scipy.interpolate import CubicSpline
 from flexarm.arm import Arm
 
 __all__ = [
-    "coriolis",
     "energy",
     "forward_dynamics",
     "gravity",
@@ -135,14 +134,6 @@ def gravity(arm: Arm, q: np.ndarray, **kw) -> np.ndarray:
     """Gravity vector Q(q), shape (..., m)."""
     z = np.zeros_like(np.asarray(q, dtype=float))
     return inverse_dynamics(arm, q, z, z, **kw)
-
-
-def coriolis(arm: Arm, q: np.ndarray, dq: np.ndarray, **kw) -> np.ndarray:
-    """Velocity-product vector C(q, q_dot), shape (..., m)."""
-    z = np.zeros_like(np.asarray(q, dtype=float))
-    kw = dict(kw)
-    kw["gravity"] = 0.0
-    return inverse_dynamics(arm, q, dq, z, **kw)
 
 
 def _bias_and_mass(arm: Arm, q: np.ndarray, dq: np.ndarray, **kw):

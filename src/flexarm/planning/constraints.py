@@ -388,16 +388,6 @@ def order_margin(x: np.ndarray, profile) -> dict:
     return profile.order_margin(np.atleast_2d(np.asarray(x, dtype=float)))
 
 
-def _peak_margin(pp, scale: float, limit: np.ndarray, T) -> tuple:
-    """Margin 1 - max_j peak|p_j| scale / limit_j of a PiecewisePoly, exact."""
-    peak, z = pp.peak_abs()                                 # (B, m)
-    ratio = peak * scale / limit
-    j = np.argmax(ratio, axis=1)
-    B = ratio.shape[0]
-    r = np.arange(B)
-    return (1.0 - ratio[r, j], z[r, j] * T, j, peak[r, j] * scale, limit[j])
-
-
 def exact_kinematic_margins(pp, T, limits: Limits, task: Task) -> dict:
     """Joint-range, velocity, acceleration and singularity margins, exact (eq. 3.2).
 

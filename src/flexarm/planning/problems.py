@@ -41,7 +41,6 @@ from .min_time import MinTimeProblem
 
 __all__ = [
     "OBJECTIVES",
-    "PROBLEMS",
     "Candidate",
     "ClosedForm",
     "DLCCProblem",
@@ -64,10 +63,6 @@ OBJECTIVES: dict[str, type[PlanningProblem]] = {
                                    MinResidualProblem, MinSettledTimeProblem)
 }
 """Problem classes by objective name; ``OBJECTIVES[name].spec`` is the declaration."""
-
-PROBLEMS = OBJECTIVES
-"""Alias of :data:`OBJECTIVES` (older name)."""
-
 
 def make_problem(scenario: Scenario, objective: str, profile: Profile,
                  **options: Any) -> PlanningProblem:

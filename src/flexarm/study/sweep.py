@@ -236,11 +236,11 @@ class SweepSpec:
         if self.mode not in ("plan", "simulate"):
             raise ConfigError("mode", self.mode, "must be plan or simulate")
         if self.mode == "plan":
-            from flexarm.planning.problems import PROBLEMS
+            from flexarm.planning.problems import OBJECTIVES
 
-            if self.objective not in PROBLEMS:
+            if self.objective not in OBJECTIVES:
                 raise ConfigError("--objective", self.objective,
-                                  "--plan needs --objective " + "|".join(PROBLEMS))
+                                  "--plan needs --objective " + "|".join(OBJECTIVES))
             if self.objective == "dlcc" and "payload.mass" in keys:
                 raise ConfigError("--vary", labels[keys.index("payload.mass")],
                                   "dlcc finds the largest tip mass; vary duration instead")
