@@ -233,9 +233,11 @@ _plan_options = [
     click.option("--smooth-ends", is_flag=True, default=None,
                  help="bspline: also zero end accelerations."),
     click.option("--duration", type=float, default=None,
-                 help="Transfer time T, s (dlcc, min-effort)."),
+                 help="Transfer time T, s, of the objectives that fix it (dlcc, min-effort, "
+                      "min-residual)."),
     click.option("--payload", type=float, default=None,
-                 help="Fixed tip mass, kg (min-time, min-effort)."),
+                 help="Fixed tip mass, kg, of the objectives that fix it (min-time, "
+                      "min-effort, min-residual, min-settled-time)."),
     click.option("--elements", type=int, default=None, help="Finite elements per link."),
     click.option("--budget", type=int, default=None,
                  help="Design vectors to evaluate (default depends on objective and model)."),
@@ -290,10 +292,14 @@ def _positive_number(option: str, value: float, unit: str) -> float:
 
 def _mass_max_option(objective: str, mass_max: float | None) -> dict[str, Any]:
     """``plan(..., mass_max=KG)`` for ``--mass-max`` (dlcc only, finite and > 0)."""
+    from flexarm.planning.problems import OBJECTIVES
+
     if mass_max is None:
         return {}
-    if objective != "dlcc":
-        raise ConfigError("--mass-max", mass_max, "only applies to --objective dlcc")
+    takes = [n for n, c in OBJECTIVES.items() if "mass_max" in c.spec.option_names]
+    if objective not in takes:
+        raise ConfigError("--mass-max", mass_max, "only applies to --objective "
+                          + "|".join(takes))
     return {"mass_max": _positive_number("--mass-max", mass_max, "kg")}
 
 
@@ -385,10 +391,12 @@ def plan(preset, config_file, sets, objective, model, profile, spline_param, con
          smooth_ends, duration, payload,
          elements, budget, workers, scheduler, optimizer, seed, mass_max, opt_sets, resume_dir,
          fmt, no_plots, fidelity, starts, quiet, out) -> None:
-    """Plan an optimal motion (DLCC, minimum time or minimum effort)."""
+    """Plan an optimal motion (DLCC, minimum time, minimum effort, minimum residual
+    vibration or minimum settled time)."""
     from flexarm import io
     from flexarm.planning.api import plan as run_plan
     from flexarm.planning.api import planned_evaluations
+    from flexarm.planning.problems import OBJECTIVES
     from flexarm.report.outputs import write_plan
 
     if out is None:
@@ -413,9 +421,10 @@ def plan(preset, config_file, sets, objective, model, profile, spline_param, con
     popts = _profile_options(profile, spline_param, control_points, smooth_ends)
     workers = _cap_workers(_workers_spec(workers, scheduler), _useful_workers(opt, profile, sc))
     if fidelity == "multi" and (sc.model.kind == "rigid"
-                                or objective not in ("dlcc", "min-time")):
+                                or not OBJECTIVES[objective].spec.multifidelity):
+        names = [n for n, c in OBJECTIVES.items() if c.spec.multifidelity]
         raise ConfigError("--fidelity", fidelity,
-                          "multi applies to dlcc and min-time on a flexible model")
+                          f"multi applies to {' and '.join(names)} on a flexible model")
     total = planned_evaluations(sc, objective, budget, fidelity, profile)
     ckpt = Path(resume_dir if resume_dir is not None else out) / ".checkpoint"
     bar = _Progress(total, f"{optimizer} {objective} {sc.model.kind}", quiet)

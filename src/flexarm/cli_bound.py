@@ -12,6 +12,7 @@ import click
 import numpy as np
 
 from flexarm.cli import _common_overrides, _echo, _load_scenario, _mass_max_option
+from flexarm.cli_choices import RegistryChoice as _RegistryChoice
 from flexarm.cli_choices import output_options, scenario_options
 
 __all__ = ["bound", "write_bound"]
@@ -54,7 +55,7 @@ def write_bound(stage, result, fmt: str = "png", plots: bool = True) -> None:
 
 @click.command("bound")
 @scenario_options
-@click.option("--objective", type=click.Choice(["dlcc", "min-time", "min-effort"]),
+@click.option("--objective", type=_RegistryChoice("bound-objective"),
               required=True, help="Maximum tip mass, minimum time or minimum peak torque.")
 @click.option("--model", type=click.Choice(["rigid"]), default="rigid", show_default=True,
               help="Dynamics model (the bound is rigid only).")
@@ -81,8 +82,11 @@ def bound(preset, config_file, sets, objective, model, payload, duration, interv
     io.check_output_dir(out)  # before any computation
     extra = _mass_max_option(objective, mass_max)
     # the fixed quantities go into the scenario too, so that config.toml is the run's
-    fixed_payload = payload if objective != "dlcc" else None
-    fixed_duration = duration if objective != "min-time" else None
+    from flexarm.planning.problems import OBJECTIVES
+
+    fixes = OBJECTIVES[objective].spec.fixes
+    fixed_payload = payload if "payload" in fixes else None
+    fixed_duration = duration if "duration" in fixes else None
     sc = _load_scenario(preset, config_file, sets,
                         _common_overrides(model, fixed_duration, fixed_payload, None))
     result = run_bound(sc, objective, duration=duration, payload=payload, intervals=intervals,

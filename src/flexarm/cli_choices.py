@@ -16,8 +16,9 @@ def registry_names(kind: str) -> list[str]:
 
     ``kind`` is "model" (:data:`flexarm.models.MODELS`), "profile"
     (:data:`flexarm.profiles.PROFILES`), "plan-profile" (the profiles with a
-    design vector to optimize), "objective" (:data:`flexarm.planning.problems.OBJECTIVES`)
-    or "optimizer" (:data:`flexarm.optim.OPTIMIZERS`). The one place to repoint when
+    design vector to optimize), "objective" (:data:`flexarm.planning.problems.OBJECTIVES`),
+    "bound-objective" (those with ``spec.bound``: the rigid bound's) or "optimizer"
+    (:data:`flexarm.optim.OPTIMIZERS`). The one place to repoint when
     a registry moves.
     """
     if kind == "model":
@@ -34,6 +35,10 @@ def registry_names(kind: str) -> list[str]:
         from flexarm.planning.problems import OBJECTIVES
 
         return list(OBJECTIVES)
+    if kind == "bound-objective":      # the objectives the rigid bound transcribes
+        from flexarm.planning.problems import OBJECTIVES
+
+        return [name for name, cls in OBJECTIVES.items() if cls.spec.bound]
     if kind == "optimizer":
         from flexarm.optim import OPTIMIZERS
 

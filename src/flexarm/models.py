@@ -9,6 +9,7 @@ working. Planning code calls models only through that protocol.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import ClassVar
 
 import numpy as np
 
@@ -36,6 +37,10 @@ class RigidModel:
 
     options: ModelOptions = field(default_factory=ModelOptions)
     name: str = "rigid"
+    #: capabilities (:class:`~flexarm.dynamics.protocol.Model`): rigid links, torques by
+    #: :func:`flexarm.dynamics.rigid.inverse_dynamics` (the closed forms apply)
+    deforms: ClassVar[bool] = False
+    closed_form: ClassVar[bool] = True
 
     def prescribed(self, arm: Arm, traj: Trajectory) -> Response:
         tau = rigid.inverse_dynamics(arm, traj.q, traj.dq, traj.ddq)

@@ -390,7 +390,7 @@ def simulate(scenario: Scenario, profile: str = "trapezoid", params: Any = None,
     n = _check_samples(samples, scenario.model.grid)
     task = scenario.task
     T = float(task.duration)
-    rigid_kind = scenario.model.kind == "rigid"
+    rigid_kind = not mdl.deforms
     compensation = None
     if task.compensate == "static" and not rigid_kind:
         from flexarm.planning.compensate import compensated_pose

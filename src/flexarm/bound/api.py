@@ -12,6 +12,7 @@ from flexarm.dynamics import rigid
 from flexarm.errors import ConfigError
 from flexarm.models import Trajectory, get_model
 from flexarm.planning.constraints import response_batch_margins
+from flexarm.planning.problems import OBJECTIVES as PLAN_OBJECTIVES
 from flexarm.planning.problems import joint_endpoints
 
 from .result import VIOLATION_TOL, BoundResult
@@ -25,7 +26,8 @@ from .transcription import (
 
 __all__ = ["UNBOUNDED_RTOL", "UNITS", "bound", "dense_trajectory"]
 
-UNITS = {"dlcc": "kg", "min-time": "s", "min-effort": "1"}
+UNITS = {name: PLAN_OBJECTIVES[name].spec.unit for name in OBJECTIVES}
+"""Unit of the value per objective (the objective's :class:`~flexarm.planning.ObjectiveSpec`)."""
 
 UNBOUNDED_RTOL = 1e-6
 """A DLCC optimum within this relative distance of ``mass_max`` counts as at the cap
@@ -119,16 +121,20 @@ def bound(scenario: Scenario, objective: str, *, duration: float | None = None,
     if scenario.model.kind != "rigid":
         raise ConfigError("--model", scenario.model.kind,
                           "the bound is computed for the rigid model only: use --model rigid")
-    if objective == "dlcc" and payload is not None:
-        raise ConfigError("--payload", payload, "is not used by --objective dlcc, which finds "
-                          "the largest tip mass")
-    if objective == "min-time" and duration is not None:
-        raise ConfigError("--duration", duration, "is not used by --objective min-time, "
+    # what the objective fixes and finds, as in plan (its ObjectiveSpec)
+    spec = PLAN_OBJECTIVES[objective].spec
+    if "payload" in spec.finds and payload is not None:
+        raise ConfigError("--payload", payload, f"is not used by --objective {objective}, "
+                          "which finds the largest tip mass")
+    if "duration" in spec.finds and duration is not None:
+        raise ConfigError("--duration", duration, f"is not used by --objective {objective}, "
                           "which finds the shortest T")
     if isinstance(refine, bool) or not isinstance(refine, int) or not 1 <= refine <= 1000:
         raise ConfigError("refine", refine, "must be an integer in [1, 1000]")
-    if mass_max is not None and objective != "dlcc":
-        raise ConfigError("--mass-max", mass_max, "only applies to --objective dlcc")
+    if mass_max is not None and "payload" not in spec.finds:
+        raise ConfigError("--mass-max", mass_max, "only applies to --objective "
+                          + "|".join(n for n in OBJECTIVES
+                                     if "payload" in PLAN_OBJECTIVES[n].spec.finds))
     cap = MASS_MAX if mass_max is None else mass_max
     if isinstance(cap, bool) or not isinstance(cap, (int, float, np.floating, np.integer)) \
             or not (math.isfinite(cap) and 0 < cap <= MAX_MAGNITUDE):
@@ -144,22 +150,24 @@ def bound(scenario: Scenario, objective: str, *, duration: float | None = None,
     if not (math.isfinite(mass) and mass >= 0):
         raise ConfigError("--payload", payload, "must be a number >= 0 (kg)")
     q0, q1 = joint_endpoints(scenario)
-    if objective == "min-time" and np.allclose(q0, q1, rtol=0.0, atol=1e-12):
+    if "duration" in spec.finds and np.allclose(q0, q1, rtol=0.0, atol=1e-12):
         raise ConfigError("task.goal", list(scenario.task.goal),
                           "equals task.start: a motion of zero length has no minimum "
                           "transfer time (T* = 0); give a goal away from the start")
     sol = solve_transcription(scenario.arm, scenario.task, q0, q1, objective,
-                              duration=None if objective == "min-time" else T,
-                              payload=None if objective == "dlcc" else mass,
+                              duration=None if "duration" in spec.finds else T,
+                              payload=None if "payload" in spec.finds else mass,
                               settings=settings, mass_max=cap)
-    value = {"dlcc": sol.mass, "min-time": sol.T, "min-effort": sol.effort}[objective]
+    # the value: what the objective finds, else the epigraph variable s (min effort)
+    value = {"payload": sol.mass, "duration": sol.T}[spec.finds[0]] if spec.finds \
+        else sol.effort
     arm = scenario.arm.with_payload(sol.mass)
     traj = dense_trajectory(sol, refine)
     resp = get_model("rigid").prescribed(arm, traj)
     bm = response_batch_margins(scenario, resp, None, sol.T)
     margins = bm.record(0)
     worst = min((mg.value for mg in margins if math.isfinite(mg.value)), default=math.inf)
-    if objective == "min-effort":
+    if not spec.finds:
         # the torque "limit" of min-effort is the optimum s itself; re-check it against the
         # true limit (margin 1 - s) and report its excess over s separately
         peak = float(np.max(np.abs(resp.tau) / np.asarray(scenario.arm.limits.torque)))
@@ -175,10 +183,10 @@ def bound(scenario: Scenario, objective: str, *, duration: float | None = None,
     max_violation = max(0.0, -worst)
     feasible = sol.success and max_violation <= VIOLATION_TOL
     # the mass sits at mass_max, not at a constraint of the arm: no optimum was found
-    unbounded = bool(objective == "dlcc" and sol.success and sol.mass_static > cap
+    unbounded = bool("payload" in spec.finds and sol.success and sol.mass_static > cap
                      and sol.mass >= cap * (1.0 - UNBOUNDED_RTOL))
     info.update({"refine": refine, "tol": tol, "max_iter": max_iter})
-    if objective == "dlcc":
+    if "payload" in spec.finds:
         info["mass_max"] = cap
     return BoundResult(
         objective=objective, value=float(value) if sol.success else math.nan,

@@ -32,6 +32,7 @@ Two models register themselves with :func:`flexarm.dynamics.protocol.register_mo
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import ClassVar
 
 import numpy as np
 
@@ -166,6 +167,10 @@ class FlexibleModel:
     options: ModelOptions = field(default_factory=ModelOptions)
     name: str = "large"
     integrator: str = "fast"
+    #: capabilities (:class:`~flexarm.dynamics.protocol.Model`): the links deform; the
+    #: rigid closed forms do not apply
+    deforms: ClassVar[bool] = True
+    closed_form: ClassVar[bool] = False
 
     def __post_init__(self) -> None:
         if self.integrator not in INTEGRATORS:
@@ -200,11 +205,13 @@ class FlexibleModel:
             return self.static_state(arm, q_joint, ch)
         return np.zeros(ch.nf), 0
 
-    def _damping_matrix(self, ch):
+    def damping_matrix(self, ch):
         """K_0: the linear stiffness of the flexible coordinates at q_f = 0, (n_f, n_f)."""
         lin = Chain(**{**ch.__dict__, "flags": ch.flags * np.array([1, 1, 0, 1])})
         _, K, _ = lin.elastic(np.zeros(ch.n))
         return np.ascontiguousarray(K[ch.m:, ch.m:])
+
+    _damping_matrix = damping_matrix          # the older private name
 
     def stiffness_damping(self, arm, q_joint) -> float:
         """Effective beta, s: ``model.damping_stiffness``, or the value that gives the
@@ -219,7 +226,7 @@ class FlexibleModel:
 
     def _damping(self, ch, beta):
         if beta > 0.0:
-            return self._damping_matrix(ch)
+            return self.damping_matrix(ch)
         return np.zeros((ch.nf, ch.nf))
 
     # -- protocol ----------------------------------------------------------------

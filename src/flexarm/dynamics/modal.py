@@ -109,7 +109,7 @@ def locked_modes(model, arm, q_joint, *, linear: bool = True) -> LockedModes:
     q[m:] = qf
     M, _, _ = ch.inertia(q, np.zeros(ch.n))
     if linear:
-        K = model._damping_matrix(ch)
+        K = model.damping_matrix(ch)
     else:
         _, K, _ = ch.elastic(q)
         K = K[m:, m:]

@@ -25,7 +25,7 @@ import numpy as np
 
 from flexarm.arm import Arm, ModelOptions
 
-__all__ = ["MODELS", "Model", "Response", "Trajectory", "register_model"]
+__all__ = ["MODELS", "DeformableModel", "Model", "Response", "Trajectory", "register_model"]
 
 
 @dataclass(frozen=True)
@@ -94,10 +94,26 @@ class Response:
 
 @runtime_checkable
 class Model(Protocol):
-    """A dynamics model: rigid, small- or large-deformation."""
+    """A dynamics model: rigid, small- or large-deformation.
+
+    Capabilities (class attributes) tell the planning layer what a model needs,
+    instead of tests of its name:
+
+    ``deforms``
+        The links deform: the arm sags at rest (the holding torques and the
+        compensated poses come from the model's static state, the motion is
+        integrated on a uniform grid, and the hold after arrival is simulated);
+        such a model also implements :class:`DeformableModel`.
+    ``closed_form``
+        Its prescribed torques are :func:`flexarm.dynamics.rigid.inverse_dynamics`
+        of the arm, so the planning layer's rigid closed forms (affine tip mass,
+        time bands) apply.
+    """
 
     name: str
     options: ModelOptions
+    deforms: bool
+    closed_form: bool
 
     def prescribed(self, arm: Arm, traj: Trajectory) -> Response:
         """Response to a prescribed joint motion (inverse dynamics)."""
@@ -116,3 +132,25 @@ MODELS: dict[str, Callable[..., Model]] = {}
 def register_model(kind: str, factory: Callable[..., Model]) -> None:
     """Register a model factory ``factory(options=...) -> Model`` under ``kind``."""
     MODELS[kind] = factory
+
+
+@runtime_checkable
+class DeformableModel(Model, Protocol):
+    """A model with ``deforms = True``: what the static compensation
+    (:mod:`flexarm.planning.compensate`) and the modal analysis
+    (:mod:`flexarm.dynamics.modal`) need of it beyond :class:`Model`."""
+
+    def chain(self, arm: Arm, elements: int | None = None) -> Any:
+        """The assembled chain of ``arm`` (the kernel arrays of the model's options)."""
+        ...
+
+    def static_state(self, arm: Arm, q_joint: np.ndarray, chain: Any = None
+                     ) -> tuple[np.ndarray, int]:
+        """Static equilibrium under gravity with the joints held at ``q_joint``:
+        the flexible coordinates q_f (n_f,) and the Newton iterations."""
+        ...
+
+    def damping_matrix(self, chain: Any) -> np.ndarray:
+        """K_0, the linear stiffness of the flexible coordinates at q_f = 0, (n_f, n_f)
+        (the stiffness-proportional damping is beta K_0)."""
+        ...

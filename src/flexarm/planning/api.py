@@ -13,9 +13,17 @@ import numpy as np
 from flexarm.arm import Scenario
 from flexarm.errors import ConfigError
 from flexarm.executors import Executor, workers_label
+from flexarm.models import get_model
 from flexarm.profiles import get_profile
 
-from .problems import OBJECTIVES, Candidate, PlanningProblem, TipInertia, make_problem
+from .problems import (
+    OBJECTIVES,
+    Candidate,
+    PlanningProblem,
+    TipInertia,
+    make_problem,
+    objective_spec,
+)
 from .result import PlanResult
 from .starts import free_form_starts, resolve_starts
 
@@ -303,13 +311,15 @@ def _use_multifidelity(fidelity: str, objective: str, scenario: Scenario, settin
 
     if fidelity == "full":
         return None
-    if scenario.model.kind == "rigid":
+    if not get_model(scenario.model).deforms:      # nothing cheaper to screen on
         if fidelity == "multi":
             raise ConfigError("fidelity", fidelity, "multi applies to the flexible models only")
         return None
-    if objective not in ("dlcc", "min-time"):
+    if not objective_spec(objective).multifidelity:
         if fidelity == "multi":
-            raise ConfigError("fidelity", fidelity, "multi applies to dlcc and min-time only")
+            names = [n for n, c in OBJECTIVES.items() if c.spec.multifidelity]
+            raise ConfigError("fidelity", fidelity, f"multi applies to {' and '.join(names)} "
+                              "only")
         return None
     return MultiFidelity() if settings is None else settings
 
@@ -447,7 +457,7 @@ def _multifidelity(problem, scenario, objective, profile, multi, opt, budget, se
         t3 = time.perf_counter()
         # the epigraph search on the screening model from the best, estimated on the full
         n_epi = multi.scaled_epigraph(budget)
-        sign = -1.0 if objective == "dlcc" else 1.0      # F = sign * value
+        sign = problem.spec.sign                         # F = sign * value
 
         def climb(pb, y, Fy, evals, step, cb):
             """The epigraph search on ``pb`` from (y, Fy); its designs estimated on the
@@ -538,13 +548,19 @@ def run_fingerprint(scenario: Scenario, objective: str, profile: str,
         "duration": scenario.task.duration if duration is None else duration,
         "payload": scenario.arm.payload.mass if payload is None else payload,
         "tip_inertia": None if tip_inertia is None else asdict(tip_inertia),
-        "effort": effort if objective == "min-effort" else None,
+        "effort": effort if "effort" in _option_names(objective) else None,
         "problem_options": dict(problem_options or {}),
         "min_samples": min_samples,
         "grid_samples": grid_samples,
         "per_piece": per_piece,
         "scenario": scenario_to_dict(scenario),
     })
+
+
+def _option_names(objective: str) -> tuple[str, ...]:
+    """The extra options of a registered objective (none for an unknown name)."""
+    cls = OBJECTIVES.get(objective)
+    return () if cls is None else cls.spec.option_names
 
 
 def _model_dict(scenario: Scenario) -> dict:

@@ -49,6 +49,7 @@ from .constraints import (
     torque_margin,
     with_rest_samples,
 )
+from .poses import control_ranges, joint_endpoints
 
 __all__ = [
     "Candidate",
@@ -85,51 +86,6 @@ class TipInertia:
 
     def __call__(self, mass):
         return self.constant + self.radius**2 * np.asarray(mass, dtype=float)
-
-
-def joint_endpoints(scenario: Scenario) -> tuple[np.ndarray, np.ndarray]:
-    """Start and goal joint angles from the task's points and elbow branch."""
-    lengths = scenario.arm.lengths
-    q0 = kinematics.inverse(lengths, scenario.task.start, scenario.task.elbow)
-    q1 = kinematics.inverse(lengths, scenario.task.goal, scenario.task.elbow, seed=None
-                            if len(lengths) == 2 else q0)
-    return np.asarray(q0, float), np.asarray(q1, float)
-
-
-def control_ranges(scenario: Scenario, q0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Absolute range of each joint's motion for a profile's box, rad.
-
-    ``limits.position`` where given, intersected for the inner joints (2..m) with
-    the singularity band of the start, ``(k pi + s, (k + 1) pi - s)`` with
-    ``k = floor(q0_j / pi)`` and s = ``task.singularity_margin`` (s > 0 only: with
-    s = 0 a motion may pass a singular configuration). -inf / +inf where a joint
-    has no limit on that side.
-
-    Parameters
-    ----------
-    scenario : Scenario
-    q0 : array, shape (m,)
-        Start joint angles.
-
-    Returns
-    -------
-    lower, upper : arrays, shape (m,)
-    """
-    q0 = np.asarray(q0, dtype=float)
-    m = q0.size
-    lo, hi = np.full(m, -np.inf), np.full(m, np.inf)
-    if scenario.arm.limits.position is not None:
-        lo, hi = (np.array(a, dtype=float) for a in np.array(scenario.arm.limits.position).T)
-    s = float(scenario.task.singularity_margin)
-    if m >= 2 and s > 0:
-        band_lo, band_hi = kinematics.singularity_band(q0, s)
-        lo[1:] = np.maximum(lo[1:], band_lo)
-        hi[1:] = np.minimum(hi[1:], band_hi)
-    bad = lo >= hi
-    if np.any(bad):         # a position range outside the band: the band alone (infeasible
-        lo[bad] = -np.inf   # either way; the margins say so)
-        hi[bad] = np.inf
-    return lo, hi
 
 
 @dataclass(frozen=True)
@@ -210,8 +166,26 @@ class ObjectiveSpec:
     rigid_surrogate : str, optional
         The objective of the rigid arm whose optima (the rigid bound's motion, a
         trapezoid's) start a free-form family on this one
-        (:mod:`flexarm.planning.starts`): one of "dlcc", "min-time", "min-effort";
-        None: the objective itself.
+        (:mod:`flexarm.planning.starts`): an objective with ``bound`` set; None: the
+        objective itself.
+    multifidelity : bool
+        The multi-fidelity pipeline (:mod:`.multifidelity`) applies on a flexible
+        model (``fidelity="auto"`` chooses it). The class then implements the
+        pipeline's hooks: :meth:`PlanningProblem.estimate` (the short root search of
+        the screening), :meth:`PlanningProblem.epigraph_point`,
+        :attr:`PlanningProblem.value_cap` and, optionally,
+        :meth:`PlanningProblem.epigraph_margins` (the epigraph search of
+        :mod:`.epigraph`).
+    survey : bool
+        The pipeline's survey applies (:meth:`PlanningProblem.survey_value`).
+    smooth : {"mass", "time"} or None
+        The smooth epigraph NLP with exact gradients on the rigid closed form
+        (:mod:`.smooth`): its scalar is the tip mass at fixed T ("mass") or 1/T^2 at
+        a fixed tip mass ("time"); None: no such NLP (SLSQP takes finite
+        differences).
+    bound : bool
+        The rigid optimal-control bound (:mod:`flexarm.bound`) transcribes this
+        objective under the same name.
     """
 
     name: str
@@ -222,6 +196,10 @@ class ObjectiveSpec:
     budgets: tuple[tuple[str, int], ...]
     options: tuple[ObjectiveOption, ...] = ()
     rigid_surrogate: str | None = None
+    multifidelity: bool = False
+    survey: bool = False
+    smooth: Literal["mass", "time"] | None = None
+    bound: bool = False
 
     def __post_init__(self) -> None:
         if self.sense not in ("max", "min"):
@@ -231,14 +209,27 @@ class ObjectiveSpec:
             raise ValueError(f"ObjectiveSpec.fixes {sorted(bad)} not in duration, payload")
         if {k for k, _ in self.budgets} != {"rigid", "flexible"}:
             raise ValueError("ObjectiveSpec.budgets needs 'rigid' and 'flexible'")
-        if self.rigid_surrogate not in (None, "dlcc", "min-time", "min-effort"):
-            raise ValueError(f"ObjectiveSpec.rigid_surrogate {self.rigid_surrogate!r} not in "
-                             "dlcc, min-time, min-effort")
+        if self.smooth not in (None, "mass", "time"):
+            raise ValueError(f"ObjectiveSpec.smooth {self.smooth!r} must be 'mass', 'time' "
+                             "or None")
+        if self.survey and not self.multifidelity:
+            raise ValueError("ObjectiveSpec.survey needs multifidelity")
 
     @property
     def surrogate(self) -> str:
         """The rigid objective whose optima start a free-form family (``rigid_surrogate``)."""
         return self.name if self.rigid_surrogate is None else self.rigid_surrogate
+
+    @property
+    def finds(self) -> tuple[str, ...]:
+        """The inputs of ("payload", "duration") the objective finds rather than fixes
+        (DLCC finds the tip mass, minimum time T; minimum effort neither)."""
+        return tuple(k for k in ("payload", "duration") if k not in self.fixes)
+
+    @property
+    def sign(self) -> float:
+        """F = sign x value: -1 for a maximized value, +1 for a minimized one."""
+        return -1.0 if self.sense == "max" else 1.0
 
     def budget(self, kind: str) -> int:
         """Default budget for a model kind ("rigid", "small", "large")."""
@@ -366,9 +357,13 @@ class PlanningProblem:
             raise ConfigError("per_piece", per_piece, "must be an integer >= 1")
         self.per_piece = int(per_piece)
         self.kind = scenario.model.kind
-        #: Use the rigid closed forms (bands, affine payload); False forces the
-        #: simulation-based searches of the flexible models (also on "rigid").
-        self.closed_form = self.kind == "rigid"
+        self._model = None
+        #: The model's links deform (:class:`~flexarm.dynamics.protocol.Model`): rest poses
+        #: and holding torques from its static state, a simulated hold, an integration grid.
+        self.deforms = bool(self.model.deforms)
+        #: Use the rigid closed forms (bands, affine payload; the model's capability
+        #: ``closed_form``); False forces the simulation-based searches (also on "rigid").
+        self.closed_form = bool(self.model.closed_form)
         closed = tuple(k for k in self.strategies if k != "search")
         if rigid_strategy not in closed:
             raise ConfigError("rigid_strategy", rigid_strategy,
@@ -386,7 +381,6 @@ class PlanningProblem:
         self.n_var = int(profile.n_params)
         self.n_con = len(self.con_names)
         self.n_sim = 0
-        self._model = None
 
     # -- pickling: the model is rebuilt lazily -------------------------------------
     def __getstate__(self) -> dict:
@@ -441,8 +435,7 @@ class PlanningProblem:
         :attr:`zeta` for the flexible models (integration grid).
         """
         pp = self.pieces(x)
-        return simulation_grid(pp, 0, None if self.kind == "rigid" else self.zeta,
-                               self.per_piece)
+        return simulation_grid(pp, 0, self.zeta if self.deforms else None, self.per_piece)
 
     def holding_torques(self, mass: float) -> np.ndarray:
         """Static holding torques at the start and goal poses, shape (2, m), N m.
@@ -457,7 +450,7 @@ class PlanningProblem:
             poses = np.stack(self.poses(mass))
             cache[mass] = rest_holding_torques(self.model, self.arm_with(mass), poses,
                                                self.scenario.model.time_step)
-            if self.kind != "rigid":
+            if self.deforms:
                 self.n_sim += len(poses)
         return cache[mass]
 
@@ -474,7 +467,7 @@ class PlanningProblem:
         :func:`~.settle.rigid_hold`), so nothing is simulated for it; its hold
         torque is the static holding torque at the goal, already a rest sample.
         """
-        return 0.0 if self.kind == "rigid" else float(self.scenario.task.settle_time)
+        return float(self.scenario.task.settle_time) if self.deforms else 0.0
 
     def poses(self, mass: float | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Start and goal joint angles for tip mass ``mass`` (rad, shapes (m,)).
@@ -484,7 +477,7 @@ class PlanningProblem:
         (:func:`~.compensate.compensated_pose`), cached per mass; otherwise the
         inverse kinematics of the points (:attr:`q0`, :attr:`q1`).
         """
-        if self.scenario.task.compensate != "static" or self.kind == "rigid":
+        if self.scenario.task.compensate != "static" or not self.deforms:
             return self.q0, self.q1
         from .compensate import compensated_pose
 
@@ -508,8 +501,7 @@ class PlanningProblem:
         """
         q0, q1 = self.poses(mass)
         pp = self.profile.pieces(np.atleast_2d(x), q0, q1)
-        z = simulation_grid(pp, 0, None if self.kind == "rigid" else self.zeta,
-                            self.per_piece)
+        z = simulation_grid(pp, 0, self.zeta if self.deforms else None, self.per_piece)
         q, dq, ddq = pp.evaluate(z[None])
         traj = Trajectory(t=z * T, q=q[0], dq=dq[0] / T, ddq=ddq[0] / T**2)
         S = self.settle_time
@@ -551,7 +543,7 @@ class PlanningProblem:
         task = self.scenario.task
         if task.settle_time <= 0:
             return None
-        if self.kind == "rigid":
+        if not self.deforms:
             return rigid_hold(task.settle_band, task.settle_time)
         if resp is None:
             return None
@@ -748,16 +740,51 @@ class PlanningProblem:
     def smooth_nlp(self):
         """The smooth epigraph NLP with exact gradients (:mod:`.smooth`), or None.
 
-        Available on the rigid closed forms of dlcc and min-time for a profile
-        affine in its design vector (bspline); SLSQP uses it when present.
+        Available on the rigid closed forms of an objective that declares a form
+        (:attr:`ObjectiveSpec.smooth`: dlcc, min-time) for a profile affine in its
+        design vector (bspline); SLSQP uses it when present.
         """
         from .smooth import epigraph_nlp
 
         return epigraph_nlp(self)
 
     def value_of(self, F: np.ndarray) -> np.ndarray:
-        """Objective in natural sign from the minimized F."""
-        return np.asarray(F, dtype=float)
+        """Objective in natural sign from the minimized F (``spec.sign * F``)."""
+        return self.spec.sign * np.asarray(F, dtype=float)
+
+    # -- hooks of the multi-fidelity pipeline (ObjectiveSpec.multifidelity) ------------
+    def estimate(self, x: np.ndarray, tol: float, guess: float | None = None
+                 ) -> tuple[float, np.ndarray, int]:
+        """(F, G, n_sim) of one candidate from a short root search (the screening's value).
+
+        F is minimized; a design that violates a static margin or has no feasible
+        value gets the objective's worst F and a positive G. ``tol``: the search's
+        tolerance (kg or s, :attr:`ObjectiveSpec.finds`); ``guess``: a nearby
+        design's F, where the search starts. Implemented by the objectives with
+        :attr:`ObjectiveSpec.multifidelity`.
+        """
+        raise ConfigError("objective", self.spec.name, "has no fast estimate: the "
+                          "multi-fidelity pipeline does not apply to it")
+
+    def epigraph_point(self, v: float) -> tuple[float, float]:
+        """(T, mass) at which the epigraph form's scalar ``v`` (the value) is simulated
+        (:func:`.epigraph.epigraph_search`)."""
+        raise ValueError(f"the epigraph search supports the objectives with the "
+                         f"multi-fidelity hooks, not {self.spec.name!r}")
+
+    @property
+    def value_cap(self) -> float:
+        """Largest value the epigraph search tries (kg or s)."""
+        raise ValueError(f"{self.spec.name!r} has no epigraph form")
+
+    def epigraph_margins(self, x: np.ndarray, T: float) -> np.ndarray:
+        """Margins of the epigraph form that need no simulation beyond ``static_g``
+        (>= 0: met), shape (k,); none by default."""
+        return np.zeros(0)
+
+    def survey_value(self, x: np.ndarray, m_ref: float) -> tuple[float, np.ndarray]:
+        """(F, G) of one design for the pipeline's survey (:attr:`ObjectiveSpec.survey`)."""
+        raise ValueError(f"{self.spec.name!r} has no survey")
 
     def candidate(self, x: np.ndarray) -> Candidate:
         """Evaluate one design vector fully: value, every margin and the response."""
@@ -792,8 +819,7 @@ class PlanningProblem:
             info["hold"] = hm.to_dict()
         if tuple(self.con_names) != tuple(m.name for m in margins):
             info["constraints"] = list(self.con_names)   # the margins imposed
-        if self.scenario.task.compensate == "static" and self.kind != "rigid" \
-                and bm is not None:
+        if self.scenario.task.compensate == "static" and self.deforms and bm is not None:
             qa, qb = self.poses(mass)
             info["compensated_poses"] = {"q_start": qa.tolist(), "q_goal": qb.tolist(),
                                          "correction_start": (qa - self.q0).tolist(),

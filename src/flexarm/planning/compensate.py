@@ -75,7 +75,7 @@ def compensated_pose(model, arm, point, q_seed, *, tol: float = 1e-9,
     """
     point = np.asarray(point, dtype=float)
     q = np.asarray(q_seed, dtype=float).copy()
-    if getattr(model, "name", "rigid") == "rigid":
+    if not model.deforms:
         return q, {"iterations": 0, "tip_error": 0.0, "correction": np.zeros_like(q)}
     lengths = arm.lengths
     err = np.inf

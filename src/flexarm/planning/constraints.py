@@ -610,7 +610,7 @@ def hold_endpoint_margin(t: np.ndarray, tip: np.ndarray, goal: np.ndarray, toler
 def rest_holding_torques(model, arm, poses: np.ndarray, time_step: float) -> np.ndarray:
     """Joint torques that hold the arm at rest at each pose, shape (P, m), N m.
 
-    Rigid model (``model.name == "rigid"``): the gravity torques
+    A model whose links do not deform (``model.deforms`` false): the gravity torques
     (:func:`flexarm.dynamics.rigid.gravity`). Flexible models: the joint torque of
     the arm held still in its static equilibrium, from a three-sample rest
     simulation of ``model.prescribed`` (its initial state is the static
@@ -630,7 +630,7 @@ def rest_holding_torques(model, arm, poses: np.ndarray, time_step: float) -> np.
     from flexarm.dynamics.protocol import Trajectory
 
     poses = np.atleast_2d(np.asarray(poses, dtype=float))
-    if getattr(model, "name", None) == "rigid":
+    if not model.deforms:
         return rigid.gravity(arm, poses)
     rows = []
     for q in poses:
@@ -675,7 +675,8 @@ def motion_margins(scenario, profile, x: np.ndarray, resp, duration: float | Non
         a hold).
     """
     from flexarm.dynamics import rigid
-    from flexarm.planning.problems import joint_endpoints
+
+    from .poses import joint_endpoints
 
     arm, task = scenario.arm, scenario.task
     q0, q1 = joint_endpoints(scenario) if poses is None else poses

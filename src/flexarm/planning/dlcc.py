@@ -35,8 +35,9 @@ from flexarm.profiles import Profile
 
 from .base import ClosedForm, ObjectiveOption, ObjectiveSpec, PlanningProblem, Search
 from .constraints import with_rest_samples
+from .search1d import GUESS_WIDTH, false_position
 
-__all__ = ["DLCCProblem"]
+__all__ = ["DLCCProblem", "fast_mass", "survey_mass"]
 
 log = logging.getLogger(__name__)
 
@@ -63,7 +64,8 @@ class DLCCProblem(PlanningProblem):
         budgets=(("rigid", 4000), ("flexible", 600)),
         options=(ObjectiveOption("mass_max", 1e3, "upper end of the search for m*, kg"),
                  ObjectiveOption("mass_tol", 1e-4, "tolerance of the flexible root-find, kg"),
-                 ObjectiveOption("mass_scan", 6, "scan intervals of the flexible search in m")))
+                 ObjectiveOption("mass_scan", 6, "scan intervals of the flexible search in m")),
+        multifidelity=True, survey=True, smooth="mass", bound=True)
     objective = spec.name
     unit = spec.unit
 
@@ -81,8 +83,29 @@ class DLCCProblem(PlanningProblem):
         self.mass_tol = float(mass_tol)
         super().__init__(scenario, profile, **kw)
 
-    def value_of(self, F):
-        return -np.asarray(F, dtype=float)
+    # -- hooks of the multi-fidelity pipeline ------------------------------------------
+    def estimate(self, x, tol, guess=None):
+        """(F = -m*, G, n_sim) from :func:`fast_mass` (the static margins first)."""
+        g = self.static_g(x, self.duration)
+        if np.any(g > 0):
+            return 0.0, g, 0
+        m, n = fast_mass(self, x, tol, None if guess is None else -guess)
+        if not math.isfinite(m):
+            g[self.con_names.index("torque")] = 1.0
+            return 0.0, g, n
+        return -m, g, n
+
+    def epigraph_point(self, v):
+        """The epigraph scalar is the tip mass at the fixed T: (T, v)."""
+        return self.duration, float(v)
+
+    @property
+    def value_cap(self):
+        return self.mass_max
+
+    def survey_value(self, x, m_ref):
+        """:func:`survey_mass` (two simulations at fixed tip masses)."""
+        return survey_mass(self, x, m_ref)
 
     def rigid_mass_bounds(self, X: np.ndarray) -> dict[str, np.ndarray]:
         """Closed-form tip-mass interval of the torque limit, rigid model.
@@ -191,6 +214,110 @@ class DLCCProblem(PlanningProblem):
             m_star = math.nan
         info.update(windows=windows, n_sim=self.n_sim - n0)
         return m_star, info
+
+
+def fast_mass(pb, x: np.ndarray, tol: float, guess: float | None = None
+              ) -> tuple[float, int]:
+    """Short estimate of the flexible m* of one DLCC candidate.
+
+    phi(m) = min(torque margin, end-point margin) (one simulation each) is
+    nearly affine in m; start from the rigid closed form (or from ``guess``),
+    bracket, and refine by Illinois false position until the bracket is narrower
+    than ``tol``.
+
+    Parameters
+    ----------
+    pb : DLCCProblem
+    x : array, shape (n_var,)
+    tol : float
+        Bracket width at the end, kg.
+    guess : float, optional
+        A nearby design's m* (a local search's best so far): the bracket starts
+        at ``guess (1 -+ GUESS_WIDTH)`` instead of [0, rigid m*] (in a polish about
+        one motion simulation fewer per estimate, 5.5 -> 4.6; the result has the same
+        meaning: the feasible end of an evaluated bracket narrower than ``tol``).
+
+    Returns
+    -------
+    m : float
+        The feasible end of the final bracket (phi(m) >= 0 was simulated); nan
+        if phi(0) < 0; ``pb.mass_max`` if still feasible there.
+    n_sim : int
+        Simulations used.
+    """
+    n0 = pb.n_sim
+    T = pb.duration
+
+    def phi(m):
+        return pb.phi(x, T, m)
+
+    a = b = fb = math.nan
+    if guess is not None and math.isfinite(guess) and guess > 0:
+        lo = min(guess * (1 - GUESS_WIDTH), pb.mass_max)
+        f_lo = phi(lo)
+        if f_lo >= 0:
+            a, fa = lo, f_lo
+            b = min(guess * (1 + GUESS_WIDTH), pb.mass_max)
+            fb = phi(b) if b > a else f_lo
+        else:
+            b, fb = lo, f_lo
+    if not math.isfinite(a):           # no feasible end yet: from m = 0
+        a, fa = 0.0, phi(0.0)
+        if fa < 0:
+            return math.nan, pb.n_sim - n0
+        if not math.isfinite(b):
+            g = float(pb.rigid_mass_bounds(x)["m_hi"][0])
+            b = min(max(g, 0.1), pb.mass_max)
+            fb = phi(b)
+    while fb >= 0:
+        if b >= pb.mass_max:
+            return pb.mass_max, pb.n_sim - n0
+        # secant extrapolation of the (nearly affine) margin, at least 10 % further
+        step = fb * (b - a) / max(fa - fb, 1e-12)
+        a, fa = b, fb
+        b = min(pb.mass_max, max(b + step * 1.05, 1.1 * b))
+        fb = phi(b)
+    a, fa, b, fb = false_position(phi, a, fa, b, fb, tol)
+    return a, pb.n_sim - n0
+
+
+def survey_mass(pb, x: np.ndarray, m_ref: float) -> tuple[float, np.ndarray]:
+    """(F, G) of one DLCC candidate from two simulations at fixed tip masses.
+
+    The torque margin is nearly affine in the tip mass, so the root of the line
+    through phi(0) and phi(m_ref) predicts m* (F = -m*). Both masses are the same
+    for every candidate, so the holding torques of the rest poses are simulated
+    once per problem, and an estimate costs two motion simulations, against 5-7 for
+    :func:`fast_mass` from [0, rigid m*] plus two rest simulations for each new mass
+    (~12 counted simulations per estimate on the screening model). A *ranking* value for
+    the survey (:class:`~.multifidelity.SurveyProblem`), not a feasible bound: the designs it finds
+    are re-estimated by :meth:`DLCCProblem.estimate` before they are used.
+
+    Parameters
+    ----------
+    pb : DLCCProblem
+    x : array, shape (n_var,)
+    m_ref : float
+        Second tip mass, kg (near the expected optimum: the prediction is exact
+        there for a margin affine in m).
+
+    Returns
+    -------
+    F : float
+        -m* predicted (0 for a design infeasible at m = 0).
+    G : array, shape (n_con,)
+        The static margins' g; the torque entry 1 where phi(0) < 0.
+    """
+    g = pb.static_g(x, pb.duration)
+    if np.any(g > 0):
+        return 0.0, g
+    T = pb.duration
+    p0 = pb.phi(x, T, 0.0)
+    if p0 < 0:
+        g[pb.con_names.index("torque")] = 1.0
+        return 0.0, g
+    p1 = pb.phi(x, T, m_ref)
+    return -min(m_ref * p0 / max(p0 - p1, 1e-12), pb.mass_max), g
 
 
 class DLCCReference(ClosedForm):

@@ -112,15 +112,12 @@ def _static_index(pb) -> np.ndarray:
 
 
 def _static_margins(pb, x: np.ndarray, T: float) -> np.ndarray:
-    """The margins that need no simulation: ``-g`` of ``static_g`` and, for min time,
-    the kinematic time bounds ``1 - T_v / T`` and ``1 - T_A / T`` (eqs. 3.3-3.4: the
-    velocity and acceleration limits, which min time has no margin entry for)."""
+    """The margins that need no simulation: ``-g`` of ``static_g`` and the objective's
+    own (:meth:`~.base.PlanningProblem.epigraph_margins`; for min time the kinematic
+    time bounds ``1 - T_v / T`` and ``1 - T_A / T``, eqs. 3.3-3.4: the velocity and
+    acceleration limits, which min time has no margin entry for)."""
     static = -pb.static_g(x, T)[_static_index(pb)]
-    if pb.objective == "min-time":
-        tb = pb.bands(np.asarray(x, float)[None])
-        static = np.concatenate([static, [1.0 - float(tb.T_v[0]) / T,
-                                          1.0 - float(tb.T_A[0]) / T]])
-    return static
+    return np.concatenate([static, pb.epigraph_margins(x, T)])
 
 
 def sampled_margins(pb, x: np.ndarray, T: float, mass: float, n_hold: int | None = None
@@ -185,8 +182,9 @@ def epigraph_search(pb, x0: np.ndarray, v0: float, max_evals: int, step: float,
 
     Parameters
     ----------
-    pb : DLCCProblem or MinTimeProblem
-        On a flexible model (the screening or the full one).
+    pb : PlanningProblem
+        Of an objective with the pipeline's hooks (:attr:`~.base.ObjectiveSpec.multifidelity`:
+        DLCC, min time), on a flexible model (the screening or the full one).
     x0 : array, shape (n_var,)
         Start design.
     v0 : float
@@ -219,35 +217,32 @@ def epigraph_search(pb, x0: np.ndarray, v0: float, max_evals: int, step: float,
     """
     from scipy.optimize import minimize as sp_minimize
 
-    objective = pb.objective
-    if objective not in ("dlcc", "min-time"):
-        raise ValueError(f"epigraph search supports dlcc and min-time, not {objective!r}")
+    if not pb.spec.multifidelity:
+        pb.epigraph_point(v0)      # raises: the objective has no epigraph form
     x0 = pb.repair(np.asarray(x0, float)[None])[0]
     n = x0.size
     if max_evals < n + 3 or not (math.isfinite(v0) and v0 > 0):
         return [], 0            # COBYLA's first linear model alone takes n + 2 iterates
-    sign = -1.0 if objective == "dlcc" else 1.0       # minimized: -m or T
+    sign = pb.spec.sign                               # minimized: -m or T
     best = {"x": None, "v": math.nan}
     count = [0]
     lo_v, hi_v = V_RANGE
-    hi_v = min(hi_v, (pb.mass_max if objective == "dlcc" else pb.time_max) / v0)
+    hi_v = min(hi_v, pb.value_cap / v0)
 
     def design(z):
         return (pb.repair(np.clip(z[:n], pb.xl, pb.xu)[None])[0],
                 float(np.clip(z[n], lo_v, hi_v)) * v0)
 
-    n_hold = hold_samples(pb, pb.duration if objective == "dlcc" else v0)
+    T0 = pb.epigraph_point(v0)[0]
+    n_hold = hold_samples(pb, T0)
     names = [pb.con_names[i] for i in _static_index(pb)]
     backoff = np.array([STATIC_BACKOFF if k in KINEMATIC else 0.0 for k in names]
-                       + ([0.0, 0.0] if objective == "min-time" else []))
+                       + [0.0] * pb.epigraph_margins(x0, T0).size)
 
     def cons(z):
         count[0] += 1
         x, v = design(z)
-        if objective == "dlcc":
-            c = sampled_margins(pb, x, pb.duration, v, n_hold)
-        else:
-            c = sampled_margins(pb, x, v, pb.payload, n_hold)
+        c = sampled_margins(pb, x, *pb.epigraph_point(v), n_hold)
         c[c.size - backoff.size:] -= backoff
         if np.all(c >= 0) and (best["x"] is None or sign * v < sign * best["v"]):
             best.update(x=x, v=v)

@@ -41,7 +41,7 @@ class MinEffortProblem(PlanningProblem):
         name="min-effort", label="minimum effort", unit="1", sense="min",
         fixes=("duration", "payload"), budgets=(("rigid", 4000), ("flexible", 400)),
         options=(ObjectiveOption("effort", "peak", "effort measure",
-                                 choices=("peak", "integral")),))
+                                 choices=("peak", "integral")),), bound=True)
     objective = spec.name
     unit = spec.unit
 

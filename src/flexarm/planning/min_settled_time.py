@@ -126,7 +126,7 @@ class MinSettledTimeProblem(PlanningProblem):
         """Every margin, plus ``settled`` (the tip in the band at T + S)."""
         bm = super().response_margins(x, resp, T, mass)
         task = self.scenario.task
-        if self.kind == "rigid":
+        if not self.deforms:
             part = {"settled": (np.ones(1), np.array([T + task.settle_time]), np.full(1, -1),
                                 np.zeros(1), np.full(1, task.settle_band))}
         else:

@@ -37,9 +37,10 @@ from flexarm.profiles import Profile
 
 from .base import ClosedForm, ObjectiveOption, ObjectiveSpec, PlanningProblem, Search
 from .constraints import with_rest_samples
+from .search1d import GUESS_WIDTH, false_position
 from .timescale import TimeBands, kinematic_times, rigid_time_terms, time_bands
 
-__all__ = ["MinTimeProblem"]
+__all__ = ["MinTimeProblem", "fast_time"]
 
 log = logging.getLogger(__name__)
 
@@ -62,7 +63,8 @@ class MinTimeProblem(PlanningProblem):
         fixes=("payload",), budgets=(("rigid", 4000), ("flexible", 600)),
         options=(ObjectiveOption("time_tol", 1e-5, "tolerance of the flexible search on T, s"),
                  ObjectiveOption("time_max", 60.0, "largest T tried by the flexible search, s"),
-                 ObjectiveOption("time_scan", 6, "scan intervals of the flexible search in T")))
+                 ObjectiveOption("time_scan", 6, "scan intervals of the flexible search in T")),
+        multifidelity=True, smooth="time", bound=True)
     objective = spec.name
     unit = spec.unit
     con_names = ("position", "singularity", "order", "endpoint", "torque")
@@ -94,6 +96,34 @@ class MinTimeProblem(PlanningProblem):
         # the kinematic bounds exactly, from the pieces' peaks (eq. 3.3)
         T_v, T_A = kinematic_times(pp, lim.velocity, lim.acceleration)
         return replace(tb, T_v=T_v, T_A=T_A)
+
+    # -- hooks of the multi-fidelity pipeline ------------------------------------------
+    def estimate(self, x, tol, guess=None):
+        """(F = T*, G, n_sim) from :func:`fast_time` (the static margins at T_k first)."""
+        tb = self.bands(x[None])
+        Tk = float(max(tb.T_v[0], tb.T_A[0]))
+        g = self.static_g(x, Tk)
+        if np.any(g > 0):
+            return Tk, g, 0
+        T, n = fast_time(self, x, tol, guess)
+        if not math.isfinite(T):
+            g[self.con_names.index("torque")] = 1.0
+            return self.time_max, g, n
+        return T, g, n
+
+    def epigraph_point(self, v):
+        """The epigraph scalar is T at the fixed tip mass: (v, payload)."""
+        return float(v), self.payload
+
+    @property
+    def value_cap(self):
+        return self.time_max
+
+    def epigraph_margins(self, x, T):
+        """The kinematic time bounds ``1 - T_v / T`` and ``1 - T_A / T`` (eqs. 3.3-3.4:
+        the velocity and acceleration limits, which min time has no margin entry for)."""
+        tb = self.bands(np.asarray(x, float)[None])
+        return np.array([1.0 - float(tb.T_v[0]) / T, 1.0 - float(tb.T_A[0]) / T])
 
     def static_goal_error(self) -> float:
         """Tip error of the arm held at rest at the goal pose with the payload, m.
@@ -150,6 +180,58 @@ class MinTimeProblem(PlanningProblem):
         T_star = float(w.lowest)
         return T_star, {"n_sim": self.n_sim - n0, "bracket": [Tk, hi], "binding": "dynamic",
                         "windows": w.to_list(), "scan_step": w.step}
+
+
+def fast_time(pb, x: np.ndarray, tol: float, guess: float | None = None
+              ) -> tuple[float, int]:
+    """Short estimate of the flexible T* of one min-time candidate.
+
+    The exact kinematic bound T_k first (one simulation); if phi(T_k) < 0,
+    bracket above it from the rigid T* (or from ``guess``, a nearby design's T*:
+    ``guess (1 -+ GUESS_WIDTH)``) and refine by false position.
+
+    Returns
+    -------
+    T : float
+        The feasible end of the final bracket; nan if none below ``time_max``.
+    n_sim : int
+    """
+    n0 = pb.n_sim
+    if pb.static_goal_error() > pb.scenario.task.tolerance:
+        return math.nan, pb.n_sim - n0
+    mass = pb.payload
+    tb = pb.bands(x)
+    Tk = float(max(tb.T_v[0], tb.T_A[0]))
+
+    def phi(T):
+        return pb.phi(x, T, mass)
+
+    fk = phi(Tk)
+    if fk >= 0:
+        return Tk, pb.n_sim - n0
+    a, fa = Tk, fk                      # infeasible end
+    if guess is not None and math.isfinite(guess) and guess * (1 - GUESS_WIDTH) > Tk:
+        lo = guess * (1 - GUESS_WIDTH)
+        f_lo = phi(lo)
+        if f_lo >= 0:
+            b, fb = lo, f_lo
+        else:
+            a, fa = lo, f_lo
+            b = guess * (1 + GUESS_WIDTH)
+            fb = phi(b)
+    else:
+        Tr = float(tb.T_min[0]) if bool(tb.feasible[0]) else Tk
+        b = max(Tr, Tk * (1 + 1e-3)) * 1.02
+        fb = phi(b)
+    while fb < 0:
+        a, fa = b, fb
+        b *= 1.25
+        if b > pb.time_max:
+            return math.nan, pb.n_sim - n0
+        fb = phi(b)
+    # bracket with the feasible end first
+    b2, fb2, a2, fa2 = false_position(phi, b, fb, a, fa, tol)
+    return b2, pb.n_sim - n0
 
 
 class MinTimeReference(ClosedForm):

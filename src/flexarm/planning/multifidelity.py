@@ -58,8 +58,12 @@ from flexarm.arm import Scenario
 from flexarm.errors import ConfigError
 
 from .base import PlanningProblem
+from .dlcc import fast_mass, survey_mass
+from .min_time import fast_time
+from .problems import objective_spec
+from .search1d import GUESS_WIDTH
 
-__all__ = ["Archive", "Fidelity", "MultiFidelity", "ScreenProblem", "SurveyProblem",
+__all__ = ["GUESS_WIDTH", "Archive", "Fidelity", "MultiFidelity", "ScreenProblem", "SurveyProblem",
            "coarse_scenario", "distinct", "estimate", "fast_mass", "fast_time", "polish",
            "survey", "survey_mass"]
 
@@ -116,9 +120,10 @@ class Fidelity:
             if not (isinstance(v, (int, float)) and v > 0):
                 raise ConfigError(f"fidelity.{name}", v, "must be > 0")
 
-    def tol(self, objective: str) -> float:
-        """Screening tolerance for ``objective``."""
-        return self.mass_tol if objective == "dlcc" else self.time_tol
+    def tol(self, objective) -> float:
+        """Screening tolerance for ``objective`` (a registry name or a problem class): the
+        mass tolerance if it finds the tip mass, else the time tolerance."""
+        return self.mass_tol if "payload" in objective_spec(objective).finds else self.time_tol
 
 
 def coarse_scenario(scenario: Scenario, fid: Fidelity) -> Scenario:
@@ -131,187 +136,17 @@ def coarse_scenario(scenario: Scenario, fid: Fidelity) -> Scenario:
     return replace(scenario, arm=replace(scenario.arm, links=links), model=model)
 
 
-#: Relative half-width of the first bracket of a root search started at a guess
-#: (:func:`fast_mass`, :func:`fast_time`).
-GUESS_WIDTH = 0.03
-
-
-def _false_position(phi, a: float, fa: float, b: float, fb: float, tol: float,
-                    maxit: int = 30) -> tuple[float, float, float, float]:
-    """Illinois false position on a bracket with fa >= 0 > fb; returns the bracket.
-
-    The returned ``a`` always has an evaluated ``phi(a) >= 0``.
-    """
-    side = 0
-    for _ in range(maxit):
-        if abs(b - a) <= tol:
-            break
-        c = b - fb * (b - a) / (fb - fa) if fb != fa else 0.5 * (a + b)
-        # keep the trial strictly inside, at least tol/2 from either end
-        lo, hi = min(a, b), max(a, b)
-        c = min(max(c, lo + 0.5 * tol), hi - 0.5 * tol)
-        fc = phi(c)
-        if fc >= 0:
-            a, fa = c, fc
-            if side == 1:
-                fb *= 0.5
-            side = 1
-        else:
-            b, fb = c, fc
-            if side == -1:
-                fa *= 0.5
-            side = -1
-    return a, fa, b, fb
-
-
-def fast_mass(pb, x: np.ndarray, tol: float, guess: float | None = None
-              ) -> tuple[float, int]:
-    """Short estimate of the flexible m* of one DLCC candidate.
-
-    phi(m) = min(torque margin, end-point margin) (one simulation each) is
-    nearly affine in m; start from the rigid closed form (or from ``guess``),
-    bracket, and refine by Illinois false position until the bracket is narrower
-    than ``tol``.
-
-    Parameters
-    ----------
-    pb : DLCCProblem
-    x : array, shape (n_var,)
-    tol : float
-        Bracket width at the end, kg.
-    guess : float, optional
-        A nearby design's m* (a local search's best so far): the bracket starts
-        at ``guess (1 -+ GUESS_WIDTH)`` instead of [0, rigid m*] (in a polish about
-        one motion simulation fewer per estimate, 5.5 -> 4.6; the result has the same
-        meaning: the feasible end of an evaluated bracket narrower than ``tol``).
-
-    Returns
-    -------
-    m : float
-        The feasible end of the final bracket (phi(m) >= 0 was simulated); nan
-        if phi(0) < 0; ``pb.mass_max`` if still feasible there.
-    n_sim : int
-        Simulations used.
-    """
-    n0 = pb.n_sim
-    T = pb.duration
-
-    def phi(m):
-        return pb.phi(x, T, m)
-
-    a = b = fb = math.nan
-    if guess is not None and math.isfinite(guess) and guess > 0:
-        lo = min(guess * (1 - GUESS_WIDTH), pb.mass_max)
-        f_lo = phi(lo)
-        if f_lo >= 0:
-            a, fa = lo, f_lo
-            b = min(guess * (1 + GUESS_WIDTH), pb.mass_max)
-            fb = phi(b) if b > a else f_lo
-        else:
-            b, fb = lo, f_lo
-    if not math.isfinite(a):           # no feasible end yet: from m = 0
-        a, fa = 0.0, phi(0.0)
-        if fa < 0:
-            return math.nan, pb.n_sim - n0
-        if not math.isfinite(b):
-            g = float(pb.rigid_mass_bounds(x)["m_hi"][0])
-            b = min(max(g, 0.1), pb.mass_max)
-            fb = phi(b)
-    while fb >= 0:
-        if b >= pb.mass_max:
-            return pb.mass_max, pb.n_sim - n0
-        # secant extrapolation of the (nearly affine) margin, at least 10 % further
-        step = fb * (b - a) / max(fa - fb, 1e-12)
-        a, fa = b, fb
-        b = min(pb.mass_max, max(b + step * 1.05, 1.1 * b))
-        fb = phi(b)
-    a, fa, b, fb = _false_position(phi, a, fa, b, fb, tol)
-    return a, pb.n_sim - n0
-
-
-def fast_time(pb, x: np.ndarray, tol: float, guess: float | None = None
-              ) -> tuple[float, int]:
-    """Short estimate of the flexible T* of one min-time candidate.
-
-    The exact kinematic bound T_k first (one simulation); if phi(T_k) < 0,
-    bracket above it from the rigid T* (or from ``guess``, a nearby design's T*:
-    ``guess (1 -+ GUESS_WIDTH)``) and refine by false position.
-
-    Returns
-    -------
-    T : float
-        The feasible end of the final bracket; nan if none below ``time_max``.
-    n_sim : int
-    """
-    n0 = pb.n_sim
-    if pb.static_goal_error() > pb.scenario.task.tolerance:
-        return math.nan, pb.n_sim - n0
-    mass = pb.payload
-    tb = pb.bands(x)
-    Tk = float(max(tb.T_v[0], tb.T_A[0]))
-
-    def phi(T):
-        return pb.phi(x, T, mass)
-
-    fk = phi(Tk)
-    if fk >= 0:
-        return Tk, pb.n_sim - n0
-    a, fa = Tk, fk                      # infeasible end
-    if guess is not None and math.isfinite(guess) and guess * (1 - GUESS_WIDTH) > Tk:
-        lo = guess * (1 - GUESS_WIDTH)
-        f_lo = phi(lo)
-        if f_lo >= 0:
-            b, fb = lo, f_lo
-        else:
-            a, fa = lo, f_lo
-            b = guess * (1 + GUESS_WIDTH)
-            fb = phi(b)
-    else:
-        Tr = float(tb.T_min[0]) if bool(tb.feasible[0]) else Tk
-        b = max(Tr, Tk * (1 + 1e-3)) * 1.02
-        fb = phi(b)
-    while fb < 0:
-        a, fa = b, fb
-        b *= 1.25
-        if b > pb.time_max:
-            return math.nan, pb.n_sim - n0
-        fb = phi(b)
-    # bracket with the feasible end first
-    b2, fb2, a2, fa2 = _false_position(phi, b, fb, a, fa, tol)
-    return b2, pb.n_sim - n0
-
-
 def estimate(pb: PlanningProblem, x: np.ndarray, tol: float, guess: float | None = None
              ) -> tuple[float, np.ndarray, int]:
-    """(F, G, n_sim) of one candidate from the short root searches.
+    """(F, G, n_sim) of one candidate from the objective's short root search.
 
-    F is minimized (-m* for DLCC, T* for min time); a design that violates a
-    static margin or has no feasible m / T gets F of the objective's worst
-    value and a positive G. ``guess``: a nearby design's F, where the root
-    search starts (:func:`fast_mass`, :func:`fast_time`).
+    The objective's own estimator (:meth:`~.base.PlanningProblem.estimate`: the
+    false-position searches :func:`~.dlcc.fast_mass`, :func:`~.min_time.fast_time`);
+    F is minimized (-m* for DLCC, T* for min time); a design that violates a static
+    margin or has no feasible value gets the objective's worst F and a positive G.
+    ``guess``: a nearby design's F, where the root search starts.
     """
-    objective = pb.objective
-    if objective == "dlcc":
-        g = pb.static_g(x, pb.duration)
-        if np.any(g > 0):
-            return 0.0, g, 0
-        m, n = fast_mass(pb, x, tol, None if guess is None else -guess)
-        if not math.isfinite(m):
-            g[pb.con_names.index("torque")] = 1.0
-            return 0.0, g, n
-        return -m, g, n
-    if objective == "min-time":
-        tb = pb.bands(x[None])
-        Tk = float(max(tb.T_v[0], tb.T_A[0]))
-        g = pb.static_g(x, Tk)
-        if np.any(g > 0):
-            return Tk, g, 0
-        T, n = fast_time(pb, x, tol, guess)
-        if not math.isfinite(T):
-            g[pb.con_names.index("torque")] = 1.0
-            return pb.time_max, g, n
-        return T, g, n
-    raise ConfigError("objective", objective, "multi-fidelity supports dlcc and min-time")
+    return pb.estimate(x, tol, guess)
 
 
 def distinct(items: list, k: int, min_dist: float, key=None) -> list:
@@ -439,47 +274,9 @@ class ScreenProblem(Archive):
         return F, G
 
 
-def survey_mass(pb, x: np.ndarray, m_ref: float) -> tuple[float, np.ndarray]:
-    """(F, G) of one DLCC candidate from two simulations at fixed tip masses.
-
-    The torque margin is nearly affine in the tip mass, so the root of the line
-    through phi(0) and phi(m_ref) predicts m* (F = -m*). Both masses are the same
-    for every candidate, so the holding torques of the rest poses are simulated
-    once per problem, and an estimate costs two motion simulations, against 5-7 for
-    :func:`fast_mass` from [0, rigid m*] plus two rest simulations for each new mass
-    (~12 counted simulations per estimate on the screening model). A *ranking* value for
-    the survey (:class:`SurveyProblem`), not a feasible bound: the designs it finds
-    are re-estimated by :func:`estimate` before they are used.
-
-    Parameters
-    ----------
-    pb : DLCCProblem
-    x : array, shape (n_var,)
-    m_ref : float
-        Second tip mass, kg (near the expected optimum: the prediction is exact
-        there for a margin affine in m).
-
-    Returns
-    -------
-    F : float
-        -m* predicted (0 for a design infeasible at m = 0).
-    G : array, shape (n_con,)
-        The static margins' g; the torque entry 1 where phi(0) < 0.
-    """
-    g = pb.static_g(x, pb.duration)
-    if np.any(g > 0):
-        return 0.0, g
-    T = pb.duration
-    p0 = pb.phi(x, T, 0.0)
-    if p0 < 0:
-        g[pb.con_names.index("torque")] = 1.0
-        return 0.0, g
-    p1 = pb.phi(x, T, m_ref)
-    return -min(m_ref * p0 / max(p0 - p1, 1e-12), pb.mass_max), g
-
-
 class SurveyProblem(Archive):
-    """A DLCC problem (a cheap model) through :func:`survey_mass` at ``m_ref``.
+    """A problem (a cheap model) through its survey value at ``m_ref``
+    (:meth:`~.dlcc.DLCCProblem.survey_value`, :func:`~.dlcc.survey_mass`).
 
     Same bounds, repair, constraint names and sign of F as ``problem``; the
     feasible designs evaluated are recorded (:class:`Archive`).
@@ -491,7 +288,7 @@ class SurveyProblem(Archive):
 
     def value(self, x: np.ndarray, guess: float | None = None) -> tuple[float, np.ndarray]:
         """(F, G) of one design (``guess`` unused: two fixed masses)."""
-        return survey_mass(self.problem, x, self.m_ref)
+        return self.problem.survey_value(x, self.m_ref)
 
     def _evaluate(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         F = np.empty(X.shape[0])
@@ -815,13 +612,14 @@ class MultiFidelity:
         """(sample, starts, evals) of the survey for a screening budget, objective and
         profile family (a name of :data:`~flexarm.profiles.PROFILES` or the class).
 
-        In proportion below ``screen_budget``; (0, 0, 0) for an objective other
-        than DLCC (:func:`survey_mass` is DLCC's).
+        In proportion below ``screen_budget``; (0, 0, 0) for an objective whose spec
+        has no survey (:attr:`~.base.ObjectiveSpec.survey`: DLCC's
+        :meth:`~.dlcc.DLCCProblem.survey_value`).
         """
         size = self.survey
         if size is None:
             size = SURVEY if _flexible_survey(profile) else 0
-        if objective != "dlcc" or not size or not self.survey_starts:
+        if not objective_spec(objective).survey or not size or not self.survey_starts:
             return 0, 0, 0
         f = self._fraction(budget)
         n = max(1, round(size * f))
@@ -838,7 +636,7 @@ class MultiFidelity:
     def _fraction(self, budget: int) -> float:
         return min(1.0, int(budget) / self.screen_budget)
 
-    def planned(self, budget: int, objective: str = "dlcc", profile: str | type = "trapezoid"
+    def planned(self, budget: int, objective="dlcc", profile: str | type = "trapezoid"
                 ) -> int:
         """Design vectors the pipeline evaluates beyond the rigid stage, at most."""
         starts, local, pol = self.scaled(budget)
@@ -857,9 +655,11 @@ class MultiFidelity:
             return 0
         return pol if self.polish_method == "nelder-mead" else 2 * (pol + 2)
 
-    def polish_tol(self, objective: str) -> float:
-        """Tolerance of the local searches' and the polish's root searches."""
-        return self.polish_mass_tol if objective == "dlcc" else self.polish_time_tol
+    def polish_tol(self, objective) -> float:
+        """Tolerance of the local searches' and the polish's root searches (kg if the
+        objective finds the tip mass, else s)."""
+        return (self.polish_mass_tol if "payload" in objective_spec(objective).finds
+                else self.polish_time_tol)
 
     def to_dict(self) -> dict:
         """Plain JSON values."""

@@ -7,11 +7,14 @@
 * ``min-settled-time``: :class:`~.min_settled_time.MinSettledTimeProblem`,
   :mod:`.min_settled_time`
 
-Each class declares an :class:`~.base.ObjectiveSpec` (``cls.spec``: what it
-fixes, default budgets, extra options) read by the CLI, the plan API and
-``compare``, and its evaluation strategies (rigid closed form, simulation
-search; :class:`~.base.EvaluationStrategy`). A new objective is one module and
-one line in :data:`OBJECTIVES`.
+Each class declares an :class:`~.base.ObjectiveSpec` (``cls.spec``: label, sense
+and unit, what it fixes, default budgets, extra options, whether the multi-fidelity
+pipeline, its survey, the smooth NLP and the rigid bound apply) read by the CLI, the
+plan API, ``compare``, ``sweep`` and the reports, and implements its evaluation
+strategies (rigid closed form, simulation search; :class:`~.base.EvaluationStrategy`)
+and, with ``spec.multifidelity``, the pipeline's hooks (``estimate``,
+``epigraph_point``, ``value_cap``). A new objective is one module and one line in
+:data:`OBJECTIVES` (or :func:`register_objective` at run time).
 """
 
 from __future__ import annotations
@@ -56,6 +59,8 @@ __all__ = [
     "TipInertia",
     "joint_endpoints",
     "make_problem",
+    "objective_spec",
+    "register_objective",
 ]
 
 OBJECTIVES: dict[str, type[PlanningProblem]] = {
@@ -73,3 +78,28 @@ def make_problem(scenario: Scenario, objective: str, profile: Profile,
         raise ConfigError("--objective", objective,
                           "must be one of " + ", ".join(OBJECTIVES)) from None
     return cls(scenario, profile, **options)
+
+
+def objective_spec(objective: str | type[PlanningProblem] | PlanningProblem) -> ObjectiveSpec:
+    """The :class:`~.base.ObjectiveSpec` of a registry name, a problem class or a problem."""
+    if isinstance(objective, str):
+        try:
+            return OBJECTIVES[objective].spec
+        except KeyError:
+            raise ConfigError("--objective", objective,
+                              "must be one of " + ", ".join(OBJECTIVES)) from None
+    return objective.spec
+
+
+def register_objective(cls: type[PlanningProblem]) -> type[PlanningProblem]:
+    """Add a problem class to :data:`OBJECTIVES` under ``cls.spec.name`` (e.g. an
+    objective of one's own, at run time); usable as a class decorator.
+
+    Raises ValueError if another class holds the name.
+    """
+    name = cls.spec.name
+    if OBJECTIVES.get(name, cls) is not cls:
+        raise ValueError(f"objective {name!r} is already registered "
+                         f"({OBJECTIVES[name].__name__})")
+    OBJECTIVES[name] = cls
+    return cls

@@ -12,6 +12,7 @@ from flexarm.io import to_jsonable as _clean
 from flexarm.models import Response, Trajectory
 
 from .constraints import Margin
+from .problems import OBJECTIVES
 
 __all__ = ["PlanResult"]
 
@@ -186,10 +187,8 @@ class PlanResult:
 
     def summary(self) -> str:
         """Multi-line human-readable summary."""
-        label = {"dlcc": "DLCC (max tip mass)", "min-time": "minimum transfer time",
-                 "min-effort": "minimum effort", "min-residual": "minimum residual amplitude",
-                 "min-settled-time": "minimum settled time (T + settling time)"
-                 }.get(self.objective, self.objective)
+        cls = OBJECTIVES.get(self.objective)
+        label = self.objective if cls is None else cls.spec.label
         xs = ", ".join(f"{n}={v:.6g}" for n, v in zip(self.param_names, self.x, strict=True))
         if self.status == "unbounded":
             head = f"{label}: >= {self.value:.6g} {self.unit}   (UNBOUNDED: {self.reason})"

@@ -23,7 +23,7 @@ from typing import Literal
 import numpy as np
 from scipy.optimize import brentq
 
-__all__ = ["Windows", "feasible_windows"]
+__all__ = ["GUESS_WIDTH", "Windows", "false_position", "feasible_windows"]
 
 
 @dataclass(frozen=True)
@@ -152,3 +152,36 @@ def feasible_windows(phi: Callable[[float], float], lo: float, hi: float, *, n: 
         wins.append((float(start), float(xs[-1])))
     return Windows(windows=tuple(wins), step=float(np.max(np.diff(xs))), n_eval=count,
                    top_feasible=bool(fs[-1] >= 0))
+
+
+#: Relative half-width of the first bracket of a root search started at a guess
+#: (:func:`~.dlcc.fast_mass`, :func:`~.min_time.fast_time`).
+GUESS_WIDTH = 0.03
+
+
+def false_position(phi, a: float, fa: float, b: float, fb: float, tol: float,
+                    maxit: int = 30) -> tuple[float, float, float, float]:
+    """Illinois false position on a bracket with fa >= 0 > fb; returns the bracket.
+
+    The returned ``a`` always has an evaluated ``phi(a) >= 0``.
+    """
+    side = 0
+    for _ in range(maxit):
+        if abs(b - a) <= tol:
+            break
+        c = b - fb * (b - a) / (fb - fa) if fb != fa else 0.5 * (a + b)
+        # keep the trial strictly inside, at least tol/2 from either end
+        lo, hi = min(a, b), max(a, b)
+        c = min(max(c, lo + 0.5 * tol), hi - 0.5 * tol)
+        fc = phi(c)
+        if fc >= 0:
+            a, fa = c, fc
+            if side == 1:
+                fb *= 0.5
+            side = 1
+        else:
+            b, fb = c, fc
+            if side == -1:
+                fa *= 0.5
+            side = -1
+    return a, fa, b, fb

@@ -217,7 +217,7 @@ class EpigraphNLP:
         self.ka = np.asarray(lim.acceleration, float)
         self.nx = problem.n_var
         self.n = self.nx + 1
-        self.min_time = problem.objective == "min-time"
+        self.min_time = problem.spec.smooth == "time"        # v = 1/T^2, else v = m
         if self.min_time:
             vlo, vhi = 1.0 / problem.time_max**2, 1e6
         else:
@@ -346,11 +346,11 @@ class EpigraphNLP:
 def epigraph_nlp(problem, per_piece: int = NLP_PER_PIECE) -> EpigraphNLP | None:
     """The smooth epigraph NLP of a rigid DLCC or min-time problem, or None.
 
-    None unless the problem uses the rigid closed forms, is "dlcc" or
-    "min-time", and its profile is affine in the design vector on a fixed grid.
+    None unless the problem uses the rigid closed forms, its objective declares a
+    form (:attr:`~.base.ObjectiveSpec.smooth`: the tip mass at fixed T, or 1/T^2 at a
+    fixed tip mass), and its profile is affine in the design vector on a fixed grid.
     """
-    if not getattr(problem, "closed_form", False) or \
-            problem.objective not in ("dlcc", "min-time"):
+    if not getattr(problem, "closed_form", False) or problem.spec.smooth is None:
         return None
     path = _affine_path(problem, per_piece)
     if path is None:

@@ -44,6 +44,8 @@ import numpy as np
 
 from flexarm.errors import ConfigError, FlexarmError
 
+from .problems import objective_spec
+
 __all__ = ["BOUND_INTERVALS", "DEFAULT_STARTS", "START_KINDS", "TRAPEZOID_BUDGET",
            "free_form_starts", "resolve_starts"]
 
@@ -126,10 +128,8 @@ def _bound_start(problem) -> np.ndarray:
 
     objective = problem.spec.surrogate
     inputs = _surrogate_inputs(problem)
-    if objective == "dlcc":
-        inputs["payload"] = None
-    if objective == "min-time":
-        inputs["duration"] = None
+    for name in objective_spec(objective).finds:      # what the surrogate finds itself
+        inputs[name] = None
     sc = problem.scenario
     sol = solve_transcription(sc.arm, sc.task, problem.q0, problem.q1, objective,
                               duration=inputs["duration"], payload=inputs["payload"],

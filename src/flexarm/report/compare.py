@@ -45,9 +45,10 @@ def run_compare(scenario, objective: str, profile: str, optimizers: list[str],
     """
     from flexarm.optim.compare import compare
     from flexarm.planning.api import default_budget, make
+    from flexarm.planning.problems import objective_spec
 
     kw = {"duration": duration, **(profile_options or {})}
-    if objective != "dlcc":
+    if "payload" in objective_spec(objective).fixes:     # else the objective finds it
         kw["payload"] = payload
     probe = make(scenario, objective, profile, **kw)
     budget = budget or default_budget(objective, scenario.model.kind)

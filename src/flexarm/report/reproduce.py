@@ -219,7 +219,7 @@ def _case_job(case: Case, base, budgets: dict, optimizer: str, seed: int,
     if case.profile in EXTRA_PROFILES and case.model != "rigid":
         budget = budgets.get("warm", budget)
     kw: dict[str, Any] = {}
-    if case.objective == "min-time":
+    if case.table == "table5":          # Table 5: minimum time at a fixed tip mass
         kw["payload"] = TABLE5_PAYLOAD
     opt_name = optimizer
     if case.profile == "bspline":

@@ -95,7 +95,7 @@ def _min_time_task(task: tuple) -> dict[str, Any]:
     t0 = time.perf_counter()
     objective = time_objective(sc)
     row: dict[str, Any] = {"model": model, "payload_requested": float(payload),
-                           "time_kind": "settled" if objective != "min-time" else "arrival"}
+                           "time_kind": "settled" if sc.task.settle_time > 0 else "arrival"}
     try:
         res = plan(_at(sc, model), objective, profile, optimizer=optimizer, seed=seed,
                    budget=budget, payload=float(payload), workers=1)

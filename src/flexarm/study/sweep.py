@@ -56,6 +56,11 @@ __all__ = [
     "split_values",
 ]
 
+FOUND_KEYS = {"payload": ("payload.mass", "the largest tip mass", "duration"),
+              "duration": ("task.duration", "the shortest T", "payload")}
+"""Per input an objective may find (:attr:`~flexarm.planning.ObjectiveSpec.finds`): the
+config key a plan sweep may not vary then, what is found, and what to vary instead."""
+
 ALIASES = {"duration": "task.duration", "payload": "payload.mass"}
 """Short names accepted by ``--vary`` besides every ``--set`` key."""
 
@@ -241,12 +246,11 @@ class SweepSpec:
             if self.objective not in OBJECTIVES:
                 raise ConfigError("--objective", self.objective,
                                   "--plan needs --objective " + "|".join(OBJECTIVES))
-            if self.objective == "dlcc" and "payload.mass" in keys:
-                raise ConfigError("--vary", labels[keys.index("payload.mass")],
-                                  "dlcc finds the largest tip mass; vary duration instead")
-            if self.objective == "min-time" and "task.duration" in keys:
-                raise ConfigError("--vary", labels[keys.index("task.duration")],
-                                  "min-time finds the shortest T; vary payload instead")
+            for found in OBJECTIVES[self.objective].spec.finds:
+                key, what, other = FOUND_KEYS[found]
+                if key in keys:
+                    raise ConfigError("--vary", labels[keys.index(key)],
+                                      f"{self.objective} finds {what}; vary {other} instead")
             if self.params:
                 raise ConfigError("--params", list(self.params), "only with --simulate")
             if self.budget is not None and self.budget < 1:
