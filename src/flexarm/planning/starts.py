@@ -10,9 +10,10 @@ design vectors in or near that basin, each as a least-squares fit
 ``quintic``
     d = 0: the quintic rest-to-rest motion along the joint-space segment.
 ``bound``
-    The rigid optimal-control bound's motion (:mod:`flexarm.bound.transcription`, the
-    objective's ``rigid_surrogate``, :data:`BOUND_INTERVALS` intervals: the fit of a
-    K <= 25 spline does not need the bound's default 200).
+    The rigid optimal-control bound's motion (the objective's ``rigid_surrogate``,
+    :data:`BOUND_INTERVALS` intervals: the fit of a K <= 25 spline does not need the
+    bound's default 200), from the provider the bound registers
+    (:data:`START_PROVIDERS`, :mod:`flexarm.bound.starts`).
 ``continuation``
     K-continuation by knot insertion: the rigid optimum of the same family at the
     largest K' < K whose space this one contains (:meth:`BSpline.coarser`), itself
@@ -46,8 +47,9 @@ from flexarm.errors import ConfigError, FlexarmError
 
 from .problems import objective_spec
 
-__all__ = ["BOUND_INTERVALS", "DEFAULT_STARTS", "START_KINDS", "TRAPEZOID_BUDGET",
-           "free_form_starts", "resolve_starts"]
+__all__ = ["BOUND_INTERVALS", "DEFAULT_STARTS", "START_KINDS", "START_PROVIDERS",
+           "TRAPEZOID_BUDGET", "free_form_starts", "register_start", "resolve_starts",
+           "surrogate_inputs"]
 
 log = logging.getLogger(__name__)
 
@@ -121,23 +123,39 @@ def _surrogate_inputs(problem) -> dict[str, float | None]:
             "payload": problem.payload if "payload" in fixes else None}
 
 
-def _bound_start(problem) -> np.ndarray:
-    # the transcription alone (not flexarm.bound.api, which re-checks with the planning
-    # layer's margins: the optimizer evaluates the start itself)
-    from flexarm.bound.transcription import TranscriptionSettings, solve_transcription
+#: Providers of starts made outside the planning layer, by kind:
+#: ``provider(problem) -> x`` (a design vector of the problem's profile). The rigid
+#: bound registers "bound" (:mod:`flexarm.bound.starts`, on ``import flexarm.bound``):
+#: the planning layer sits below the bound (which re-checks with its margins), so it
+#: is handed the provider rather than importing it.
+START_PROVIDERS: dict[str, Callable[[Any], np.ndarray]] = {}
 
-    objective = problem.spec.surrogate
+
+def register_start(kind: str, provider: Callable[[Any], np.ndarray]) -> None:
+    """Register ``provider(problem) -> x`` for the start ``kind`` (one of
+    :data:`START_KINDS`)."""
+    if kind not in START_KINDS:
+        raise ValueError(f"start kind {kind!r} not in {START_KINDS}")
+    START_PROVIDERS[kind] = provider
+
+
+def surrogate_inputs(problem) -> dict[str, float | None]:
+    """(duration, payload) of the rigid surrogate of ``problem``'s objective: the
+    problem's fixed values, None for what the surrogate finds itself."""
     inputs = _surrogate_inputs(problem)
-    for name in objective_spec(objective).finds:      # what the surrogate finds itself
+    for name in objective_spec(problem.spec.surrogate).finds:
         inputs[name] = None
-    sc = problem.scenario
-    sol = solve_transcription(sc.arm, sc.task, problem.q0, problem.q1, objective,
-                              duration=inputs["duration"], payload=inputs["payload"],
-                              settings=TranscriptionSettings(intervals=BOUND_INTERVALS))
-    if not sol.success:
-        raise FlexarmError(f"the bound did not converge ({sol.status})")
-    zeta = np.linspace(0.0, 1.0, sol.q.shape[0])
-    return problem.profile.fit(zeta, sol.q, problem.q0, problem.q1)
+    return inputs
+
+
+def _bound_start(problem) -> np.ndarray:
+    provider = START_PROVIDERS.get("bound")
+    if provider is None:
+        log.warning("the bound start is skipped: no provider is registered (import "
+                    "flexarm.bound, or call flexarm.plan, which does)")
+        raise FlexarmError("no provider of the bound start is registered (importing "
+                           "flexarm.bound registers the rigid bound's)")
+    return provider(problem)
 
 
 def _plan_start(problem, plan: Callable[..., Any], seed: int, profile: str, *,
