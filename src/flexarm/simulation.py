@@ -343,12 +343,13 @@ def simulate(scenario: Scenario, profile: str = "trapezoid", params: Any = None,
     """
     from flexarm.models import get_model
     from flexarm.planning.constraints import (
+        PER_PIECE,
         motion_margins,
-        profile_trajectory,
         response_margins,
         rest_holding_torques,
     )
-    from flexarm.planning.problems import joint_endpoints
+    from flexarm.planning.motion import hold_of, hold_spacing, motion_trajectory, rest_poses
+    from flexarm.planning.poses import joint_endpoints
     from flexarm.profiles import get_profile
 
     m = scenario.arm.n_links
@@ -390,27 +391,17 @@ def simulate(scenario: Scenario, profile: str = "trapezoid", params: Any = None,
     n = _check_samples(samples, scenario.model.grid)
     task = scenario.task
     T = float(task.duration)
-    rigid_kind = not mdl.deforms
-    compensation = None
-    if task.compensate == "static" and not rigid_kind:
-        from flexarm.planning.compensate import compensated_pose
-
-        q0c, i0 = compensated_pose(mdl, scenario.arm, task.start, q0)
-        q1c, i1 = compensated_pose(mdl, scenario.arm, task.goal, q1)
-        compensation = {"q_start": q0c.tolist(), "q_goal": q1c.tolist(),
-                        "correction_start": i0["correction"].tolist(),
-                        "correction_goal": i1["correction"].tolist(),
-                        "tip_error_start": i0["tip_error"], "tip_error_goal": i1["tip_error"]}
-        q0, q1 = q0c, q1c
+    # the motion as the planning problems pose, sample and hold it (planning.motion)
+    q0, q1, compensation = rest_poses(mdl, scenario.arm, task, q0, q1)
     started = time.perf_counter()
     with np.errstate(all="ignore"):
-        # the uniform output grid plus dense samples in every blend (adapted grid)
-        traj = profile_trajectory(prof, x, q0, q1, T, n)
-        phase = None
-        if task.settle_time > 0 and not rigid_kind:
-            from flexarm.planning.settle import hold_trajectory
-
-            traj, phase = hold_trajectory(traj, task.settle_time, spacing=T / (n - 1))
+        # the uniform output grid plus dense samples in every blend (adapted grid), then
+        # the hold on a model whose links deform
+        S = float(task.settle_time) if mdl.deforms else 0.0
+        traj, phase = motion_trajectory(prof, x, q0, q1, T, np.linspace(0.0, 1.0, n),
+                                        PER_PIECE, S,
+                                        hold_spacing(T, 1.0 / (n - 1),
+                                                     scenario.model.time_step))
         resp = mdl.prescribed(scenario.arm, traj)
         _finite_response(resp, f"{scenario.model.kind} simulation")
         wall = time.perf_counter() - started
@@ -421,15 +412,7 @@ def simulate(scenario: Scenario, profile: str = "trapezoid", params: Any = None,
                                        scenario.model.time_step)
         margins = motion_margins(scenario, prof, x, resp, T, holding=holding,
                                  poses=(q0, q1)).record(0)
-    hold = None
-    if task.settle_time > 0:
-        from flexarm.planning.settle import hold_metrics, rigid_hold
-
-        hold = (rigid_hold(task.settle_band, task.settle_time) if rigid_kind else
-                hold_metrics(resp.t, resp.tip, task.goal, T, task.settle_band,
-                             task.settle_time))
-    if phase is None:
-        phase = np.full(len(resp.t), "move")
+    hold = hold_of(resp, T, task, mdl.deforms)
     return SimulationResult(scenario=scenario, response=resp, mode="prescribed",
                             profile=profile, params=x, param_names=list(prof.param_names),
                             torques_source=None, q_start=q0, q_goal=q1,

@@ -49,6 +49,7 @@ from .constraints import (
     torque_margin,
     with_rest_samples,
 )
+from .motion import hold_of, hold_spacing, motion_trajectory, rest_poses
 from .poses import control_ranges, joint_endpoints
 
 __all__ = [
@@ -479,15 +480,11 @@ class PlanningProblem:
         """
         if self.scenario.task.compensate != "static" or not self.deforms:
             return self.q0, self.q1
-        from .compensate import compensated_pose
-
         mass = self.payload if mass is None else float(mass)
         cache = self.__dict__.setdefault("_poses", {})
         if mass not in cache:
-            arm = self.arm_with(mass)
-            task = self.scenario.task
-            qa, _ = compensated_pose(self.model, arm, task.start, self.q0)
-            qb, _ = compensated_pose(self.model, arm, task.goal, self.q1)
+            qa, qb, _ = rest_poses(self.model, self.arm_with(mass), self.scenario.task,
+                                   self.q0, self.q1)
             cache[mass] = (qa, qb)
         return cache[mass]
 
@@ -500,15 +497,10 @@ class PlanningProblem:
         :meth:`poses` at ``mass``.
         """
         q0, q1 = self.poses(mass)
-        pp = self.profile.pieces(np.atleast_2d(x), q0, q1)
-        z = simulation_grid(pp, 0, self.zeta if self.deforms else None, self.per_piece)
-        q, dq, ddq = pp.evaluate(z[None])
-        traj = Trajectory(t=z * T, q=q[0], dq=dq[0] / T, ddq=ddq[0] / T**2)
         S = self.settle_time
-        if S > 0:
-            from .settle import hold_trajectory
-
-            traj, _ = hold_trajectory(traj, S, spacing=self.hold_spacing(T))
+        traj, _ = motion_trajectory(self.profile, x, q0, q1, T,
+                                    self.zeta if self.deforms else None, self.per_piece, S,
+                                    self.hold_spacing(T) if S > 0 else None)
         return traj
 
     def hold_spacing(self, T: float) -> float:
@@ -518,15 +510,13 @@ class PlanningProblem:
         integrator steps to every output sample, and a hold sampled finer than the
         step would cost steps without adding accuracy (bench/bench_settle.py).
         """
-        return max(float(T) * float(self.zeta[1] - self.zeta[0]),
-                   self.scenario.model.time_step)
+        return hold_spacing(T, float(self.zeta[1] - self.zeta[0]),
+                            self.scenario.model.time_step)
 
     def _uncompensated_trajectory(self, x: np.ndarray, T: float) -> Trajectory:
         """The trajectory between the uncompensated poses (for a failed compensation)."""
-        pp = self.profile.pieces(np.atleast_2d(x), self.q0, self.q1)
-        z = simulation_grid(pp, 0, self.zeta, self.per_piece)
-        q, dq, ddq = pp.evaluate(z[None])
-        return Trajectory(t=z * T, q=q[0], dq=dq[0] / T, ddq=ddq[0] / T**2)
+        return motion_trajectory(self.profile, x, self.q0, self.q1, T, self.zeta,
+                                 self.per_piece)[0]
 
     def simulate(self, x: np.ndarray, T: float, mass: float) -> Response:
         """Model response of one candidate over [0, T + S] (raises SimulationError)."""
@@ -538,17 +528,7 @@ class PlanningProblem:
 
         The rigid model gives :func:`~.settle.rigid_hold` (nothing simulated).
         """
-        from .settle import hold_metrics, rigid_hold
-
-        task = self.scenario.task
-        if task.settle_time <= 0:
-            return None
-        if not self.deforms:
-            return rigid_hold(task.settle_band, task.settle_time)
-        if resp is None:
-            return None
-        return hold_metrics(resp.t, resp.tip, task.goal, T, task.settle_band,
-                            task.settle_time)
+        return hold_of(resp, T, self.scenario.task, self.deforms)
 
     # -- margins -------------------------------------------------------------------
     def _static_margins(self, X, pp, T) -> dict:
