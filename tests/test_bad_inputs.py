@@ -182,7 +182,8 @@ def test_overflow_in_the_library_is_an_error_not_inf(table3):
 # ------------------------------------------------------------------ plan options
 @pytest.fixture
 def fake_plan(monkeypatch):
-    """Record the keyword arguments the CLI passes to flexarm.planning.api.plan."""
+    """Record the keyword arguments the CLI passes to flexarm.planning.api.plan (its
+    settings objects: problem, search, run)."""
     import flexarm.planning.api
 
     seen = {}
@@ -198,7 +199,7 @@ def fake_plan(monkeypatch):
 def test_mass_max_is_passed_to_plan(fake_plan, tmp_path, capsys):
     code, _, err = run(["plan", "--preset", "paper-table3", "--objective", "dlcc", "--budget",
                         "5", "--mass-max", "2500", "--out", tmp_path / "o"], capsys)
-    assert "fake-plan" in err and fake_plan["mass_max"] == 2500.0
+    assert "fake-plan" in err and fake_plan["problem"].options["mass_max"] == 2500.0
 
 
 @pytest.mark.parametrize("args,needles", [
@@ -228,13 +229,13 @@ def test_workers_are_capped_with_a_note(fake_plan, tmp_path, capsys):
     # DE evaluates popsize * n_var = 15 * 4 = 60 designs at once: the CPUs are the cap
     code, _, err = run(["plan", "--preset", "paper-table3", "--objective", "dlcc", "--budget",
                         "5", "--workers", "1000", "--out", tmp_path / "o"], capsys)
-    assert fake_plan["workers"] == min(cpus, 60)
+    assert fake_plan["run"].workers == min(cpus, 60)
     assert "--workers 1000 capped" in err
     # classic Harmony Search improvises one harmony at a time: one worker is all it can use
     fake_plan.clear()
     run(["plan", "--preset", "paper-table3", "--objective", "dlcc", "--budget", "5",
          "--optimizer", "hs", "--workers", "2", "--out", tmp_path / "o"], capsys)
-    assert fake_plan["workers"] == 1
+    assert fake_plan["run"].workers == 1
 
 
 def test_compare_workers_capped_and_unknown_optimizer(monkeypatch, tmp_path, capsys):

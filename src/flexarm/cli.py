@@ -397,6 +397,7 @@ def plan(preset, config_file, sets, objective, model, profile, spline_param, con
     from flexarm import plan as run_plan  # the composed plan (flexarm.bound registers its start)
     from flexarm.planning.api import planned_evaluations
     from flexarm.planning.problems import OBJECTIVES
+    from flexarm.planning.settings import ProblemSettings, RunSettings, SearchSettings
     from flexarm.report.outputs import write_plan
 
     if out is None:
@@ -433,12 +434,16 @@ def plan(preset, config_file, sets, objective, model, profile, spline_param, con
     try:
         with guard:
             try:
-                result = run_plan(sc, objective, profile, optimizer=optimizer, seed=seed,
-                                  budget=budget, payload=payload, workers=workers,
-                                  checkpoint_dir=ckpt, resume=resume_dir is not None,
-                                  callback=bar, duration=duration,
-                                  optimizer_settings=opt_settings, fidelity=fidelity,
-                                  after_optimize=guard.defer, starts=starts, **extra, **popts)
+                result = run_plan(
+                    sc, objective, profile,
+                    problem=ProblemSettings(duration=duration, payload=payload, options=extra),
+                    search=SearchSettings(optimizer=optimizer, seed=seed, budget=budget,
+                                          optimizer_settings=opt_settings, fidelity=fidelity,
+                                          starts=starts),
+                    run=RunSettings(workers=workers, checkpoint_dir=ckpt,
+                                    resume=resume_dir is not None, callback=bar,
+                                    after_optimize=guard.defer),
+                    profile_options=popts)
             finally:
                 bar.close()
             with io.output_dir(out) as stage:

@@ -1,7 +1,10 @@
-"""Planning layer: constraint margins, time scaling, DLCC / min-time / min-effort problems.
+"""Planning layer: the objectives (DLCC, minimum time, minimum effort, minimum residual
+vibration, minimum settled time; :data:`OBJECTIVES`), their motion and margins, and the
+searches.
 
-Entry point: :func:`plan` (returns a :class:`PlanResult`); :func:`evaluate_candidate`
-re-checks one design vector with every margin.
+Entry point: :func:`plan` (returns a :class:`PlanResult`; settings objects
+:class:`ProblemSettings`, :class:`SearchSettings`, :class:`RunSettings`);
+:func:`evaluate_candidate` re-checks one design vector with every margin.
 """
 
 from .api import DEFAULT_BUDGETS, default_budget, evaluate_candidate, make, plan
@@ -18,6 +21,7 @@ from .problems import (
     joint_endpoints,
 )
 from .result import PlanResult
+from .settings import ProblemSettings, RunSettings, SearchSettings
 from .timescale import IntervalSet, TimeBands, time_bands, torque_bands
 
 __all__ = [
@@ -33,6 +37,9 @@ __all__ = [
     "MinEffortProblem",
     "MinTimeProblem",
     "PlanResult",
+    "ProblemSettings",
+    "RunSettings",
+    "SearchSettings",
     "PlanningProblem",
     "TimeBands",
     "TipInertia",

@@ -5,14 +5,13 @@ from __future__ import annotations
 import logging
 import math
 import time
-from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
 
 from flexarm.arm import Scenario
 from flexarm.errors import ConfigError
-from flexarm.executors import Executor, workers_label
+from flexarm.executors import workers_label
 from flexarm.models import get_model
 from flexarm.profiles import get_profile
 
@@ -25,6 +24,7 @@ from .problems import (
     objective_spec,
 )
 from .result import PlanResult
+from .settings import ProblemSettings, RunSettings, SearchSettings, split_legacy
 from .starts import free_form_starts, resolve_starts
 
 __all__ = ["DEFAULT_BUDGETS", "default_budget", "evaluate_candidate", "make", "plan",
@@ -105,87 +105,62 @@ def make(scenario: Scenario, objective: str, profile: str = "trapezoid", *,
     return make_problem(scenario, objective, prof, **kw)
 
 
-def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", optimizer: str = "de",
-         seed: int = 0, budget: int | None = None, payload: float | None = None,
-         workers: int | str | Executor = 1, checkpoint_dir=None, resume: bool = False,
-         callback: Callable[[int, float], Any] | None = None, *,
-         duration: float | None = None, tip_inertia: TipInertia | None = None,
-         effort: str = "peak", optimizer_settings: dict | None = None,
-         problem_options: dict | None = None, min_samples: int = 2001,
-         after_optimize: Callable[[], Any] | None = None,
-         mass_max: float | None = None, x0: np.ndarray | None = None,
-         fidelity: str = "auto", multifidelity=None, starts: str | Sequence[str] = "auto",
-         **profile_options: Any) -> PlanResult:
+def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", *args: Any,
+         problem: ProblemSettings | None = None, search: SearchSettings | None = None,
+         run: RunSettings | None = None, profile_options: dict | None = None,
+         **kwargs: Any) -> PlanResult:
     """Plan an optimal point-to-point motion.
 
     Parameters
     ----------
     scenario : Scenario
         Arm, task and model options (``scenario.model.kind`` selects the model).
-    objective : {"dlcc", "min-time", "min-effort"}
-        Maximum tip mass at fixed T (eq. 3.2), minimum T at fixed tip mass
-        (eq. 3.6), or minimum peak normalized torque at fixed T and mass.
-    profile : {"trapezoid", "spline", "bspline"}
-    optimizer : str
-        Registry name of :func:`flexarm.optim.get_optimizer`.
-    seed : int
-        Seed of the optimizer's Generator.
-    budget : int, optional
-        Design vectors to evaluate (default :func:`default_budget`).
-    payload : float, optional
-        Fixed tip mass, kg, for min-time / min-effort.
-    workers : int, str or Executor
-        Processes evaluating each batch, or an executor spec
-        (:func:`flexarm.executors.get_executor`).
-    checkpoint_dir, resume, callback
-        Passed to :func:`flexarm.optim.minimize`.
-    duration : float, optional
-        T for dlcc / min-effort (default the task's).
-    tip_inertia : TipInertia, optional
-    effort : {"peak", "integral"}
-    optimizer_settings : dict, optional
-        Overrides of the optimizer's settings.
-    problem_options : dict, optional
-        See :func:`make`.
-    min_samples : int
-        Minimum size of the constraint grid (:func:`~.constraints.constraint_grid`).
-    after_optimize : callable, optional
-        Called with no argument when the optimizer has returned, before the
-        optimum is re-simulated (the CLI defers Ctrl-C from then on so that
-        the best point is written completely).
-    mass_max : float, optional
-        DLCC only: upper end of the search for m*, kg (default 1000). If the
-        optimum reaches it the result has ``status == "unbounded"`` and its
-        value is the cap (a lower bound of m*).
-    x0 : array, shape (k, n_params) or (n_params,), optional
-        Warm start: design vectors the optimizer evaluates first
-        (:func:`flexarm.optim.minimize`), e.g. ``BSpline.fit`` of a known optimum.
-        In the multi-fidelity pipeline they seed the screening's first population
-        and the best of them is always a start of the local searches.
-    fidelity : {"auto", "multi", "full"}
-        "multi": the multi-fidelity pipeline of :mod:`.multifidelity` (a rigid
-        global search, the optimizer on a coarse model with ``budget``
-        evaluations, Nelder-Mead local searches from the rigid optima on the
-        coarse model, a polish on the full model, the optimum verified on the
-        full model); "full": the optimizer on the full model. "auto" (default):
-        "multi" for DLCC and minimum time on a flexible model, else "full".
-    multifidelity : MultiFidelity, optional
-        Settings of the pipeline (:class:`~.multifidelity.MultiFidelity`;
-        default its defaults).
-    starts : "auto", "none" or sequence of str
-        Warm starts of a free-form family (:mod:`.starts`), evaluated first after
-        ``x0``: "auto" (default) gives a free-form family (bspline) without ``x0``
-        its :data:`~.starts.DEFAULT_STARTS`, with any optimizer (the quintic, the fit
-        of the rigid bound's motion, K-continuation by knot insertion; on a flexible
-        model the rigid optimum at the same K instead of the continuation), and
-        nothing otherwise. With
-        starts and SLSQP, ``exact_starts`` defaults to their number plus one.
-    **profile_options
-        Options of the profile family.
+    objective : str
+        A name of :data:`~.problems.OBJECTIVES`: "dlcc" (maximum tip mass at fixed T,
+        eq. 3.2), "min-time" (minimum T at a fixed tip mass, eq. 3.6), "min-effort"
+        (minimum peak or integral normalized torque at fixed T and mass),
+        "min-residual" (minimum residual vibration over the hold at fixed T and
+        mass) or "min-settled-time" (minimum T + settling time at a fixed mass), or
+        one registered with :func:`~.problems.register_objective`.
+    profile : str
+        A name of :data:`flexarm.profiles.PROFILES` with design variables
+        ("trapezoid", "spline", "bspline", ...).
+    problem : ProblemSettings, optional
+        What the problem fixes (T, tip mass, tip inertia), the objective's options
+        (``effort``, ``mass_max``: the upper end of the DLCC search, a result that
+        reaches it has ``status == "unbounded"``; ``per_piece``, ...) and the
+        constraint grid's ``min_samples``.
+    search : SearchSettings, optional
+        Optimizer, seed, budget (default :func:`default_budget`, or the pipeline's
+        screening budget), optimizer settings, warm start ``x0`` (in the pipeline:
+        the screening's first population and a start of the local searches),
+        free-form ``starts`` (:mod:`.starts`: "auto" gives a free-form family
+        without ``x0`` its :data:`~.starts.DEFAULT_STARTS`; with starts and SLSQP,
+        ``exact_starts`` defaults to their number plus one), ``fidelity`` and the
+        pipeline's ``multifidelity`` settings. ``fidelity`` "multi": the
+        multi-fidelity pipeline (:class:`~.pipeline.MultiFidelityPipeline`, its
+        stages :data:`~.pipeline.STAGES`; the optimum verified on the full model);
+        "full": the optimizer on the full model; "auto" (default): "multi" for an
+        objective with the pipeline's hooks (:attr:`~.base.ObjectiveSpec.multifidelity`:
+        DLCC, minimum time) on a flexible model, else "full".
+    run : RunSettings, optional
+        Executor (``workers``), checkpoint directory and ``resume``, progress
+        ``callback``, and ``after_optimize`` (called once the optimizer has returned,
+        before the optimum is re-simulated: the CLI defers Ctrl-C from then on).
+    profile_options : dict, optional
+        Options of the profile family (e.g. ``control_points``).
+    *args, **kwargs
+        The older call, still accepted: ``plan(scenario, objective, profile,
+        optimizer, seed, budget, payload, workers, checkpoint_dir, resume, callback,
+        duration=..., tip_inertia=..., effort=..., optimizer_settings=...,
+        problem_options=..., min_samples=..., after_optimize=..., mass_max=...,
+        x0=..., fidelity=..., multifidelity=..., starts=..., **profile_options)``
+        (:func:`~.settings.split_legacy`); a keyword that is none of these is a
+        profile option.
 
     Notes
     -----
-    With ``checkpoint_dir`` the checkpoint records :func:`run_fingerprint`;
+    With a checkpoint directory the checkpoint records :func:`run_fingerprint`;
     ``resume=True`` refuses a checkpoint of a different problem
     (:class:`flexarm.optim.CheckpointError`); a different ``budget`` is allowed.
 
@@ -194,6 +169,17 @@ def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", optimiz
     PlanResult
         The optimum re-simulated on the dense constraint grid with every margin.
     """
+    ps, ss, rs, legacy_profile = split_legacy(args, kwargs, problem, search, run)
+    profile_options = {**(profile_options or {}), **legacy_profile}
+    mk = ps.make_kwargs()
+    duration, payload, tip_inertia = mk["duration"], mk["payload"], mk["tip_inertia"]
+    effort, mass_max, min_samples = mk["effort"], mk["mass_max"], mk["min_samples"]
+    problem_options = mk["problem_options"] or None
+    optimizer, seed, budget, x0 = ss.optimizer, ss.seed, ss.budget, ss.x0
+    optimizer_settings, starts = ss.optimizer_settings, ss.starts
+    fidelity, multifidelity = ss.fidelity, ss.multifidelity
+    workers, checkpoint_dir, resume = rs.workers, rs.checkpoint_dir, rs.resume
+    callback, after_optimize = rs.callback, rs.after_optimize
     from flexarm.optim import get_optimizer, minimize
 
     t0 = time.perf_counter()
@@ -231,12 +217,21 @@ def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", optimiz
                                   min_samples=min_samples, grid_samples=int(problem.zeta.size),
                                   per_piece=int(problem.per_piece))
     if multi is not None:
-        res, x, extra = _multifidelity(problem, scenario, objective, profile, multi, opt,
-                                       int(budget), int(seed), workers, checkpoint_dir, resume,
-                                       callback, fingerprint, after_optimize, duration=duration,
-                                       payload=payload, tip_inertia=tip_inertia,
-                                       problem_options=problem_options, mass_max=mass_max,
-                                       profile_options=profile_options, x0=x0v)
+        from .pipeline import MultiFidelityPipeline
+
+        def build(sc, options=None, min_samples=2001):
+            """The same objective, profile and inputs on another scenario."""
+            return make(sc, objective, profile, duration=duration, payload=payload,
+                        tip_inertia=tip_inertia,
+                        problem_options={**(problem_options or {}), **(options or {})},
+                        min_samples=min_samples, mass_max=mass_max, **profile_options)
+
+        pipeline = MultiFidelityPipeline(
+            problem, build, multi, opt, int(budget), int(seed),
+            {"workers": workers, "checkpoint_dir": checkpoint_dir, "resume": resume,
+             "callback": callback, "fingerprint": fingerprint},
+            after_optimize=after_optimize, x0=x0v)
+        res, x, extra = pipeline.run()
     else:
         res = minimize(problem, opt, budget=int(budget), seed=int(seed), workers=workers,
                        checkpoint_dir=checkpoint_dir, resume=resume, callback=callback,
@@ -322,205 +317,6 @@ def _use_multifidelity(fidelity: str, objective: str, scenario: Scenario, settin
                               "only")
         return None
     return MultiFidelity() if settings is None else settings
-
-
-def _multifidelity(problem, scenario, objective, profile, multi, opt, budget, seed, workers,
-                   checkpoint_dir, resume, callback, fingerprint, after_optimize, *,
-                   duration, payload, tip_inertia, problem_options, mass_max,
-                   profile_options, x0=None):
-    """Warm start, screen on the coarse model, polish on the full one (:mod:`.multifidelity`).
-
-    ``x0`` (k, n_var), optional: warm starts; they seed the screening's first
-    population (else the rigid optimum does) and the best of them is a start of the
-    local searches. Returns the screening's OptimizeResult, the design to verify and
-    facts for ``info``.
-    """
-    from dataclasses import replace as dc_replace
-
-    from flexarm.optim import minimize
-
-    from . import multifidelity as mf
-    from .epigraph import epigraph_search
-
-    t0 = time.perf_counter()
-    rigid_sc = dc_replace(scenario, model=dc_replace(scenario.model, kind="rigid"))
-    rigid_pb = make(rigid_sc, objective, profile, duration=duration, payload=payload,
-                    tip_inertia=tip_inertia, problem_options=problem_options,
-                    mass_max=mass_max, **profile_options)
-    rigid_rec = mf.Archive(rigid_pb)
-    rres = minimize(rigid_rec, "de", budget=multi.rigid_budget, seed=seed)
-    x_rigid = np.clip(np.asarray(rres.x, float), problem.xl, problem.xu)
-    ridge = rigid_rec.top(multi.ridge) if multi.ridge else []
-    cover = rigid_rec.cover(multi.scaled_cover(budget), multi.cover_band, ridge, multi.spacing)
-    t1 = time.perf_counter()
-    def at_fidelity(f):
-        """The problem on the cheaper model of Fidelity ``f`` (elements, step, grid)."""
-        return make(mf.coarse_scenario(scenario, f), objective, profile, duration=duration,
-                    payload=payload, tip_inertia=tip_inertia,
-                    problem_options={**(problem_options or {}), "per_piece": f.per_piece},
-                    min_samples=f.grid, mass_max=mass_max, **profile_options)
-
-    fid = multi.fidelity
-    coarse = at_fidelity(fid)
-    screen = mf.ScreenProblem(coarse, fid.tol(objective))
-    fp = {**fingerprint, "multifidelity": multi.to_dict()}
-    res = minimize(screen, opt, budget=budget, seed=seed, workers=workers,
-                   checkpoint_dir=checkpoint_dir, resume=resume, callback=callback,
-                   fingerprint=fp,
-                   x0=(x0 if x0 is not None
-                       else x_rigid if np.all(np.isfinite(x_rigid)) else None))
-    t2 = time.perf_counter()
-    extra = {"rigid_x": x_rigid.tolist(), "screen_x": np.asarray(res.x, float).tolist(),
-             "screen_value": float(problem.value_of(res.fun)),
-             "screen_n_sim": int(coarse.n_sim)}
-    x = np.asarray(res.x, float)
-    if res.status.name == "INTERRUPTED" or not np.all(np.isfinite(x)):
-        if after_optimize is not None:
-            after_optimize()
-        return res, x, extra
-    n_done = int(res.nfev)
-    n_starts, n_local, n_polish = multi.scaled(budget)
-    ltol = multi.polish_tol(objective)
-
-    def tick(k):
-        if callback is not None:
-            callback(n_done + k, math.nan)
-
-    xp, Fp, n_pol, n_extra = x, math.nan, 0, 0
-    t3 = t2
-    t_survey = t_epi = 0.0
-    try:   # Ctrl-C in the later stages: verify the best design known so far
-        # starts: the best ridge design (rigid optima, estimated on the coarse model)
-        # and the best others of the ridge, the cover of the near-optimal rigid set and
-        # the screening, pairwise distinct
-        ridge_rec = mf.ScreenProblem(coarse, fid.tol(objective))
-        cover_rec = mf.ScreenProblem(coarse, fid.tol(objective))
-        found = []
-        t_sv = time.perf_counter()
-        n_sv, k_sv, e_sv = multi.scaled_survey(budget, objective, type(problem.profile))
-        if n_sv and math.isfinite(rres.fun) and rres.feasible:
-            # the survey: local searches from a space-filling sample of a cheaper model
-            cheap = at_fidelity(multi.survey_fidelity)
-            sp = mf.SurveyProblem(cheap, multi.survey_mass * float(rigid_pb.value_of(rres.fun)))
-            found, k = mf.survey(sp, n_sv, k_sv, e_sv, multi.survey_spacing,
-                                 multi.survey_step, np.random.default_rng(seed), callback=tick)
-            n_done += k
-            n_extra += k
-            extra["survey"] = [[float(v) for v in y] for y in found]
-            extra["survey_n_sim"] = int(cheap.n_sim)
-            t_survey = time.perf_counter() - t_sv
-        survey_rec = mf.ScreenProblem(coarse, fid.tol(objective))
-        for rec, designs in ((ridge_rec, ridge), (cover_rec, cover), (survey_rec, found)):
-            if designs:
-                rec.evaluate(np.array(designs))
-                n_done += len(designs)
-                n_extra += len(designs)
-                tick(0)
-        pool = mf.Archive(coarse)
-        pool.seen = (list(ridge_rec.seen) + list(cover_rec.seen) + list(survey_rec.seen)
-                     + list(screen.seen))
-        if math.isfinite(res.fun) and res.feasible:
-            pool.seen.append((screen.repair(x[None])[0], float(res.fun)))
-        first = ridge_rec.top(1)
-        if x0 is not None:           # the best warm start is always a start too
-            warm = mf.ScreenProblem(coarse, fid.tol(objective))
-            warm.evaluate(np.atleast_2d(x0))
-            n_done += len(np.atleast_2d(x0))
-            n_extra += len(np.atleast_2d(x0))
-            pool.seen += warm.seen
-            first = mf.distinct(warm.top(1) + first, 2, multi.spacing)
-        starts = mf.distinct(first + pool.top(n_starts + len(first), multi.spacing),
-                             n_starts, multi.spacing) or [x]
-        extra["starts"] = [[float(v) for v in y] for y in starts]
-        local, local_F = [], []
-        for y in starts:
-            xl_, Fl, n = mf.polish(coarse, y, ltol, n_local, multi.local_step, callback=tick)
-            n_done += n
-            n_extra += n
-            local.append(xl_)
-            local_F.append(Fl)
-        extra["local"] = [[float(v) for v in y] for y in local]
-        # re-rank the local results on the full model
-        scores = []
-        for y in local:
-            F, G, _ = mf.estimate(problem, y, ltol)
-            scores.append(F if np.all(G <= 0) else math.inf)
-        n_done += len(local)
-        n_extra += len(local)
-        tick(0)
-        extra["rerank"] = [[float(v) for v in y] + [float(problem.value_of(f))]
-                           for y, f in zip(local, scores, strict=True)]
-        Fx = math.inf
-        if np.isfinite(min(scores)):
-            i_best = int(np.argmin(scores))
-            x, Fx = local[i_best], scores[i_best]
-        t3 = time.perf_counter()
-        # the epigraph search on the screening model from the best, estimated on the full
-        n_epi = multi.scaled_epigraph(budget)
-        sign = problem.spec.sign                         # F = sign * value
-
-        def climb(pb, y, Fy, evals, step, cb):
-            """The epigraph search on ``pb`` from (y, Fy); its designs estimated on the
-            full model: (x or None, F, evaluations)."""
-            designs, k = epigraph_search(pb, y, sign * Fy, evals, step, callback=cb)
-            xb, Fb = None, math.inf
-            for yd, v in designs:
-                F, G, _ = mf.estimate(problem, yd, ltol, guess=sign * v)
-                if np.all(G <= 0) and F < Fb:
-                    xb, Fb = yd, F
-            return xb, Fb, k + len(designs)
-
-        polish_from = [(x, Fx)] if math.isfinite(Fx) else []
-        if n_epi and math.isfinite(Fx):
-            ranked = [i for i in np.argsort(scores) if math.isfinite(scores[i])
-                      and math.isfinite(local_F[i])][
-                          :multi.epigraph_starts_for(type(problem.profile))]
-            results = []
-            for i in ranked:
-                xe, Fe, k = climb(coarse, local[i], local_F[i], n_epi, multi.epigraph_step,
-                                  tick)
-                n_done += k
-                n_extra += k
-                tick(0)
-                if xe is not None:
-                    results.append((xe, Fe))
-            extra["epigraph"] = [[float(v) for v in y] + [float(problem.value_of(f))]
-                                 for y, f in results]
-            if results:
-                xe, Fe = min(results, key=lambda r: r[1])
-                # the full model's optimum is near the screening model's, even where the
-                # full value there is below the local result's (a kink shifted)
-                polish_from = [(xe, Fe)] + polish_from
-                if Fe < Fx:
-                    x, Fx = xe, Fe
-        t_epi = time.perf_counter() - t3
-        # polish on the full model
-        if multi.polish_method == "epigraph":
-            xp, Fp, n_pol = x, Fx, 0
-            if n_polish:
-                for y, Fy in mf.distinct(polish_from, 2, 1e-3, key=lambda r: r[0]):
-                    xq, Fq, k = climb(problem, y, Fy, n_polish, multi.polish_radius,
-                                      lambda j, d=n_pol: tick(d + j))
-                    n_pol += k
-                    tick(n_pol)
-                    if xq is not None and Fq < Fp:
-                        xp, Fp = xq, Fq
-        else:
-            xp, Fp, n_pol = mf.polish(problem, x, ltol, n_polish, multi.polish_radius,
-                                      callback=tick)
-    except KeyboardInterrupt:
-        xp, Fp = x, math.nan
-        extra["polish_interrupted"] = True
-    if after_optimize is not None:
-        after_optimize()
-    t4 = time.perf_counter()
-    extra.update({"polish_x": np.asarray(xp).tolist(),
-                  "polish_value": float(problem.value_of(Fp)) if math.isfinite(Fp) else None,
-                  "polish_nfev": int(n_pol), "local_nfev": int(n_extra),
-                  "stage_wall_s": {"rigid": t1 - t0, "screen": t2 - t1, "survey": t_survey,
-                                   "local": max(0.0, t3 - t2 - t_survey), "epigraph": t_epi,
-                                   "polish": max(0.0, t4 - t3 - t_epi)}})
-    return res, (np.asarray(xp, float) if math.isfinite(Fp) else x), extra
 
 
 def run_fingerprint(scenario: Scenario, objective: str, profile: str,

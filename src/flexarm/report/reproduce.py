@@ -198,10 +198,15 @@ def run_job(job: tuple) -> Any:
     if kind == "validation":
         return _validation(*job[1:])
     from flexarm import plan  # composed: the bound start registered
+    from flexarm.planning.settings import ProblemSettings, RunSettings, SearchSettings
 
     _, case, sc, optimizer, seed, budget, kw = job
-    res = plan(sc, case.objective, case.profile, optimizer=optimizer, seed=seed,
-               budget=budget, workers=1, **kw)
+    kw = dict(kw)
+    res = plan(sc, case.objective, case.profile,
+               problem=ProblemSettings(payload=kw.pop("payload", None)),
+               search=SearchSettings(optimizer=optimizer, seed=seed, budget=budget,
+                                     x0=kw.pop("x0", None)),
+               run=RunSettings(workers=1), profile_options=kw)
     _complete(res)
     row = _row(case, res, sc)
     if res.response is not None and math.isfinite(res.value):
@@ -409,7 +414,10 @@ def _validation(budget: int, optimizer: str, seed: int, overrides) -> dict[str, 
     t0 = time.perf_counter()
     sc = cfg.load_preset("paper-table2", [o for o in overrides or []
                                           if not o[0].startswith("links.")])
-    res = plan(sc, "min-effort", "trapezoid", optimizer=optimizer, seed=seed, budget=budget)
+    from flexarm.planning.settings import SearchSettings
+
+    res = plan(sc, "min-effort", "trapezoid",
+               search=SearchSettings(optimizer=optimizer, seed=seed, budget=budget))
     _complete(res)
     traj = res.trajectory
     prescribed = {"rigid": res.response}

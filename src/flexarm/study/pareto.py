@@ -91,14 +91,17 @@ def _at(sc: Scenario, model: str) -> Scenario:
 def _min_time_task(task: tuple) -> dict[str, Any]:
     sc, model, payload, profile, optimizer, budget, seed = task
     from flexarm import plan  # composed: the bound start registered
+    from flexarm.planning.settings import ProblemSettings, RunSettings, SearchSettings
 
     t0 = time.perf_counter()
     objective = time_objective(sc)
     row: dict[str, Any] = {"model": model, "payload_requested": float(payload),
                            "time_kind": "settled" if sc.task.settle_time > 0 else "arrival"}
     try:
-        res = plan(_at(sc, model), objective, profile, optimizer=optimizer, seed=seed,
-                   budget=budget, payload=float(payload), workers=1)
+        res = plan(_at(sc, model), objective, profile,
+                   problem=ProblemSettings(payload=float(payload)),
+                   search=SearchSettings(optimizer=optimizer, seed=seed, budget=budget),
+                   run=RunSettings(workers=1))
         row.update(min_time=float(res.value) if res.feasible else math.nan,
                    arrival_time=float(res.duration) if res.feasible else math.nan,
                    feasible=bool(res.feasible), active="+".join(res.active), error="")
@@ -112,11 +115,14 @@ def _min_time_task(task: tuple) -> dict[str, Any]:
 def _dlcc_task(task: tuple) -> tuple[float, float, str]:
     sc, model, duration, profile, optimizer, budget, seed = task
     from flexarm import plan  # composed: the bound start registered
+    from flexarm.planning.settings import ProblemSettings, RunSettings, SearchSettings
 
     t0 = time.perf_counter()
     try:
-        res = plan(_at(sc, model), "dlcc", profile, optimizer=optimizer, seed=seed,
-                   budget=budget, duration=float(duration), workers=1)
+        res = plan(_at(sc, model), "dlcc", profile,
+                   problem=ProblemSettings(duration=float(duration)),
+                   search=SearchSettings(optimizer=optimizer, seed=seed, budget=budget),
+                   run=RunSettings(workers=1))
         return (float(res.value) if res.feasible else math.nan, time.perf_counter() - t0, "")
     except Exception as exc:  # noqa: BLE001
         return math.nan, time.perf_counter() - t0, f"{type(exc).__name__}: {exc}"

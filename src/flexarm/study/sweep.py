@@ -419,9 +419,11 @@ def evaluate_point(spec: SweepSpec, index: int, point: dict, sc: Scenario) -> Po
 
 def _plan_point(spec: SweepSpec, sc: Scenario):
     from flexarm import plan  # composed: the bound start registered
+    from flexarm.planning.settings import RunSettings, SearchSettings
 
-    return plan(sc, spec.objective, spec.profile, optimizer=spec.optimizer, seed=spec.seed,
-                budget=spec.budget, workers=1)
+    return plan(sc, spec.objective, spec.profile,
+                search=SearchSettings(optimizer=spec.optimizer, seed=spec.seed,
+                                      budget=spec.budget), run=RunSettings(workers=1))
 
 
 def _simulate_point(spec: SweepSpec, sc: Scenario) -> tuple[Any, dict]:
