@@ -124,3 +124,22 @@ def test_dump_toml_round_trips_random_values(rng, tmp_path):
         path = tmp_path / "c.toml"
         path.write_text(text, encoding="utf-8")
         assert cfg.load_config(path) == sc
+
+
+def test_module_docstring_lists_every_config_key():
+    """config.py's file layout names every field of every table (issue 22 part 7)."""
+    import dataclasses
+    import re
+
+    from flexarm import config
+    from flexarm.arm import Limits, Link, ModelOptions, Payload, Task
+
+    doc = config.__doc__
+    for table, cls in (("links", Link), ("payload", Payload), ("limits", Limits),
+                       ("task", Task), ("model", ModelOptions)):
+        start = doc.index(f"[{table}]") if table != "links" else doc.index("[[links]]")
+        block = re.split(r"\n    \[", doc[start + 2:], maxsplit=1)[0]
+        listed = set(re.findall(r"[a-z_]+", block.split("(")[0] if table == "limits"
+                                else block))
+        missing = {f.name for f in dataclasses.fields(cls)} - listed
+        assert not missing, (table, missing)

@@ -8,9 +8,11 @@ The file layout (every key is documented in the README)::
     [payload]  mass, inertia
     [limits]   velocity, acceleration, torque, position   (lists, one entry per joint;
                                                             a single number applies to all)
-    [task]     start, goal, elbow, duration, tolerance, singularity_margin
+    [task]     start, goal, elbow, duration, tolerance, singularity_margin,
+               settle_time, settle_tolerance, compensate
     [model]    kind, kinematics, rotary_inertia, shear, initial, damping_mass,
-               damping_stiffness, time_step, newton_tol, grid
+               damping_stiffness, damping_ratio, time_step, newton_tol, grid,
+               axial_strain
 
 Unknown keys, missing required values and invalid values raise
 :class:`~flexarm.errors.ConfigError` naming the key.

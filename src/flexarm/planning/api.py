@@ -62,13 +62,16 @@ def make(scenario: Scenario, objective: str, profile: str = "trapezoid", *,
     Parameters
     ----------
     scenario : Scenario
-    objective : {"dlcc", "min-time", "min-effort"}
+    objective : str
+        A name of :data:`~.problems.OBJECTIVES`.
     profile : str
-        Profile family ("trapezoid", "spline").
+        Profile family ("trapezoid", "spline", "bspline", ...).
     duration : float, optional
-        T for "dlcc" and "min-effort" (default ``scenario.task.duration``).
+        T for the objectives that fix it (``spec.fixes``: dlcc, min-effort,
+        min-residual; default ``scenario.task.duration``).
     payload : float, optional
-        Tip mass for "min-time" and "min-effort" (default the arm's).
+        Tip mass for the objectives that fix it (min-time, min-effort, min-residual,
+        min-settled-time; default the arm's).
     tip_inertia : TipInertia, optional
     effort : {"peak", "integral"}
         Effort measure of "min-effort".
@@ -370,10 +373,11 @@ def evaluate_candidate(scenario: Scenario, objective: str, profile: str, x, *,
                        **profile_options: Any) -> Candidate:
     """Re-check one design vector with every margin.
 
-    For "dlcc" the value is the candidate's m* (closed form on the rigid model,
-    root-find on flexible ones) and the margins are those at m*; for
-    "min-time" the value is its T* and the margins are those at T*; for
-    "min-effort" the effort at (T, payload).
+    The value is the objective's (:meth:`~.base.PlanningProblem.solve`): for "dlcc"
+    the candidate's m* (closed form on the rigid model, root-find on flexible ones)
+    with the margins at m*; for "min-time" its T* with the margins at T*; for
+    "min-effort" the effort and for "min-residual" the residual amplitude at
+    (T, payload); for "min-settled-time" the best T + settling time.
 
     Returns
     -------

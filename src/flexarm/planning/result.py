@@ -50,10 +50,15 @@ class PlanResult:
 
     Attributes
     ----------
-    objective : {"dlcc", "min-time", "min-effort"}
+    objective : str
+        A name of :data:`~.problems.OBJECTIVES` ("dlcc", "min-time", "min-effort",
+        "min-residual", "min-settled-time", or one registered at run time).
     value : float
-        The optimum: m* (kg), T* (s) or the effort (1); nan if none feasible.
-    unit : {"kg", "s", "1"}
+        The optimum in the objective's unit (``spec.unit``): m* (kg), T* (s), the
+        effort (1), the residual amplitude (m) or T + settling time (s); nan if none
+        feasible.
+    unit : str
+        The objective's unit ("kg", "s", "1", "m").
     x : array, shape (n_var,)
         Optimal design vector, in the order of ``param_names``.
     param_names : list of str
