@@ -94,7 +94,7 @@ def bound(preset, config_file, sets, objective, model, payload, duration, interv
     with io.output_dir(out) as stage:
         write_bound(stage, result, fmt=fmt, plots=not no_plots)
     if not result.feasible:
-        why = (f"IPOPT: {result.status}" if not result.converged else
+        why = (f"IPOPT: {result.solver_status}" if not result.converged else
                f"dense re-check violation {result.max_violation:.3g} > tolerance")
         click.echo(f"flexarm: bound: no feasible motion ({why}); written to {out}", err=True)
     elif result.unbounded:

@@ -199,6 +199,62 @@ class SimulationResult:
     phase: np.ndarray | None = None
     compensation: dict | None = None
 
+    # -- the result family (flexarm.results) ---------------------------------------------
+    @property
+    def value(self) -> float:
+        """max_j peak |tau_j| / tau_max,j: the motion's peak normalized torque (1)."""
+        tmax = np.asarray(self.scenario.arm.limits.torque, float)
+        return float(np.max(self.peak_torque / tmax))
+
+    @property
+    def x(self) -> np.ndarray | None:
+        """The design vector (prescribed mode; None in open loop)."""
+        return self.params
+
+    @property
+    def status(self):
+        """:class:`~flexarm.results.Outcome`: FEASIBLE if every margin is met, else
+        INFEASIBLE."""
+        from flexarm.results import Outcome
+
+        return Outcome.FEASIBLE if self.feasible else Outcome.INFEASIBLE
+
+    @property
+    def message(self) -> str:
+        """The violated margins ("" if none)."""
+        bad = [m.name for m in self.margins if not m.satisfied]
+        return "violated: " + ", ".join(bad) if bad else ""
+
+    @classmethod
+    def from_dict(cls, data: dict) -> SimulationResult:
+        """The inverse of :meth:`to_dict` (``result.json``); the time series are not in it:
+        ``response`` and ``phase`` are None, and the peaks and tip errors, computed from
+        the response, are not available on the restored result."""
+        from flexarm.config import scenario_from_dict
+        from flexarm.planning.constraints import margins_from_dict
+        from flexarm.planning.settle import HoldMetrics
+
+        hold = data.get("hold")
+        if hold is not None:
+            hold = HoldMetrics(residual_amplitude=hold["residual_amplitude"],
+                               settling_time=hold["settling_time"], settled=hold["settled"],
+                               band=hold["settle_band"], window=hold["settle_window"],
+                               simulated=hold["hold_simulated"])
+        params = data.get("params")
+        scenario = scenario_from_dict(data["scenario"])
+        return cls(scenario=scenario, response=None,
+                   mode=data["mode"], profile=data.get("profile"),
+                   params=None if params is None else np.asarray(params, float),
+                   param_names=data.get("param_names"), torques_source=data.get("torques_file"),
+                   q_start=np.asarray(data["q_start"], float),
+                   q_goal=np.asarray(data["q_goal"], float),
+                   margins=margins_from_dict(data.get("margins", {})),
+                   wall_s=float(data.get("wall_s", 0.0)),
+                   profile_options=dict(data.get("profile_options") or {}),
+                   duration=(float(scenario.task.duration) if data["mode"] == "prescribed"
+                             else None), hold=hold, phase=None,
+                   compensation=data.get("compensation"))
+
     @property
     def peak_torque(self) -> np.ndarray:
         """max_t |tau_j|, shape (m,), N m."""

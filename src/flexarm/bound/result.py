@@ -11,6 +11,7 @@ import numpy as np
 from flexarm.arm import Scenario
 from flexarm.models import Response
 from flexarm.planning.constraints import Margin
+from flexarm.results import Outcome
 
 __all__ = ["VIOLATION_TOL", "BoundResult"]
 
@@ -41,8 +42,8 @@ class BoundResult:
         N.
     jerk : float or None
         Jerk bound, rad/s^3.
-    status : str
-        IPOPT's return status.
+    solver_status : str
+        IPOPT's return status (``status`` is the result's :class:`~flexarm.results.Outcome`).
     iterations : int
     solve_s : float
         IPOPT wall time, s.
@@ -81,7 +82,7 @@ class BoundResult:
     q_goal: np.ndarray
     intervals: int
     jerk: float | None
-    status: str
+    solver_status: str
     iterations: int
     solve_s: float
     margins: tuple[Margin, ...]
@@ -105,6 +106,22 @@ class BoundResult:
             return "infeasible"
         return "unbounded" if self.unbounded else "optimal"
 
+    # -- the result family (flexarm.results) ---------------------------------------------
+    @property
+    def status(self) -> Outcome:
+        """:class:`~flexarm.results.Outcome` of :attr:`outcome` (IPOPT's: ``solver_status``)."""
+        return Outcome(self.outcome)
+
+    @property
+    def x(self) -> np.ndarray:
+        """The design: the nodal joint angles, shape (N + 1, m), rad."""
+        return self.nodes_q
+
+    @property
+    def message(self) -> str:
+        """IPOPT's status and, if unbounded, the reason."""
+        return f"IPOPT: {self.solver_status}" + (f"; {self.reason}" if self.unbounded else "")
+
     @property
     def reason(self) -> str:
         """One line saying why the result is unbounded ("" otherwise)."""
@@ -117,7 +134,7 @@ class BoundResult:
     @property
     def converged(self) -> bool:
         """IPOPT reported convergence."""
-        return self.status in ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+        return self.solver_status in ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 
     def violations(self) -> dict[str, float]:
         """Relative violation (-margin) of every violated constraint of the re-check."""
@@ -143,7 +160,7 @@ class BoundResult:
             "intervals": int(self.intervals),
             "jerk": self.jerk,
             "solver": "ipopt",
-            "solver_status": self.status,
+            "solver_status": self.solver_status,
             "iterations": int(self.iterations),
             "solve_s": float(self.solve_s),
             "wall_s": float(self.wall_s),
@@ -174,7 +191,7 @@ class BoundResult:
         lines.append(f"  T = {self.duration:.6g} s, m_tip = {self.payload:.6g} kg, "
                      f"N = {self.intervals} intervals"
                      + (f", jerk <= {self.jerk:g} rad/s^3" if self.jerk else ""))
-        lines.append(f"  IPOPT     {self.status}, {self.iterations} iterations, "
+        lines.append(f"  IPOPT     {self.solver_status}, {self.iterations} iterations, "
                      f"{self.solve_s:.3g} s")
         lines.append(f"  re-check  {self.recheck_samples} samples, max relative violation "
                      f"{self.max_violation:.3g} (tolerance {VIOLATION_TOL:g})")

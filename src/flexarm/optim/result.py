@@ -92,6 +92,34 @@ class OptimizeResult:
     settings: dict
     seed: int | None = None
 
+    # -- the result family (flexarm.results) ---------------------------------------------
+    @property
+    def value(self) -> float:
+        """The best objective value found (``fun``: minimized, the optimizer's sign)."""
+        return self.fun
+
+    @property
+    def margins(self) -> tuple:
+        """None: the optimizer layer knows no robots (its constraint values are ``cv``)."""
+        return ()
+
+    @classmethod
+    def from_dict(cls, data: dict) -> OptimizeResult:
+        """The inverse of :meth:`to_dict` (None numbers back to nan)."""
+        def num(v):
+            return np.nan if v is None else float(v)
+
+        def arr(v):
+            return np.array([num(a) for a in (v or [])], dtype=float)
+
+        return cls(x=arr(data["x"]), fun=num(data["fun"]), feasible=bool(data["feasible"]),
+                   cv=num(data["cv"]), nfev=int(data["nfev"]), nit=int(data["nit"]),
+                   status=Status[data["status"]], message=data["message"],
+                   history_nfev=np.array(data["history_nfev"], dtype=int),
+                   history_best=arr(data["history_best"]), history_time=arr(data["history_time"]),
+                   wall_s=num(data["wall_s"]), optimizer=data["optimizer"],
+                   settings=dict(data["settings"]), seed=data.get("seed"))
+
     @property
     def success(self) -> bool:
         """True unless the run was interrupted or stopped early by the callback."""

@@ -32,6 +32,7 @@ from flexarm.dynamics import rigid
 from flexarm.errors import ConfigError, FlexarmError, SimulationError
 from flexarm.models import Response, Trajectory, get_model
 from flexarm.profiles import Profile, adapted_grid
+from flexarm.results import Outcome
 
 from .constraints import (
     CONSTRAINTS,
@@ -41,6 +42,7 @@ from .constraints import (
     constraint_grid,
     endpoint_margin,
     exact_kinematic_margins,
+    margins_from_dict,
     motion_margins,
     order_margin,
     response_torque_endpoint,
@@ -118,9 +120,52 @@ class Candidate:
     duration: float
     payload: float
     margins: tuple[Margin, ...]
-    trajectory: Trajectory
+    trajectory: Trajectory | None
     response: Response | None
     info: dict = field(default_factory=dict)
+
+    # -- the result family (flexarm.results) ---------------------------------------------
+    @property
+    def status(self) -> Outcome:
+        """FEASIBLE or INFEASIBLE."""
+        return Outcome.FEASIBLE if self.feasible else Outcome.INFEASIBLE
+
+    @property
+    def message(self) -> str:
+        """The simulation's error, if any ("" otherwise)."""
+        return str(self.info.get("simulation_error", ""))
+
+    def summary(self) -> str:
+        """One line: value, feasibility, T and tip mass, the violated margins."""
+        bad = [m.name for m in self.margins if not m.satisfied]
+        return (f"candidate: value {self.value:.6g} ({self.status.value}), "
+                f"T = {self.duration:.6g} s, m_tip = {self.payload:.6g} kg"
+                + (f"; violated: {', '.join(bad)}" if bad else "")
+                + (f"; {self.message}" if self.message else ""))
+
+    def to_dict(self) -> dict:
+        """JSON-able dict: value, x, feasible, status, message, duration, payload,
+        margins and info (not the time series)."""
+        from flexarm.io import to_jsonable
+
+        return to_jsonable({"value": float(self.value), "x": np.asarray(self.x, float),
+                            "feasible": bool(self.feasible), "status": self.status.value,
+                            "message": self.message, "duration": float(self.duration),
+                            "payload": float(self.payload),
+                            "margins": {m.name: m.to_dict() for m in self.margins},
+                            "info": dict(self.info)})
+
+    @classmethod
+    def from_dict(cls, data: dict) -> Candidate:
+        """The inverse of :meth:`to_dict` (``trajectory`` and ``response`` None)."""
+        def num(v):
+            return math.nan if v is None else float(v)
+
+        return cls(x=np.array([num(v) for v in data["x"]], dtype=float),
+                   value=num(data["value"]), feasible=bool(data["feasible"]),
+                   duration=num(data["duration"]), payload=num(data["payload"]),
+                   margins=margins_from_dict(data.get("margins", {})), trajectory=None,
+                   response=None, info=dict(data.get("info") or {}))
 
 
 @dataclass(frozen=True)

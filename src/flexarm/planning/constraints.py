@@ -181,6 +181,25 @@ class Margin:
                 "unit": self.unit, "satisfied": self.satisfied,
                 "active": self.is_active()}
 
+    @classmethod
+    def from_dict(cls, name: str, data: dict) -> Margin:
+        """The inverse of :meth:`to_dict` (a None value is +inf if it was satisfied, nan
+        otherwise; other None numbers nan)."""
+        def num(v, missing=math.nan):
+            return missing if v is None else float(v)
+
+        value = num(data.get("value"), math.inf if data.get("satisfied") else math.nan)
+        joint = data.get("joint")
+        return cls(name=name, value=value, time=num(data.get("time")),
+                   joint=None if joint is None else int(joint),
+                   quantity=num(data.get("quantity")), limit=num(data.get("limit")),
+                   unit=str(data.get("unit", "1")))
+
+
+def margins_from_dict(data: dict[str, dict]) -> tuple[Margin, ...]:
+    """Margins from their ``{name: Margin.to_dict()}`` form, in its order."""
+    return tuple(Margin.from_dict(name, d) for name, d in data.items())
+
 
 @dataclass(frozen=True)
 class BatchMargins:

@@ -10,8 +10,9 @@ import numpy as np
 from flexarm.arm import Scenario
 from flexarm.io import to_jsonable as _clean
 from flexarm.models import Response, Trajectory
+from flexarm.results import Outcome
 
-from .constraints import Margin
+from .constraints import Margin, margins_from_dict
 from .problems import OBJECTIVES
 
 __all__ = ["PlanResult"]
@@ -93,10 +94,14 @@ class PlanResult:
         Facts about the optimum (binding constraint, time bands...).
     message : str
         Optimizer status message.
-    status : {"optimal", "unbounded", "infeasible", ""}
-        "unbounded": the DLCC optimum reached ``mass_max`` (``value`` is the cap,
-        a lower bound of m*; raise ``mass_max``). "infeasible": no design
-        re-checked feasible (:attr:`reason` says why). "" when not set.
+    status : Outcome
+        :class:`flexarm.results.Outcome` (a ``StrEnum``: equal to its string):
+        "optimal"; "unbounded": the DLCC optimum reached ``mass_max`` (``value`` is
+        the cap, a lower bound of m*; raise ``mass_max``); "infeasible": no design
+        re-checked feasible (:attr:`reason` says why); "" when not set.
+
+    The result family (:mod:`flexarm.results`): ``from_dict`` inverts ``to_dict``
+    (without the time series).
     """
 
     objective: str
@@ -122,12 +127,40 @@ class PlanResult:
     settings: dict = field(default_factory=dict)
     info: dict = field(default_factory=dict)
     message: str = ""
-    status: str = ""
+    status: Outcome = Outcome.UNSET
 
     def __post_init__(self) -> None:
         if self.status not in ("", "optimal", "unbounded", "infeasible"):
             raise ValueError(f"PlanResult.status {self.status!r} is not one of "
                              "optimal, unbounded, infeasible")
+        object.__setattr__(self, "status", Outcome(self.status))
+
+    @classmethod
+    def from_dict(cls, data: dict) -> PlanResult:
+        """The inverse of :meth:`to_dict` (``result.json``): every field it holds; the
+        time series (``trajectory``, ``response``) are not in it and are None, the
+        history's evaluation counts are 1, 2, ... (``history_best`` is per evaluation)."""
+        from flexarm.config import scenario_from_dict
+
+        def num(v):
+            return math.nan if v is None else float(v)
+
+        best = np.array([num(v) for v in data.get("history_best", [])], dtype=float)
+        return cls(objective=data["objective"], value=num(data["value"]), unit=data["unit"],
+                   x=np.array([num(v) for v in data["x"]], dtype=float),
+                   param_names=list(data["param_names"]), profile=data["profile"],
+                   profile_options=dict(data.get("profile_options") or {}),
+                   feasible=bool(data["feasible"]),
+                   margins=margins_from_dict(data.get("margins", {})),
+                   duration=num(data["duration"]), payload=num(data["payload"]),
+                   trajectory=None, response=None,
+                   scenario=scenario_from_dict(data["scenario"]), nfev=int(data["nfev"]),
+                   n_model_evals=int(data["n_model_evals"]),
+                   history_nfev=np.arange(1, best.size + 1), history_best=best,
+                   wall_s=num(data["wall_s"]), optimizer=data["optimizer"],
+                   settings=dict(data.get("settings") or {}),
+                   info=dict(data.get("info") or {}), message=data.get("message", ""),
+                   status=data.get("status") or "")
 
     @property
     def reason(self) -> str:
@@ -248,7 +281,7 @@ class PlanResult:
             "objective": self.objective,
             "value": float(self.value),
             "unit": self.unit,
-            "status": self.status,
+            "status": self.status.value,
             "reason": self.reason,
             "x": np.asarray(self.x, float),
             "param_names": list(self.param_names),

@@ -490,7 +490,7 @@ def _figures(stage: Path, base, results: dict, validation: dict, fmt: str) -> li
 
 def _bound_summary(b) -> dict[str, Any]:
     return {"value": float(b.value), "unit": b.unit, "feasible": bool(b.feasible),
-            "intervals": int(b.intervals), "status": b.status, "solve_s": float(b.solve_s),
+            "intervals": int(b.intervals), "status": b.solver_status, "solve_s": float(b.solve_s),
             "duration": float(b.duration), "payload": float(b.payload),
             "max_violation": float(b.max_violation)}
 
