@@ -31,3 +31,23 @@ def test_strategy_is_an_object_chosen_by_closed_form():
     assert isinstance(pb.strategy, Search)
     F2, _ = pb.evaluate(X)            # the searched m* on the rigid model: same answer
     assert F2[0] == pytest.approx(F1[0], abs=2e-4)
+
+
+def test_specs_declare_what_the_pipeline_nlp_and_bound_read():
+    """The flags the pipeline, the smooth NLP and the bound read instead of names (issue 22
+    part 1) agree with the implementations: the rigid bound transcribes exactly the
+    objectives with ``spec.bound``, its NLP variable is what each finds."""
+    from flexarm.bound.transcription import FREE
+
+    assert {n for n, c in OBJECTIVES.items() if c.spec.bound} == set(FREE)
+    kind = {("payload",): "mass", ("duration",): "time", (): "effort"}
+    assert {n: kind[OBJECTIVES[n].spec.finds] for n in FREE} == FREE
+    assert [n for n, c in OBJECTIVES.items() if c.spec.multifidelity] == ["dlcc", "min-time"]
+    assert {n: c.spec.smooth for n, c in OBJECTIVES.items() if c.spec.smooth} == {
+        "dlcc": "mass", "min-time": "time"}
+    for name, cls in OBJECTIVES.items():         # the pipeline's hooks exist where declared
+        hooks = ("estimate", "epigraph_point", "value_cap")
+        own = all(getattr(cls, h) is not getattr(ObjectiveSpec, h, None)
+                  and h in vars(cls) for h in hooks)
+        assert own == cls.spec.multifidelity, name
+        assert OBJECTIVES[name].spec.sign == (-1.0 if cls.spec.sense == "max" else 1.0)

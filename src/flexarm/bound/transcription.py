@@ -64,7 +64,14 @@ __all__ = ["OBJECTIVES", "Solution", "TranscriptionSettings", "abandoned_solves"
 log = logging.getLogger(__name__)
 
 Objective = Literal["dlcc", "min-time", "min-effort"]
-OBJECTIVES: tuple[str, ...] = ("dlcc", "min-time", "min-effort")
+
+FREE: dict[str, str] = {"dlcc": "mass", "min-time": "time", "min-effort": "effort"}
+"""The NLP's variable beyond the motion per objective: the tip mass (maximized, what DLCC
+finds), T (minimized, what min time finds) or the epigraph bound s of the normalized
+torque (min effort, which finds neither); the one place the transcription reads an
+objective's name."""
+
+OBJECTIVES: tuple[str, ...] = tuple(FREE)
 
 MASS_MAX = 1e3
 """Default upper bound of the DLCC mass variable, kg (``mass_max``; the same default as the
@@ -305,6 +312,8 @@ def solve_transcription(arm: Arm, task: Task, q0: np.ndarray, q1: np.ndarray,
     """
     if objective not in OBJECTIVES:
         raise ConfigError("--objective", objective, "must be one of " + ", ".join(OBJECTIVES))
+    free = FREE[objective]               # the NLP's variable beyond the motion
+    free_mass, free_time, free_effort = free == "mass", free == "time", free == "effort"
     N, m = settings.intervals, arm.n_links
     lim = arm.limits
     kv = np.asarray(lim.velocity, float)
@@ -316,12 +325,12 @@ def solve_transcription(arm: Arm, task: Task, q0: np.ndarray, q1: np.ndarray,
     if m_static < 0:
         raise InfeasibleTaskError("the unloaded arm cannot hold the start or goal pose: "
                                   "its static gravity torque exceeds limits.torque")
-    if objective != "dlcc" and payload > m_static:
+    if not free_mass and payload > m_static:
         raise InfeasibleTaskError(
             f"payload {payload:g} kg: the static holding torque at a rest pose exceeds "
             f"limits.torque = {list(lim.torque)} N m (the arm holds at most {m_static:.6g} kg)")
     T_kin = _rest_to_rest_time(q1 - q0, kv, ka)
-    if objective != "min-time" and duration < T_kin * (1 - 1e-9):
+    if not free_time and duration < T_kin * (1 - 1e-9):
         raise InfeasibleTaskError(
             f"duration {duration:g} s is below the kinematic rest-to-rest time {T_kin:.6g} s "
             f"of the velocity and acceleration limits")
@@ -335,13 +344,13 @@ def solve_transcription(arm: Arm, task: Task, q0: np.ndarray, q1: np.ndarray,
     kam = ca.repmat(ca.DM(ka), 1, N)
     A0 = kam * A0h
     A1 = kam * A1h
-    if objective == "min-time":
+    if free_time:
         T = opti.variable()
         opti.subject_to(opti.bounded(1e-3 * T_kin, T, 1e3 * max(T_kin, 1.0)))
     else:
         T = float(duration)
     h = T / N
-    if objective == "dlcc":
+    if free_mass:
         mass = opti.variable()
         m_cap = min(m_static, float(mass_max))
         opti.subject_to(opti.bounded(0.0, mass, m_cap))
@@ -376,7 +385,7 @@ def solve_transcription(arm: Arm, task: Task, q0: np.ndarray, q1: np.ndarray,
         Qs = Q[:, :-1] + sg * h * V[:, :-1] + h**2 * (A0 * sg**2 / 2 + dA * sg**3 / 6)
         Vs = V[:, :-1] + h * (A0 * sg + dA * sg**2 / 2)
         taus.append(scale * fmap(Qs, Vs, A0 + sg * dA, mass, inertia))
-    if objective == "min-effort":
+    if free_effort:
         s = opti.variable()
         for tau in taus:
             opti.subject_to(ca.vec(tau) - s <= 0)
@@ -386,7 +395,7 @@ def solve_transcription(arm: Arm, task: Task, q0: np.ndarray, q1: np.ndarray,
         for tau in taus:
             opti.subject_to(opti.bounded(-1, tau, 1))
     # static holding torque at both rest poses (a fixed payload was checked above)
-    if objective == "dlcc" and arm.gravity > 0:
+    if free_mass and arm.gravity > 0:
         z = np.zeros(m)
         for qq in (q0, q1):
             g = f_id(qq, z, z, mass, inertia) / tmax
@@ -400,14 +409,14 @@ def solve_transcription(arm: Arm, task: Task, q0: np.ndarray, q1: np.ndarray,
         opti.subject_to(ca.vec(A1h - A0h - jb) <= 0)
         opti.subject_to(ca.vec(A1h - A0h + jb) >= 0)
     # objective
-    if objective == "dlcc":
+    if free_mass:
         opti.minimize(-mass / max(m_cap, 1e-3))
-    elif objective == "min-time":
+    elif free_time:
         opti.minimize(T / T_kin)
     else:
         opti.minimize(s)
     # initial guess: the straight joint path with a quintic time law
-    T0 = float(T_kin * 1.3) if objective == "min-time" else float(duration)
+    T0 = float(T_kin * 1.3) if free_time else float(duration)
     tt = np.linspace(0.0, 1.0, N + 1)
     p = 10 * tt**3 - 15 * tt**4 + 6 * tt**5
     dp = (30 * tt**2 - 60 * tt**3 + 30 * tt**4) / T0
@@ -418,12 +427,12 @@ def solve_transcription(arm: Arm, task: Task, q0: np.ndarray, q1: np.ndarray,
     ddqg = (30 * (2 * tt - 6 * tt**2 + 4 * tt**3) / T0**2)[:, None] * (q1 - q0)
     opti.set_initial(A0h, (ddqg[:-1] / ka).T)
     opti.set_initial(A1h, (ddqg[1:] / ka).T)
-    if objective == "min-time":
+    if free_time:
         opti.set_initial(T, T0)
-    if objective == "dlcc":
+    if free_mass:
         opti.set_initial(mass, _affine_mass(arm, qg, dqg,
                                             ddqg, inertia, m_cap))
-    if objective == "min-effort":
+    if free_effort:
         opti.set_initial(s, 1.0)
     # no expand: the mapped SX dynamics keep the MX graph small (4x faster to set up)
     opts = {"expand": False, "print_time": False}
@@ -437,8 +446,8 @@ def solve_transcription(arm: Arm, task: Task, q0: np.ndarray, q1: np.ndarray,
     stats = opti.stats()
     log.debug("IPOPT timings %s", {k: v for k, v in stats.items() if k.startswith("t_wall")})
     status = str(stats.get("return_status", "unknown"))
-    Tv = float(val(T)) if objective == "min-time" else float(T)
-    mv = float(val(mass)) if objective == "dlcc" else float(mass)
+    Tv = float(val(T)) if free_time else float(T)
+    mv = float(val(mass)) if free_mass else float(mass)
     effort = float(max(np.max(np.abs(np.asarray(val(t)))) for t in taus))
     a0 = (np.asarray(val(A0h)).reshape(m, N) * ka[:, None]).T
     a1 = (np.asarray(val(A1h)).reshape(m, N) * ka[:, None]).T
@@ -447,7 +456,7 @@ def solve_transcription(arm: Arm, task: Task, q0: np.ndarray, q1: np.ndarray,
                     dq=np.asarray(val(V)).reshape(m, N + 1).T, a0=a0, a1=a1,
                     success=status in _SUCCESS, status=status,
                     iterations=int(stats.get("iter_count", -1)), solve_s=solve_s,
-                    mass_cap=m_cap if objective == "dlcc" else math.inf, mass_static=m_static)
+                    mass_cap=m_cap if free_mass else math.inf, mass_static=m_static)
 
 
 def _solve(opti: ca.Opti):
