@@ -6,6 +6,7 @@ The method follows Esfandiar & Korayem, J. Theor. Appl. Mech. 54(1), 2016,
 
 from typing import Any
 
+from flexarm import providers as _providers
 from flexarm.errors import ConfigError, FlexarmError, InfeasibleTaskError, SimulationError
 
 __version__ = "0.1.0"
@@ -26,23 +27,31 @@ __all__ = [
 ]
 
 
-def __getattr__(name: str) -> Any:
-    """Lazy top-level names (importing a subpackage such as flexarm.optim stays light).
+def _bound_start(problem: Any) -> Any:
+    """The ``bound`` start of a free-form profile (:func:`flexarm.bound.starts.bound_start`;
+    CasADi imported when a start is made)."""
+    from flexarm.bound.starts import bound_start
 
-    ``plan`` and ``bound`` import :mod:`flexarm.bound`, which registers the rigid
-    bound's start of the free-form profiles with the planning layer (the composition
-    of the two layers: :data:`flexarm.planning.starts.START_PROVIDERS`).
-    """
+    return bound_start(problem)
+
+
+# the composition root: the planning layer's bound start is the bound's (flexarm.providers)
+_providers.START_PROVIDERS.setdefault("bound", _bound_start)
+
+
+def __getattr__(name: str) -> Any:
+    """Lazy top-level names (importing a subpackage such as flexarm.optim stays light)."""
     if name in ("simulate", "SimulationResult"):
         from flexarm import simulation
 
         return getattr(simulation, name)
-    if name in ("plan", "bound", "BoundResult", "PlanResult"):
+    if name in ("bound", "BoundResult"):
         import flexarm.bound
+
+        return getattr(flexarm.bound, name)
+    if name in ("plan", "PlanResult"):
         import flexarm.planning.api
 
-        if name in ("bound", "BoundResult"):
-            return getattr(flexarm.bound, name)
         return getattr(flexarm.planning.api, name)
     if name == "load_preset":
         from flexarm.config import load_preset

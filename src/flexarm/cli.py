@@ -394,7 +394,7 @@ def plan(preset, config_file, sets, objective, model, profile, spline_param, con
     """Plan an optimal motion (DLCC, minimum time, minimum effort, minimum residual
     vibration or minimum settled time)."""
     from flexarm import io
-    from flexarm import plan as run_plan  # the composed plan (flexarm.bound registers its start)
+    from flexarm.planning.api import plan as run_plan
     from flexarm.planning.api import planned_evaluations
     from flexarm.planning.problems import OBJECTIVES
     from flexarm.planning.settings import ProblemSettings, RunSettings, SearchSettings

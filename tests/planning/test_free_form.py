@@ -153,3 +153,24 @@ def test_cli_starts_option(tmp_path, capsys):
         err = capsys.readouterr().err
         assert code == 2 and msg in err and "Traceback" not in err, err
         assert not o.exists()
+
+
+def test_bound_start_comes_from_the_registered_provider(monkeypatch):
+    """The planning layer does not import the bound: its ``bound`` start is the provider of
+    flexarm.providers (registered by flexarm/__init__.py). Without one the start is
+    skipped and recorded; with a stub the stub's design vector is the start."""
+    from flexarm import providers
+    from flexarm.bound.starts import bound_start
+    from flexarm.planning.starts import START_PROVIDERS, free_form_starts
+
+    assert START_PROVIDERS is providers.START_PROVIDERS
+    assert START_PROVIDERS["bound"].__module__ == "flexarm"
+    pb = make(load_preset("paper-table3"), "dlcc", "bspline", control_points=4)
+    np.testing.assert_array_equal(START_PROVIDERS["bound"](pb), bound_start(pb))
+    monkeypatch.delitem(START_PROVIDERS, "bound")
+    X0, rec = free_form_starts(pb, ["bound"], plan)
+    assert X0.shape == (0, pb.n_var) and not rec[0]["ok"] and "provider" in rec[0]["error"]
+    monkeypatch.setitem(START_PROVIDERS, "bound", lambda p: np.full(p.n_var, 0.01))
+    X0, rec = free_form_starts(pb, ["bound"], plan)
+    np.testing.assert_array_equal(X0, np.full((1, pb.n_var), 0.01))
+    assert rec[0]["ok"]

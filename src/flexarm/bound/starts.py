@@ -2,11 +2,10 @@
 
 :func:`bound_start` fits the profile to the rigid optimal-control motion of the
 problem's rigid surrogate objective (:func:`flexarm.planning.starts.surrogate_inputs`,
-:data:`flexarm.planning.starts.BOUND_INTERVALS` intervals). It is registered with
-the planning layer's :data:`~flexarm.planning.starts.START_PROVIDERS` when
-:mod:`flexarm.bound` is imported: the bound sits above the planning layer (it
-re-checks its motion with the planning margins), so the planning layer does not
-import it.
+:data:`flexarm.planning.starts.BOUND_INTERVALS` intervals). The composition root
+(``flexarm/__init__.py``) registers it in :data:`flexarm.providers.START_PROVIDERS`:
+the bound sits above the planning layer (it re-checks its motion with the planning
+margins), so the planning layer does not import it.
 """
 
 from __future__ import annotations

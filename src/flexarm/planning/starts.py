@@ -12,8 +12,8 @@ design vectors in or near that basin, each as a least-squares fit
 ``bound``
     The rigid optimal-control bound's motion (the objective's ``rigid_surrogate``,
     :data:`BOUND_INTERVALS` intervals: the fit of a K <= 25 spline does not need the
-    bound's default 200), from the provider the bound registers
-    (:data:`START_PROVIDERS`, :mod:`flexarm.bound.starts`).
+    bound's default 200), from the provider registered by the composition root
+    (:data:`START_PROVIDERS`, :mod:`flexarm.providers`, :mod:`flexarm.bound.starts`).
 ``continuation``
     K-continuation by knot insertion: the rigid optimum of the same family at the
     largest K' < K whose space this one contains (:meth:`BSpline.coarser`), itself
@@ -44,6 +44,7 @@ from typing import Any
 import numpy as np
 
 from flexarm.errors import ConfigError, FlexarmError
+from flexarm.providers import START_PROVIDERS as _PROVIDERS
 
 from .problems import objective_spec
 
@@ -124,11 +125,12 @@ def _surrogate_inputs(problem) -> dict[str, float | None]:
 
 
 #: Providers of starts made outside the planning layer, by kind:
-#: ``provider(problem) -> x`` (a design vector of the problem's profile). The rigid
-#: bound registers "bound" (:mod:`flexarm.bound.starts`, on ``import flexarm.bound``):
-#: the planning layer sits below the bound (which re-checks with its margins), so it
-#: is handed the provider rather than importing it.
-START_PROVIDERS: dict[str, Callable[[Any], np.ndarray]] = {}
+#: ``provider(problem) -> x`` (a design vector of the problem's profile), the registry of
+#: :mod:`flexarm.providers`. The composition root (``flexarm/__init__.py``) registers
+#: "bound" (:func:`flexarm.bound.starts.bound_start`): the planning layer sits below the
+#: bound (which re-checks with its margins), so it is handed the provider rather than
+#: importing it.
+START_PROVIDERS: dict[str, Callable[[Any], np.ndarray]] = _PROVIDERS
 
 
 def register_start(kind: str, provider: Callable[[Any], np.ndarray]) -> None:
@@ -151,10 +153,8 @@ def surrogate_inputs(problem) -> dict[str, float | None]:
 def _bound_start(problem) -> np.ndarray:
     provider = START_PROVIDERS.get("bound")
     if provider is None:
-        log.warning("the bound start is skipped: no provider is registered (import "
-                    "flexarm.bound, or call flexarm.plan, which does)")
-        raise FlexarmError("no provider of the bound start is registered (importing "
-                           "flexarm.bound registers the rigid bound's)")
+        raise FlexarmError("no provider of the bound start is registered "
+                           "(flexarm.providers.START_PROVIDERS)")
     return provider(problem)
 
 

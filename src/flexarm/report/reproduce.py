@@ -197,7 +197,7 @@ def run_job(job: tuple) -> Any:
                             intervals=BOUND_INTERVALS)
     if kind == "validation":
         return _validation(*job[1:])
-    from flexarm import plan  # composed: the bound start registered
+    from flexarm.planning.api import plan
     from flexarm.planning.settings import ProblemSettings, RunSettings, SearchSettings
 
     _, case, sc, optimizer, seed, budget, kw = job
@@ -408,8 +408,8 @@ def _validation(budget: int, optimizer: str, seed: int, overrides) -> dict[str, 
     oscillate about the rigid ones) and the rigid torques are replayed open loop
     on the flexible arms (their tips miss the goal), the paper's Figs. 3-4.
     """
-    from flexarm import plan  # composed: the bound start registered
     from flexarm.models import get_model
+    from flexarm.planning.api import plan
 
     t0 = time.perf_counter()
     sc = cfg.load_preset("paper-table2", [o for o in overrides or []

@@ -90,7 +90,7 @@ def _at(sc: Scenario, model: str) -> Scenario:
 
 def _min_time_task(task: tuple) -> dict[str, Any]:
     sc, model, payload, profile, optimizer, budget, seed = task
-    from flexarm import plan  # composed: the bound start registered
+    from flexarm.planning.api import plan
     from flexarm.planning.settings import ProblemSettings, RunSettings, SearchSettings
 
     t0 = time.perf_counter()
@@ -114,7 +114,7 @@ def _min_time_task(task: tuple) -> dict[str, Any]:
 
 def _dlcc_task(task: tuple) -> tuple[float, float, str]:
     sc, model, duration, profile, optimizer, budget, seed = task
-    from flexarm import plan  # composed: the bound start registered
+    from flexarm.planning.api import plan
     from flexarm.planning.settings import ProblemSettings, RunSettings, SearchSettings
 
     t0 = time.perf_counter()

@@ -418,7 +418,7 @@ def evaluate_point(spec: SweepSpec, index: int, point: dict, sc: Scenario) -> Po
 
 
 def _plan_point(spec: SweepSpec, sc: Scenario):
-    from flexarm import plan  # composed: the bound start registered
+    from flexarm.planning.api import plan
     from flexarm.planning.settings import RunSettings, SearchSettings
 
     return plan(sc, spec.objective, spec.profile,
