@@ -16,7 +16,7 @@ import numpy as np
 from flexarm import config as cfg
 from flexarm.arm import Scenario
 from flexarm.cli_choices import RegistryChoice as _RegistryChoice
-from flexarm.cli_choices import output_options, scenario_options
+from flexarm.cli_choices import executor_options, output_options, scenario_options
 from flexarm.cli_choices import registry_names as _registry_names
 from flexarm.errors import ConfigError, FlexarmError
 
@@ -86,15 +86,6 @@ def _check_out(out: str | None) -> None:
         from flexarm import io
 
         io.check_output_dir(out)
-
-
-def _workers_spec(workers: str | int, scheduler: str | None) -> int | str:
-    """``--workers`` / ``--scheduler`` as one executor spec: an int (local processes), a
-    normalized ``"dask[:N]"`` or the scheduler address (:mod:`flexarm.executors`)."""
-    from flexarm.executors import parse_executor
-
-    spec, address = parse_executor(workers, scheduler)
-    return spec if address is None else address
 
 
 def _cap_workers(workers: int | str, useful: int | None = None) -> int | str:
@@ -239,15 +230,11 @@ _plan_options = [
     click.option("--elements", type=int, default=None, help="Finite elements per link."),
     click.option("--budget", type=int, default=None,
                  help="Design vectors to evaluate (default depends on objective and model)."),
-    click.option("--workers", default="1", show_default=True, metavar="N|dask[:N]",
-                 help="Local processes evaluating each batch, or 'dask[:N]' for a Dask "
-                      "LocalCluster (same result for any choice)."),
-    click.option("--scheduler", default=None, metavar="tcp://HOST:PORT",
-                 help="Evaluate on an existing Dask cluster (its scheduler's address)."),
 ]
 
 
 def plan_options(func):
+    func = executor_options(func)
     for opt in reversed(_plan_options):
         func = opt(func)
     return func
@@ -383,7 +370,7 @@ def _profile_options(profile: str, spline_param: str | None, control_points: int
               help="Output directory (default: the --resume directory).")
 def plan(preset, config_file, sets, objective, model, profile, spline_param, control_points,
          smooth_ends, duration, payload,
-         elements, budget, workers, scheduler, optimizer, seed, mass_max, opt_sets, resume_dir,
+         elements, budget, workers, optimizer, seed, mass_max, opt_sets, resume_dir,
          fmt, no_plots, fidelity, starts, quiet, out) -> None:
     """Plan an optimal motion (DLCC, minimum time or minimum effort)."""
     from flexarm import io
@@ -411,7 +398,7 @@ def plan(preset, config_file, sets, objective, model, profile, spline_param, con
     opt_settings = dict(_parse_opt(o) for o in opt_sets)
     opt = _make_optimizer(optimizer, opt_settings)  # validates settings before running
     popts = _profile_options(profile, spline_param, control_points, smooth_ends)
-    workers = _cap_workers(_workers_spec(workers, scheduler), _useful_workers(opt, profile, sc))
+    workers = _cap_workers(workers, _useful_workers(opt, profile, sc))
     if fidelity == "multi" and (sc.model.kind == "rigid"
                                 or objective not in ("dlcc", "min-time")):
         raise ConfigError("--fidelity", fidelity,
@@ -465,7 +452,7 @@ def plan(preset, config_file, sets, objective, model, profile, spline_param, con
 @click.option("--out", required=True, type=click.Path(file_okay=False))
 def compare(preset, config_file, sets, objective, model, profile, spline_param, control_points,
             smooth_ends, duration,
-            payload, elements, budget, workers, scheduler, optimizers, seeds, fmt, quiet,
+            payload, elements, budget, workers, optimizers, seeds, fmt, quiet,
             out) -> None:
     """Run several optimizers over several seeds on one planning problem."""
     from flexarm.report.compare import run_compare
@@ -483,7 +470,7 @@ def compare(preset, config_file, sets, objective, model, profile, spline_param, 
     _check_out(out)
     sc = _plan_scenario(preset, config_file, sets, objective, model, payload, duration, elements,
                         budget)
-    workers = _cap_workers(_workers_spec(workers, scheduler))
+    workers = _cap_workers(workers)
     table = run_compare(sc, objective, profile, names, list(range(seeds)), budget=budget,
                         payload=payload, duration=duration,
                         workers=workers, out=Path(out), fmt=fmt, quiet=quiet,
@@ -498,10 +485,7 @@ def compare(preset, config_file, sets, objective, model, profile, spline_param, 
 @click.option("--budget", "level", type=click.Choice(["quick", "full"]), default="quick",
               show_default=True, help="quick: reduced budgets (minutes); full: the budgets "
                                       "that reach the optima.")
-@click.option("--workers", default="1", show_default=True, metavar="N|dask[:N]",
-              help="Local processes, or 'dask[:N]' for a Dask LocalCluster.")
-@click.option("--scheduler", default=None, metavar="tcp://HOST:PORT",
-              help="Run the cases on an existing Dask cluster.")
+@executor_options
 @click.option("--optimizer", type=_RegistryChoice("optimizer"), default="de", show_default=True,
               help="Optimizer of every case ('hs': the paper's Harmony Search, HMS 10, "
                    "HMCR 0.75, PAR 0.25).")
@@ -512,12 +496,12 @@ def compare(preset, config_file, sets, objective, model, profile, spline_param, 
               show_default=True)
 @click.option("--quiet", "-q", is_flag=True, help="No progress, no per-case lines.")
 @click.option("--out", required=True, type=click.Path(file_okay=False))
-def reproduce(level, workers, scheduler, optimizer, seed, sets, fmt, quiet, out) -> None:
+def reproduce(level, workers, optimizer, seed, sets, fmt, quiet, out) -> None:
     """Reproduce the paper's Tables 4 and 5 and the Table-2 validation case."""
     from flexarm.report.reproduce import reproduce as run
 
     _check_out(out)
-    workers = _cap_workers(_workers_spec(workers, scheduler))
+    workers = _cap_workers(workers)
     overrides = [cfg.parse_override(s) for s in sets]
     cfg.load_preset("paper-table3", overrides)  # validate before the long run
     res = run(Path(out), level=level, workers=workers, optimizer=optimizer, seed=seed,

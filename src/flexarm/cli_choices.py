@@ -1,14 +1,21 @@
 """Pieces of the command line shared by :mod:`flexarm.cli` and the commands registered
 on it (:mod:`flexarm.cli_bound`, :mod:`flexarm.cli_study`): the choices read lazily from
 the library's registries (so that ``flexarm presets`` and ``--help`` do not import the
-whole library) and the option groups every command has.
+whole library) and the option groups every command has, each declared once: the
+scenario, the output directory and the executor (``--workers`` / ``--scheduler``, parsed
+here, at the edge, into one spec).
 """
 
 from __future__ import annotations
 
+import functools
+from collections.abc import Callable
+from typing import Any
+
 import click
 
-__all__ = ["RegistryChoice", "output_options", "registry_names", "scenario_options"]
+__all__ = ["RegistryChoice", "executor_options", "output_options", "registry_names",
+           "scenario_options"]
 
 
 def registry_names(kind: str) -> list[str]:
@@ -83,3 +90,28 @@ def scenario_options(func):
     for opt in reversed(_scenario_options):
         func = opt(func)
     return func
+
+
+WORKERS_HELP = ("Local processes (1: this process), or 'dask[:N]' for a Dask LocalCluster "
+                "of N workers; the results are the same for any choice.")
+SCHEDULER_HELP = "Run on an existing Dask cluster: its scheduler's address."
+
+
+def executor_options(func: Callable[..., Any]) -> Callable[..., Any]:
+    """Decorator: ``--workers N|dask[:N]`` and ``--scheduler tcp://HOST:PORT``.
+
+    The command receives ``workers`` (int, ``"dask[:N]"`` or ``"tcp://HOST:PORT"``)
+    and no ``scheduler``; a bad pair raises :class:`~flexarm.errors.ConfigError`
+    (exit 2) before the command's body runs.
+    """
+
+    @functools.wraps(func)
+    def command(*args: Any, workers: str, scheduler: str | None, **kwargs: Any) -> Any:
+        from flexarm.executors import executor_spec
+
+        return func(*args, workers=executor_spec(workers, scheduler), **kwargs)
+
+    command = click.option("--scheduler", default=None, metavar="tcp://HOST:PORT",
+                           help=SCHEDULER_HELP)(command)
+    return click.option("--workers", default="1", show_default=True, metavar="N|dask[:N]",
+                        help=WORKERS_HELP)(command)

@@ -11,9 +11,8 @@ from pathlib import Path
 import click
 import numpy as np
 
-from flexarm.cli_choices import RegistryChoice, scenario_options
+from flexarm.cli_choices import RegistryChoice, executor_options, scenario_options
 from flexarm.errors import ConfigError
-from flexarm.executors import parse_executor
 
 __all__ = ["pareto", "register", "sweep"]
 
@@ -32,15 +31,6 @@ def _source(preset: str | None, config_file: str | None) -> str:
     if not Path(config_file).is_file():
         raise ConfigError("--config", config_file, "is not a readable file")
     return f"config:{Path(config_file).resolve()}"
-
-
-def _executor_options(func):
-    func = click.option("--scheduler", default=None, metavar="tcp://HOST:PORT",
-                        help="Run on an existing Dask cluster (its scheduler's address).")(func)
-    func = click.option("--workers", default="1", show_default=True, metavar="N|dask[:N]",
-                        help="Local processes, or 'dask' for a Dask LocalCluster "
-                             "(same results for any choice).")(func)
-    return func
 
 
 @click.command()
@@ -62,7 +52,7 @@ def _executor_options(func):
 @click.option("--optimizer", default="de", show_default=True, help="Optimizer of --plan.")
 @click.option("--budget", type=int, default=None, help="Budget of each --plan point.")
 @click.option("--seed", type=int, default=0, show_default=True, help="Seed of every point.")
-@_executor_options
+@executor_options
 @click.option("--resume", "resume_dir", type=click.Path(file_okay=False), default=None,
               help="Continue the sweep in DIR, skipping its finished points.")
 @click.option("--format", "fmt", type=click.Choice(["png", "svg"]), default="png",
@@ -72,7 +62,7 @@ def _executor_options(func):
 @click.option("--out", default=None, type=click.Path(file_okay=False),
               help="Output directory (default: the --resume directory).")
 def sweep(preset, config_file, sets, varies, plan_flag, simulate_flag, objective, model,
-          profile, params, optimizer, budget, seed, workers, scheduler, resume_dir, fmt,
+          profile, params, optimizer, budget, seed, workers, resume_dir, fmt,
           no_plots, quiet, out) -> None:
     """Run a plan or a simulation at every point of a grid of config values."""
     from flexarm import config as cfg
@@ -119,7 +109,6 @@ def sweep(preset, config_file, sets, varies, plan_flag, simulate_flag, objective
                                                                     varies),
                      mode=mode, objective=objective, profile=profile, params=x,
                      optimizer=optimizer, budget=budget, seed=seed)
-    ex_spec, scheduler = parse_executor(workers, scheduler)
     bar = None
     if not quiet:
         from flexarm.report.progress import progress_bar
@@ -133,7 +122,7 @@ def sweep(preset, config_file, sets, varies, plan_flag, simulate_flag, objective
             click.echo(f"point {row['index']} failed: {row['error']}", err=True)
 
     try:
-        rows = run_sweep(spec, out, workers=ex_spec, scheduler=scheduler,
+        rows = run_sweep(spec, out, workers=workers,
                          resume=resume_dir is not None, plots=not no_plots, fmt=fmt,
                          progress=progress)
     finally:
@@ -160,14 +149,14 @@ def sweep(preset, config_file, sets, varies, plan_flag, simulate_flag, objective
 @click.option("--optimizer", default="de", show_default=True)
 @click.option("--budget", type=int, default=None, help="Budget of each plan.")
 @click.option("--seed", type=int, default=0, show_default=True)
-@_executor_options
+@executor_options
 @click.option("--format", "fmt", type=click.Choice(["png", "svg"]), default="png",
               show_default=True)
 @click.option("--no-plots", is_flag=True)
 @click.option("--quiet", "-q", is_flag=True)
 @click.option("--out", required=True, type=click.Path(file_okay=False))
 def pareto(preset, config_file, sets, models, profile, payloads, tighten, optimizer, budget,
-           seed, workers, scheduler, fmt, no_plots, quiet, out) -> None:
+           seed, workers, fmt, no_plots, quiet, out) -> None:
     """Payload-time Pareto front: minimum time for each payload, per model."""
     from flexarm import config as cfg
     from flexarm import io
@@ -196,10 +185,9 @@ def pareto(preset, config_file, sets, models, profile, payloads, tighten, optimi
     if budget is not None and budget < 1:
         raise ConfigError("--budget", budget, "must be a positive integer")
     get_optimizer(optimizer)
-    ex_spec, scheduler = parse_executor(workers, scheduler)
     res = run_pareto(sc, kinds, profile, np.asarray(masses, float), tighten=tighten,
-                     optimizer=optimizer, budget=budget, seed=seed, workers=ex_spec,
-                     scheduler=scheduler, out=Path(out), plots=not no_plots, fmt=fmt)
+                     optimizer=optimizer, budget=budget, seed=seed, workers=workers,
+                     out=Path(out), plots=not no_plots, fmt=fmt)
     if not quiet:
         for model in kinds:
             front = [r for r in res if r["model"] == model and r["on_front"]]

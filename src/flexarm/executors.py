@@ -15,7 +15,15 @@ through :class:`Executor`::
   single-threaded worker processes on this machine (N defaults to the number
   of CPUs);
 - a scheduler address ``"tcp://HOST:PORT"``: an existing Dask cluster (``dask
-  scheduler`` + ``dask worker``, or dask-jobqueue on SLURM/PBS).
+  scheduler`` + ``dask worker``, or dask-jobqueue on SLURM/PBS);
+- an :class:`Executor`, or any map-like, as scipy's ``workers`` takes it: a callable
+  ``map(fn, iterable)`` such as ``multiprocessing.Pool(4).map`` or the builtin ``map``,
+  or an object with such a ``map`` method (``concurrent.futures.ProcessPoolExecutor``,
+  ``multiprocessing.Pool``, a ``dask.distributed.Client``'s ``map`` is not one: it
+  returns futures). The caller owns it and closes it.
+
+The command line parses ``--workers`` / ``--scheduler`` once, at the edge
+(:func:`parse_executor`); everything below takes the spec or an executor.
 
 ``map`` never draws a random number and returns the results in input order, so
 a computation whose items do not depend on each other gives bitwise the same
@@ -39,9 +47,13 @@ __all__ = [
     "CONNECT_TIMEOUT",
     "DaskExecutor",
     "Executor",
+    "MapExecutor",
     "ProcessExecutor",
     "SerialExecutor",
+    "as_map_like",
+    "executor_spec",
     "get_executor",
+    "is_executor_spec",
     "parse_executor",
     "parse_workers",
     "workers_label",
@@ -133,6 +145,75 @@ class SerialExecutor(Executor):
 
     def describe(self) -> str:
         return "serial (in process)"
+
+
+class MapExecutor(Executor):
+    """Any map-like wrapped as an executor (the caller owns and closes what it wraps).
+
+    Parameters
+    ----------
+    mapper : callable
+        ``mapper(fn, items) -> iterable`` of ``fn(item)`` in input order, e.g.
+        ``multiprocessing.Pool(4).map``, ``concurrent.futures.Executor.map`` or ``map``.
+    workers : int, optional
+        How many tasks it runs at once (batches are split into that many chunks);
+        default: the wrapped pool's size when it tells (``_max_workers``,
+        ``_processes``), else 1 (one chunk per batch).
+
+    Notes
+    -----
+    ``on_result`` is called in input order after the map returns (a map-like has
+    no completion events).
+    """
+
+    name = "map"
+
+    def __init__(self, mapper: Callable[..., Iterable[Any]], workers: int | None = None) -> None:
+        if not callable(mapper):
+            raise ConfigError("workers", mapper, "a map-like must be callable as "
+                              "map(fn, iterable)")
+        owner = getattr(mapper, "__self__", None)
+        if workers is None:
+            workers = next((int(n) for n in (getattr(owner, "_max_workers", None),
+                                             getattr(owner, "_processes", None))
+                            if isinstance(n, int) and n >= 1), 1)
+        if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+            raise ConfigError("workers", workers, "must be a positive integer")
+        self.mapper = mapper
+        self.workers = workers
+
+    def _map(self, fn, items, on_result):
+        out = list(self.mapper(fn, items))
+        if len(out) != len(items):
+            raise FlexarmError(f"the map-like {self.describe()} returned {len(out)} results "
+                               f"for {len(items)} tasks")
+        if on_result is not None:
+            for i, value in enumerate(out):
+                on_result(i, value)
+        return out
+
+    def describe(self) -> str:
+        name = getattr(self.mapper, "__qualname__", None) or type(self.mapper).__name__
+        return f"map-like {name} ({self.workers} at once)"
+
+
+def as_map_like(workers: Any) -> MapExecutor | None:
+    """``workers`` as a :class:`MapExecutor` if it is a map-like (not an int, a str or an
+    :class:`Executor`), else None."""
+    if isinstance(workers, Executor | int | str) or workers is None:
+        return None
+    if callable(workers):
+        return MapExecutor(workers)
+    method = getattr(workers, "map", None)
+    if callable(method):
+        return MapExecutor(method)
+    return None
+
+
+def is_executor_spec(workers: Any) -> bool:
+    """True for what :func:`get_executor` takes without parsing: an Executor, a str
+    (``dask[:N]``, ``tcp://...``) or a map-like; ints are checked by the caller."""
+    return isinstance(workers, Executor | str) or as_map_like(workers) is not None
 
 
 def _ignore_sigint() -> None:
@@ -353,15 +434,28 @@ def parse_executor(workers: str | int, scheduler: str | None) -> tuple[int | str
     return spec, scheduler
 
 
+def executor_spec(workers: str | int, scheduler: str | None = None) -> int | str:
+    """The ``--workers`` / ``--scheduler`` pair as one spec, parsed once at the edge.
+
+    Returns
+    -------
+    int or str
+        An int (local processes; 1 = serial), ``"dask"`` / ``"dask:N"``, or the
+        scheduler's ``"tcp://HOST:PORT"``: what :func:`get_executor` takes.
+    """
+    spec, address = parse_executor(workers, scheduler)
+    return spec if address is None else address
+
+
 def get_executor(workers: int | str | Executor = 1, scheduler: str | None = None) -> Executor:
     """The executor for a ``--workers`` / ``--scheduler`` pair.
 
     Parameters
     ----------
-    workers : int, str or Executor
+    workers : int, str, Executor or map-like
         N (local processes; 1 = serial), ``"dask"``/``"dask:N"`` (LocalCluster),
-        ``"tcp://HOST:PORT"`` (existing scheduler), or an :class:`Executor`
-        (returned as is).
+        ``"tcp://HOST:PORT"`` (existing scheduler), an :class:`Executor`
+        (returned as is), or a map-like (wrapped in a :class:`MapExecutor`).
     scheduler : str, optional
         ``tcp://HOST:PORT`` of an existing scheduler; excludes ``workers`` other
         than 1.
@@ -372,6 +466,9 @@ def get_executor(workers: int | str | Executor = 1, scheduler: str | None = None
         Use it as a context manager; an executor passed in is returned unchanged
         (its owner closes it).
     """
+    wrapped = as_map_like(workers)
+    if wrapped is not None:
+        workers = wrapped
     if isinstance(workers, Executor):
         if scheduler is not None:
             raise ConfigError("--scheduler", scheduler, "not together with an Executor")
@@ -406,7 +503,13 @@ class _Borrowed:
 
 
 def executor_context(workers: int | str | Executor = 1, scheduler: str | None = None):
-    """``with executor_context(workers) as ex``: closes the executor only if it made it."""
+    """``with executor_context(workers) as ex``: closes the executor only if it made it
+    (an Executor or a map-like passed in belongs to the caller)."""
+    wrapped = as_map_like(workers)
+    if wrapped is not None:
+        if scheduler is not None:
+            raise ConfigError("--scheduler", scheduler, "not together with a map-like")
+        return borrowed(wrapped)
     if isinstance(workers, Executor):
         return borrowed(workers)
     return get_executor(workers, scheduler)
@@ -419,4 +522,5 @@ def workers_label(workers: int | str | Executor) -> int | str:
         return workers
     if isinstance(workers, SerialExecutor | ProcessExecutor):
         return int(workers.workers)
-    return workers.describe()
+    wrapped = as_map_like(workers)
+    return (wrapped or workers).describe()

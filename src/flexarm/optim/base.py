@@ -23,7 +23,7 @@ from typing import Any, ClassVar, Protocol, runtime_checkable
 import numpy as np
 
 from flexarm.errors import ConfigError
-from flexarm.executors import Executor
+from flexarm.executors import Executor, is_executor_spec
 from flexarm.io import to_jsonable, write_json
 from flexarm.validate import check_range
 
@@ -210,7 +210,7 @@ def minimize(
         may be given; with neither, a fresh seed is drawn and recorded.
     seed : int, optional
         Seed for ``numpy.random.default_rng``.
-    workers : int, str or Executor
+    workers : int, str, Executor or map-like
         Number of processes evaluating each batch (1: in this process), or
         anything :func:`flexarm.executors.get_executor` accepts (``"dask"``,
         ``"tcp://HOST:PORT"``, an executor).  The result does not depend on
@@ -252,7 +252,7 @@ def minimize(
         raise ConfigError("optimizer", optimizer, "an Optimizer or a registry name")
     if not isinstance(budget, Budget):
         budget = Budget(max_nfev=budget)
-    if not isinstance(workers, (str, Executor)):
+    if not is_executor_spec(workers):
         check_range("workers", workers, 1, integer=True)
     check_range("checkpoint_every", checkpoint_every, 1, integer=True)
     if rng is not None and seed is not None:

@@ -62,6 +62,10 @@ class SharedProblem:
         self.token = uuid.uuid4().hex
         self._payload: bytes | None = None
 
+    def evaluate(self, X: np.ndarray) -> Any:
+        """The problem's ``evaluate`` (a map-like may run tasks in this process, unpickled)."""
+        return self.problem.evaluate(X)
+
     def __reduce__(self):
         if self._payload is None:
             self._payload = pickle.dumps(self.problem, protocol=pickle.HIGHEST_PROTOCOL)
