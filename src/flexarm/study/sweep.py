@@ -56,6 +56,11 @@ __all__ = [
     "split_values",
 ]
 
+FOUND_KEYS = {"payload": ("payload.mass", "the largest tip mass", "duration"),
+              "duration": ("task.duration", "the shortest T", "payload")}
+"""Per input an objective may find (:attr:`~flexarm.planning.ObjectiveSpec.finds`): the
+config key a plan sweep may not vary then, what is found, and what to vary instead."""
+
 ALIASES = {"duration": "task.duration", "payload": "payload.mass"}
 """Short names accepted by ``--vary`` besides every ``--set`` key."""
 
@@ -236,17 +241,16 @@ class SweepSpec:
         if self.mode not in ("plan", "simulate"):
             raise ConfigError("mode", self.mode, "must be plan or simulate")
         if self.mode == "plan":
-            from flexarm.planning.problems import PROBLEMS
+            from flexarm.planning.problems import OBJECTIVES
 
-            if self.objective not in PROBLEMS:
+            if self.objective not in OBJECTIVES:
                 raise ConfigError("--objective", self.objective,
-                                  "--plan needs --objective " + "|".join(PROBLEMS))
-            if self.objective == "dlcc" and "payload.mass" in keys:
-                raise ConfigError("--vary", labels[keys.index("payload.mass")],
-                                  "dlcc finds the largest tip mass; vary duration instead")
-            if self.objective == "min-time" and "task.duration" in keys:
-                raise ConfigError("--vary", labels[keys.index("task.duration")],
-                                  "min-time finds the shortest T; vary payload instead")
+                                  "--plan needs --objective " + "|".join(OBJECTIVES))
+            for found in OBJECTIVES[self.objective].spec.finds:
+                key, what, other = FOUND_KEYS[found]
+                if key in keys:
+                    raise ConfigError("--vary", labels[keys.index(key)],
+                                      f"{self.objective} finds {what}; vary {other} instead")
             if self.params:
                 raise ConfigError("--params", list(self.params), "only with --simulate")
             if self.budget is not None and self.budget < 1:
@@ -414,10 +418,12 @@ def evaluate_point(spec: SweepSpec, index: int, point: dict, sc: Scenario) -> Po
 
 
 def _plan_point(spec: SweepSpec, sc: Scenario):
-    from flexarm.planning.api import plan
+    from flexarm import plan  # composed: the bound start registered
+    from flexarm.planning.settings import RunSettings, SearchSettings
 
-    return plan(sc, spec.objective, spec.profile, optimizer=spec.optimizer, seed=spec.seed,
-                budget=spec.budget, workers=1)
+    return plan(sc, spec.objective, spec.profile,
+                search=SearchSettings(optimizer=spec.optimizer, seed=spec.seed,
+                                      budget=spec.budget), run=RunSettings(workers=1))
 
 
 def _simulate_point(spec: SweepSpec, sc: Scenario) -> tuple[Any, dict]:
