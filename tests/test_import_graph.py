@@ -17,9 +17,9 @@ from pathlib import Path
 import flexarm
 
 #: Known circles, to be removed by another part of the renovation; each entry is the
-#: exact set of modules of one strongly connected component. cli <-> cli_bound: the
-#: CLI package of issue 22 part 4.
-KNOWN = [frozenset({"flexarm.cli", "flexarm.cli_bound"})]
+#: exact set of modules of one strongly connected component. None left: the last one,
+#: cli <-> cli_bound, went with cli_common (the helpers the registered commands share).
+KNOWN: list[frozenset[str]] = []
 
 
 def _modules(root: Path) -> dict[str, tuple[Path, bool]]:

@@ -11,9 +11,9 @@ import dataclasses
 import click
 import numpy as np
 
-from flexarm.cli import _common_overrides, _echo, _load_scenario, _mass_max_option
 from flexarm.cli_choices import RegistryChoice as _RegistryChoice
 from flexarm.cli_choices import output_options, scenario_options
+from flexarm.cli_common import _common_overrides, _echo, _load_scenario, _mass_max_option
 
 __all__ = ["bound", "write_bound"]
 
