@@ -67,18 +67,28 @@ def timoshenko_frequencies(G, tip, rotary, n=2, wmax=2000.0):
     rI = RHO * I if rotary else 0.0
 
     def det(om):
-        Am = np.array([[0, 0, 1, 0],
-                       [0, 0, 0, 1],
-                       [-rA * om**2 / kGA, 0, 0, 1],
-                       [0, (kGA - rI * om**2) / EI, -kGA / EI, 0]])
-        Y = sla.expm(Am * L)[:, 2:]          # w(0) = psi(0) = 0
-        bc = np.array([Y[3], kGA * (Y[2] - Y[1]) - tip * om**2 * Y[0]])
+        """The frequency determinant at the frequencies ``om`` (scalar or (k,))."""
+        om = np.atleast_1d(np.asarray(om, float))
+        Am = np.zeros((om.size, 4, 4))
+        Am[:, 0, 2] = Am[:, 1, 3] = Am[:, 2, 3] = 1.0
+        Am[:, 2, 0] = -rA * om**2 / kGA
+        Am[:, 3, 1] = (kGA - rI * om**2) / EI
+        Am[:, 3, 2] = -kGA / EI
+        Y = sla.expm(Am * L)[:, :, 2:]          # w(0) = psi(0) = 0; expm of the stack
+        bc = np.stack([Y[:, 3], kGA * (Y[:, 2] - Y[:, 1]) - (tip * om**2)[:, None] * Y[:, 0]],
+                      axis=1)
         return np.linalg.det(bc)
 
+    # scan a fixed grid for sign changes, in chunks, until the lowest n roots are found
     grid = np.linspace(1.0, wmax, 3000)
-    vals = np.array([det(o) for o in grid])
-    roots = [brentq(det, grid[i], grid[i + 1]) for i in range(len(grid) - 1)
-             if np.sign(vals[i]) != np.sign(vals[i + 1])]
+    roots: list[float] = []
+    for lo in range(0, grid.size - 1, 150):
+        g = grid[lo:lo + 151]
+        vals = det(g)
+        roots += [brentq(lambda o: det(o)[0], g[i], g[i + 1]) for i in range(g.size - 1)
+                  if np.sign(vals[i]) != np.sign(vals[i + 1])]
+        if len(roots) >= n:
+            break
     return np.array(roots[:n])
 
 
