@@ -38,3 +38,27 @@ LONGEST_FIRST = ("test_reproduce.py",)
 def pytest_collection_modifyitems(session, config, items):
     rank = {name: i for i, name in enumerate(LONGEST_FIRST)}
     items.sort(key=lambda item: rank.get(item.path.name, len(rank)))
+
+
+# ``FLEXARM_CPU_DURATIONS=FILE pytest ...``: append each test's CPU seconds (this process
+# and the child processes it waited for; setup, call and teardown) to FILE as
+# "seconds<TAB>nodeid" lines. Unlike --durations it does not count the time the test waited
+# for a core, so it ranks the suite's costs on a loaded machine too (issue 22 part 9).
+_CPU_LOG = __import__("os").environ.get("FLEXARM_CPU_DURATIONS")
+
+
+def _cpu_now() -> float:
+    import resource
+
+    own = resource.getrusage(resource.RUSAGE_SELF)
+    kids = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime + kids.ru_utime + kids.ru_stime
+
+
+if _CPU_LOG:
+    @pytest.hookimpl(hookwrapper=True)
+    def pytest_runtest_protocol(item, nextitem):
+        start = _cpu_now()
+        yield
+        with open(_CPU_LOG, "a") as fh:
+            fh.write(f"{_cpu_now() - start:.2f}\t{item.nodeid}\n")
