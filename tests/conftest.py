@@ -62,3 +62,25 @@ if _CPU_LOG:
         yield
         with open(_CPU_LOG, "a") as fh:
             fh.write(f"{_cpu_now() - start:.2f}\t{item.nodeid}\n")
+
+
+def pytest_configure(config):
+    """Warm numba's cache before the xdist workers start (see tests/_warmup.py): only in
+    the controller of a run with two or more workers; FLEXARM_NO_WARMUP=1 skips it. A
+    failure here is not the suite's business (the tests then compile for themselves)."""
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    if hasattr(config, "workerinput") or os.environ.get("FLEXARM_NO_WARMUP"):
+        return
+    n = getattr(config.option, "numprocesses", None)
+    if not isinstance(n, int) or n < 2:
+        return
+    script = Path(__file__).with_name("_warmup.py")
+    procs = [subprocess.Popen([sys.executable, str(script), group],
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+             for group in ("flexible", "rigid")]
+    for p in procs:
+        p.wait()
