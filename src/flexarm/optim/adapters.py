@@ -446,13 +446,17 @@ class SLSQPMultistart(Optimizer):
         samples) is solved by SLSQP; the start and
         every iterate's design vector are evaluated by the problem itself
         (``ctx.evaluate``), so the budget counts those evaluations and the best
-        point is the problem's own verdict, not the NLP's.
+        point is the problem's own verdict, not the NLP's. Optional: an NLP with
+        ``evaluate_iterates = False`` has only the start and each solve's result
+        evaluated (expensive evaluations), and ``constraint_values(y)`` gives the
+        values without the Jacobian (used for SLSQP's function values).
         """
         s = self.settings
         width = ctx.xu - ctx.xl
         warm = [] if ctx.x0 is None else list(ctx.x0)
-        cons = [{"type": "ineq", "fun": lambda y: nlp.constraints(y)[0],
-                 "jac": lambda y: nlp.constraints(y)[1]}]
+        values = getattr(nlp, "constraint_values", None) or (lambda y: nlp.constraints(y)[0])
+        cons = [{"type": "ineq", "fun": values, "jac": lambda y: nlp.constraints(y)[1]}]
+        each = getattr(nlp, "evaluate_iterates", True)
         caps = [k for k in (s.n_starts, s.exact_starts) if k > 0]
         limit = min(caps) if caps else 0
         starts = 0
@@ -472,7 +476,8 @@ class SLSQPMultistart(Optimizer):
                             lambda y: nlp.objective(y)[0], y0,
                             jac=lambda y: nlp.objective(y)[1], method="SLSQP",
                             bounds=so.Bounds(nlp.lower, nlp.upper), constraints=cons,
-                            callback=lambda y: ctx.evaluate(nlp.design(y)[None]),
+                            callback=(lambda y: ctx.evaluate(nlp.design(y)[None])) if each
+                            else None,
                             options={"maxiter": s.maxiter, "ftol": s.ftol})
                         ctx.evaluate(nlp.design(res.x)[None])
                         y0 = res.x

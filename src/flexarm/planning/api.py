@@ -15,6 +15,7 @@ from flexarm.errors import ConfigError
 from flexarm.executors import Executor, workers_label
 from flexarm.profiles import get_profile
 
+from .flexible_search import ROUTE_SETTINGS, ROUTE_STARTS, gradient_route, order_starts
 from .problems import OBJECTIVES, Candidate, PlanningProblem, TipInertia, make_problem
 from .result import PlanResult
 from .starts import free_form_starts, resolve_starts
@@ -194,6 +195,12 @@ def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", optimiz
                    min_samples=min_samples, mass_max=mass_max, **profile_options)
     if fidelity not in ("auto", "multi", "full"):
         raise ConfigError("fidelity", fidelity, "must be one of auto, multi, full")
+    route = gradient_route(problem, optimizer, fidelity, optimizer_settings)
+    if route:           # flexible bspline dlcc / min time: SLSQP on exact gradients
+        optimizer, fidelity = "slsqp", "full"
+        optimizer_settings = {**ROUTE_SETTINGS, **(optimizer_settings or {})}
+        if starts == "auto" and x0 is None:
+            starts = ROUTE_STARTS
     multi = _use_multifidelity(fidelity, objective, scenario, multifidelity)
     if budget is None:
         budget = (multi.screen_budget if multi is not None
@@ -208,6 +215,8 @@ def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", optimiz
         X0, start_record = free_form_starts(problem, kinds, plan, seed=int(seed))
         if X0.shape[0]:
             X0 = problem.repair(X0)
+            if route:                       # the best start first: SLSQP makes one
+                X0 = order_starts(problem, X0)
             x0v = X0 if x0v is None else np.vstack([x0v, X0])
             if optimizer == "slsqp":
                 # the warm starts and one random start (unless set): random starts in
@@ -260,6 +269,10 @@ def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", optimiz
         settings[opt.name] = getattr(problem, opt.name)
     settings["per_piece"] = int(problem.per_piece)
     settings["fidelity"] = "multi" if multi is not None else "full"
+    if route:
+        settings["search"] = "gradient"
+        extra["search"] = ("gradient: SLSQP on the flexible epigraph NLP, forward "
+                           "sensitivities (flexarm.planning.flexible_search)")
     if multi is not None:
         settings["multifidelity"] = multi.to_dict()
     value = cand.value if cand.feasible else math.nan

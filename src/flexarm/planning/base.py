@@ -748,12 +748,14 @@ class PlanningProblem:
     def smooth_nlp(self):
         """The smooth epigraph NLP with exact gradients (:mod:`.smooth`), or None.
 
-        Available on the rigid closed forms of dlcc and min-time for a profile
-        affine in its design vector (bspline); SLSQP uses it when present.
+        Available for dlcc and min-time with a profile affine in its design vector
+        (bspline): on the rigid closed forms (:mod:`.smooth`) and on the flexible
+        models (:mod:`.flexible_nlp`, forward sensitivities); SLSQP uses it when present.
         """
+        from .flexible_nlp import flexible_epigraph_nlp
         from .smooth import epigraph_nlp
 
-        return epigraph_nlp(self)
+        return epigraph_nlp(self) if self.closed_form else flexible_epigraph_nlp(self)
 
     def value_of(self, F: np.ndarray) -> np.ndarray:
         """Objective in natural sign from the minimized F."""

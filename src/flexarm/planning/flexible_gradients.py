@@ -1,10 +1,10 @@
 """Gradients of the sampled flexible margins in the design vector, the tip mass and T (issue 20).
 
-The margins are those of :func:`.epigraph.sampled_margins` (without the blocks:
-every sample is a row), of one simulated motion on a flexible model:
+The margins of one simulated motion on a flexible model, at every simulated sample
+(the problem's simulation grid, :meth:`~.base.PlanningProblem.sim_zeta` times T, and
+the hold's samples), as the problem's own verdict takes them:
 
-* the joint torque margins ``1 - |tau_j(t_k)| / tau_max,j`` (eq. 3.2) at the
-  uniform grid's samples ``t_k = zeta_k T`` and the hold's;
+* the joint torque margins ``1 - |tau_j(t_k)| / tau_max,j`` (eq. 3.2);
 * the holding-torque margins at the start and goal poses (static equilibrium);
 * the end-point margins ``1 - |X_tip(t_k) - X_goal| / epsilon`` at T and at the
   hold's samples (ERRATA item 5).
@@ -35,9 +35,7 @@ from flexarm.dynamics.protocol import Trajectory
 from flexarm.dynamics.sensitivity import prescribed_sensitivities
 from flexarm.errors import ConfigError
 
-from .epigraph import hold_samples, sample_times
-
-__all__ = ["BETA_STEP", "FlexibleMargins", "affine_path", "flexible_margins"]
+__all__ = ["BETA_STEP", "FlexibleMargins", "affine_path", "flexible_margins", "margin_values"]
 
 BETA_STEP = 1e-3
 """Relative central-difference step of the tip mass in the modal damping coefficient."""
@@ -95,9 +93,9 @@ class FlexibleMargins:
     Attributes
     ----------
     c : array, shape (K,)
-        Margins (>= 0: met): torque (joint-major, every sample of
-        :func:`.epigraph.sample_times`), holding torques (start, goal; joint-major
-        per pose), end-point (T and the hold's samples).
+        Margins (>= 0: met): torque (joint-major, every simulated sample),
+        holding torques (start, goal; joint-major per pose), end-point (T and the
+        hold's samples).
     dx : array, shape (K, n)
         Derivatives in the design vector.
     dT : array, shape (K,)
@@ -127,13 +125,9 @@ def _beta_slope(pb, mass: float) -> float:
     return (b[1] - b[0]) / (hi - lo)
 
 
-def _interp(times, t, y, dy):
-    """Values (K, c) and derivatives (K, c, P) of y (N, c), dy (N, c, P) at times (K,)."""
-    i = np.clip(np.searchsorted(t, times, side="right") - 1, 0, t.size - 2)
-    w = np.clip((times - t[i]) / (t[i + 1] - t[i]), 0.0, 1.0)
-    val = (1 - w)[:, None] * y[i] + w[:, None] * y[i + 1]
-    der = (1 - w)[:, None, None] * dy[i] + w[:, None, None] * dy[i + 1]
-    return val, der
+def _end_index(t: np.ndarray, T: float) -> np.ndarray:
+    """Indices of the samples at T and after it (the hold), shape (E,)."""
+    return np.flatnonzero(t >= T * (1.0 - 1e-12))
 
 
 def _holding(pb, mass: float, d_inertia: float, dbeta: float) -> tuple[np.ndarray, np.ndarray]:
@@ -154,8 +148,8 @@ def _holding(pb, mass: float, d_inertia: float, dbeta: float) -> tuple[np.ndarra
     return np.stack(taus), np.stack(dtaus)
 
 
-def flexible_margins(pb, path: _Path, x: np.ndarray, T: float, mass: float,
-                     n_hold: int | None = None) -> FlexibleMargins:
+def flexible_margins(pb, path: _Path, x: np.ndarray, T: float, mass: float
+                     ) -> FlexibleMargins:
     """Sampled margins of design x at T and tip mass ``mass``, with their gradients.
 
     Parameters
@@ -168,8 +162,6 @@ def flexible_margins(pb, path: _Path, x: np.ndarray, T: float, mass: float,
         Transfer time, s.
     mass : float
         Tip mass, kg.
-    n_hold : int, optional
-        Samples of the hold (:func:`.epigraph.sample_times`; default those of T).
 
     Returns
     -------
@@ -217,20 +209,16 @@ def flexible_margins(pb, path: _Path, x: np.ndarray, T: float, mass: float,
     arm = pb.arm_with(mass)
     pb.n_sim += 1
     res = prescribed_sensitivities(pb.model, arm, tr, dQ, dV, dA, dI, d_mass=dsc, d_beta=dbeta)
-    nh = hold_samples(pb, T) if n_hold is None else int(n_hold)
-    times = sample_times(pb, T, nh)
-    tau, dtau = _interp(times, res.t, res.tau, res.d_tau)          # (K, m), (K, m, P)
+    tau, dtau = res.tau, res.d_tau                                   # (N, m), (N, m, P)
     sg = np.sign(tau)
     c_tau = (1.0 - np.abs(tau) / lim).T.ravel()
     d_tau = (-(sg / lim)[..., None] * dtau).transpose(1, 0, 2).reshape(-1, P)
-    # the interpolation weights do not move with T: the sample times and the simulated
-    # ones are zeta T during the motion and T + offset (at a fixed count) in the hold
     hold, dhold = _holding(pb, mass, d_inertia, dbeta[n + 1])
     c_hold = (1.0 - np.abs(hold) / lim).ravel()
     d_hold = np.zeros((c_hold.size, P))
     d_hold[:, n + 1] = (-(np.sign(hold) / lim) * dhold).ravel()
-    th = times[-(nh + 1):]
-    tip, dtip = _interp(th, res.t, res.tip, res.d_tip)              # (E, 2), (E, 2, P)
+    end = _end_index(res.t, T)
+    tip, dtip = res.tip[end], res.d_tip[end]                        # (E, 2), (E, 2, P)
     e = tip - np.asarray(task.goal, float)
     r = np.linalg.norm(e, axis=1)
     c_end = 1.0 - r / task.tolerance
@@ -240,3 +228,26 @@ def flexible_margins(pb, path: _Path, x: np.ndarray, T: float, mass: float,
     names = ("torque",) * c_tau.size + ("holding",) * c_hold.size + ("endpoint",) * c_end.size
     return FlexibleMargins(c=c, dx=D[:, :n], dT=D[:, n], dm=D[:, n + 1], names=names)
 
+
+
+def _rows(pb, t, tau, tip, hold, T: float):
+    """Margin values (K,) of :func:`flexible_margins` from a response (t, tau, tip)."""
+    lim = np.asarray(pb.scenario.arm.limits.torque, float)
+    task = pb.scenario.task
+    r = np.linalg.norm(tip[_end_index(t, T)] - np.asarray(task.goal, float), axis=1)
+    return np.concatenate([(1.0 - np.abs(tau) / lim).T.ravel(),
+                           (1.0 - np.abs(np.asarray(hold, float)) / lim).ravel(),
+                           1.0 - r / task.tolerance])
+
+
+def margin_values(pb, x: np.ndarray, T: float, mass: float) -> np.ndarray:
+    """The margins of :func:`flexible_margins` without gradients, shape (K,).
+
+    One simulation by the model's own integrator (:meth:`~.base.PlanningProblem.simulate`)
+    and the cached holding torques; raises SimulationError as the simulation does.
+    """
+    T = float(T)
+    resp = pb.simulate(np.asarray(x, float), T, float(mass))
+    hold = pb.holding_torques(float(mass))
+    return _rows(pb, np.asarray(resp.t, float), np.asarray(resp.tau, float),
+                 np.asarray(resp.tip, float), hold, T)

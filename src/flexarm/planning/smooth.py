@@ -279,10 +279,46 @@ class EpigraphNLP:
 
     def _constraints(self, y):
         x, v = y[: self.nx], float(y[-1])
+        cs, Js = self._kinematic_rows(x, v)
+        ct, Jt = self._torque_rows(x, v)
+        c = np.concatenate([a.reshape(-1) for a in cs + ct]
+                           + [self.A @ x + self.b - self.backoff["linear"]])
+        J = np.concatenate([a.reshape(-1, self.n) for a in Js + Jt]
+                           + [np.hstack([self.A, np.zeros((self.A.shape[0], 1))])])
+        return c, J
+
+    def _kinematic_rows(self, x, v):
+        """The velocity and acceleration rows on the samples: lists of c and (.., n) J."""
+        p = self.path
+        _, dq, ddq = p.at(x)
+        cs, Js = [], []
+        bv, ba = self.backoff["velocity"], self.backoff["acceleration"]
+        if self.min_time:
+            # velocity: 1 - s dq^2 / kv^2 >= 0 ; acceleration: 1 -+ s ddq / ka >= 0
+            cs += [(1.0 - bv) ** 2 - v * dq**2 / self.kv**2]
+            Js += [np.concatenate([(-2 * v * dq / self.kv**2)[..., None] * p.Jdq,
+                                   (-dq**2 / self.kv**2)[..., None]], -1)]
+            for sg in (1.0, -1.0):
+                cs.append(1.0 - ba - sg * v * ddq / self.ka)
+                Js.append(np.concatenate([(-sg * v / self.ka)[..., None] * p.Jddq,
+                                          (-sg * ddq / self.ka)[..., None]], -1))
+        else:
+            T = self.problem.duration
+            dqT, ddqT = dq / T, ddq / T**2
+            for sg in (1.0, -1.0):
+                cs.append(1.0 - bv - sg * dqT / self.kv)
+                Js.append(np.concatenate([(-sg / (T * self.kv))[None, :, None] * p.Jdq,
+                                          np.zeros(dq.shape + (1,))], -1))
+                cs.append(1.0 - ba - sg * ddqT / self.ka)
+                Js.append(np.concatenate([(-sg / (T**2 * self.ka))[None, :, None] * p.Jddq,
+                                          np.zeros(dq.shape + (1,))], -1))
+        return cs, Js
+
+    def _torque_rows(self, x, v):
+        """The rigid torque rows ``1 -+ tau / tau_max >= 0``: lists of c and (.., n) J."""
         p = self.path
         q, dq, ddq = p.at(x)
         pb = self.problem
-        cs, Js = [], []
         if self.min_time:
             mass = pb.payload
             inertia = float(pb.tip_inertia(mass))
@@ -296,15 +332,6 @@ class EpigraphNLP:
             t = grav + v * a                                                   # (N, m)
             dt_dx = dgrav_dx + v * dtau_dx
             dt_dv = a
-            # velocity: 1 - s dq^2 / kv^2 >= 0 ; acceleration: 1 -+ s ddq / ka >= 0
-            bv, ba = self.backoff["velocity"], self.backoff["acceleration"]
-            cs += [(1.0 - bv) ** 2 - v * dq**2 / self.kv**2]
-            Js += [np.concatenate([(-2 * v * dq / self.kv**2)[..., None] * p.Jdq,
-                                   (-dq**2 / self.kv**2)[..., None]], -1)]
-            for sg in (1.0, -1.0):
-                cs.append(1.0 - ba - sg * v * ddq / self.ka)
-                Js.append(np.concatenate([(-sg * v / self.ka)[..., None] * p.Jddq,
-                                          (-sg * ddq / self.ka)[..., None]], -1))
         else:
             T = pb.duration
             i0 = float(pb.tip_inertia(0.0))
@@ -324,23 +351,12 @@ class EpigraphNLP:
             t = t0 + v * t1
             dt_dx = d0 + v * d1
             dt_dv = t1
-            bv, ba = self.backoff["velocity"], self.backoff["acceleration"]
-            for sg in (1.0, -1.0):
-                cs.append(1.0 - bv - sg * dqT / self.kv)
-                Js.append(np.concatenate([(-sg / (T * self.kv))[None, :, None] * p.Jdq,
-                                          np.zeros(dq.shape + (1,))], -1))
-                cs.append(1.0 - ba - sg * ddqT / self.ka)
-                Js.append(np.concatenate([(-sg / (T**2 * self.ka))[None, :, None] * p.Jddq,
-                                          np.zeros(dq.shape + (1,))], -1))
+        cs, Js = [], []
         for sg in (1.0, -1.0):                       # torque: 1 -+ tau / tau_max >= 0
             cs.append(1.0 - sg * t / self.tmax)
             Js.append(np.concatenate([(-sg / self.tmax)[None, :, None] * dt_dx,
                                       (-sg * dt_dv / self.tmax)[..., None]], -1))
-        c = np.concatenate([a.reshape(-1) for a in cs]
-                           + [self.A @ x + self.b - self.backoff["linear"]])
-        J = np.concatenate([a.reshape(-1, self.n) for a in Js]
-                           + [np.hstack([self.A, np.zeros((self.A.shape[0], 1))])])
-        return c, J
+        return cs, Js
 
 
 def epigraph_nlp(problem, per_piece: int = NLP_PER_PIECE) -> EpigraphNLP | None:
