@@ -78,6 +78,14 @@ JACOBIAN = "sensitivity"
 of the plain simulation, one per variable; for the comparison of
 ``bench/bench_flexible_gradient.py``). Read when an NLP is built."""
 
+#: Upper bound of the mass in a solve, relative to the start's value (as the COBYLA
+#: search's :data:`.epigraph.V_RANGE`).
+V_STEP = 1.5
+
+#: Value of every simulated row when the simulation fails (margins are O(1)): the
+#: line search's merit function must see such a point as much worse than any other.
+FAILED = -10.0
+
 #: Forward-difference step of :data:`JACOBIAN` = "fd", relative to each variable's range.
 FD_STEP = 1e-6
 
@@ -147,9 +155,18 @@ class FlexibleEpigraphNLP(EpigraphNLP):
             self.upper[-1] = self.problem.mass_max
 
     def lift(self, x: np.ndarray) -> np.ndarray:
+        self._setup_bounds()
         y = super().lift(x)
+        if not self.min_time and y[-1] > 0:
+            # SLSQP has no trust region: a step far up in m leaves the simulation's range
+            # (it fails, every simulated row FAILED) and can end the solve there
+            self.upper[-1] = min(self.upper[-1], V_STEP * float(y[-1]))
+            y[-1] = min(y[-1], self.upper[-1])
         self._select(y)
         return y
+
+    def _setup_bounds(self) -> None:
+        self.upper[-1] = self.problem.mass_max if not self.min_time else self.upper[-1]
 
     def _tm(self, v: float) -> tuple[float, float]:
         pb = self.problem
@@ -170,7 +187,7 @@ class FlexibleEpigraphNLP(EpigraphNLP):
         except FlexarmError:
             c = None
         if c is None or (self.n_sim_rows is not None and c.size != self.n_sim_rows):
-            c = np.full(self.n_sim_rows or 1, -1.0)
+            c = np.full(self.n_sim_rows or 1, FAILED)
         return np.concatenate([a.reshape(-1) for a in cs] + [c]
                               + [self.A @ x + self.b - self.backoff["linear"]])
 
@@ -184,7 +201,7 @@ class FlexibleEpigraphNLP(EpigraphNLP):
         except FlexarmError as exc:      # a failed simulation: every sampled row -1, flat
             log.info("sensitivity simulation failed (x=%s, T=%g, m=%g): %s", x, T, mass, exc)
             k = self.n_sim_rows or 1
-            return [np.full(k, -1.0)], [np.zeros((k, self.n))]
+            return [np.full(k, FAILED)], [np.zeros((k, self.n))]
         self.n_sim_rows = fm.c.size
         dv = fm.dT * (-0.5 * T**3) if self.min_time else fm.dm
         return [fm.c], [np.concatenate([fm.dx, dv[:, None]], axis=1)]
@@ -209,7 +226,7 @@ class FlexibleEpigraphNLP(EpigraphNLP):
                 J[:, i] = (rows(yy) - c0) / h
         except FlexarmError:
             k = self.n_sim_rows or 1
-            return [np.full(k, -1.0)], [np.zeros((k, self.n))]
+            return [np.full(k, FAILED)], [np.zeros((k, self.n))]
         self.n_sim_rows = c0.size
         return [c0], [J]
 
