@@ -135,9 +135,14 @@ class FlexibleEpigraphNLP(EpigraphNLP):
         return c[self.keep]
 
     def refine(self, y: np.ndarray, tol: float = 0.0) -> bool:
-        """The exchange step: rows left out that bind at y are taken in, and the exact
+        """The exchange step: a mass that ended at the solve's cap (:data:`V_STEP`) gets a
+        higher cap, rows left out that bind at y are taken in, and the exact
         kinematic extrema are added to the samples (:meth:`.smooth.EpigraphNLP.refine`);
         True if another solve from y is needed."""
+        cap = self.problem.mass_max
+        if not self.min_time and self.upper[-1] < cap and y[-1] >= (1 - 1e-6) * self.upper[-1]:
+            self.upper[-1] = min(cap, V_STEP * float(y[-1]))      # ended at the cap: raise it
+            return True
         c = self._full_values(y)
         if self.keep is not None and self.keep.size == c.size and np.any(c[~self.keep] < 0):
             self.keep |= self._simulated_rows(c.size) & (c < KEEP)
