@@ -16,87 +16,23 @@ import numpy as np
 from flexarm import config as cfg
 from flexarm.arm import Scenario
 from flexarm.cli_choices import RegistryChoice as _RegistryChoice
-from flexarm.cli_choices import output_options, scenario_options
+from flexarm.cli_choices import executor_options, output_options, scenario_options
 from flexarm.cli_choices import registry_names as _registry_names
+from flexarm.cli_common import (
+    _check_out,
+    _common_overrides,
+    _echo,
+    _load_scenario,
+    _mass_max_option,
+    _parse_floats,
+    _positive_number,
+)
 from flexarm.errors import ConfigError, FlexarmError
 
 EXIT_USAGE = 2
 
 
 # ----------------------------------------------------------------------------- helpers
-def _load_scenario(preset: str | None, config_file: str | None, sets: tuple[str, ...],
-                   extra: list[tuple[str, Any]] | None = None) -> Scenario:
-    if (preset is None) == (config_file is None):
-        raise ConfigError("--preset/--config", None, "give exactly one of --preset NAME or "
-                          "--config FILE")
-    overrides = [cfg.parse_override(s) for s in sets] + list(extra or [])
-    try:
-        if preset is not None:
-            return cfg.load_preset(preset, overrides)
-        return cfg.load_config(config_file, overrides)
-    except ConfigError as exc:
-        # name the option the user typed, not the config key it sets
-        given = {key for key, _ in extra or []}
-        base = exc.key.split("[")[0]
-        parts = base.split(".")
-        if len(parts) == 3 and parts[0] == "links":  # links.N.KEY -> links.KEY
-            base = f"links.{parts[2]}"
-        if base in given and base in _OPTION_OF_KEY:
-            raise ConfigError(_OPTION_OF_KEY[base], exc.value, exc.allowed) from None
-        raise
-
-
-#: The config key each scenario option of the CLI sets.
-_OPTION_OF_KEY = {"model.kind": "--model", "task.duration": "--duration",
-                  "payload.mass": "--payload", "links.elements": "--elements"}
-
-
-def _parse_floats(text: str | None, key: str) -> np.ndarray:
-    if text is None or text.strip() == "":
-        return np.zeros(0)
-    try:
-        return np.array([float(v) for v in text.split(",")])
-    except ValueError:
-        raise ConfigError(key, text, "must be comma-separated numbers, e.g. "
-                          "0.25,0.75,0.25,0.75") from None
-
-
-def _common_overrides(model: str | None, duration: float | None, payload: float | None,
-                      elements: int | None) -> list[tuple[str, Any]]:
-    out: list[tuple[str, Any]] = []
-    if model is not None:
-        out.append(("model.kind", model))
-    if duration is not None:
-        out.append(("task.duration", duration))
-    if payload is not None:
-        out.append(("payload.mass", payload))
-    if elements is not None:
-        out.append(("links.elements", elements))
-    return out
-
-
-def _echo(quiet: bool, text: str) -> None:
-    if not quiet:
-        click.echo(text)
-
-
-def _check_out(out: str | None) -> None:
-    """Refuse an output directory that cannot be created, before any computation."""
-    if out is not None:
-        from flexarm import io
-
-        io.check_output_dir(out)
-
-
-def _workers_spec(workers: str | int, scheduler: str | None) -> int | str:
-    """``--workers`` / ``--scheduler`` as one executor spec: an int (local processes), a
-    normalized ``"dask[:N]"`` or the scheduler address (:mod:`flexarm.executors`)."""
-    from flexarm.executors import parse_executor
-
-    spec, address = parse_executor(workers, scheduler)
-    return spec if address is None else address
-
-
 def _cap_workers(workers: int | str, useful: int | None = None) -> int | str:
     """Workers capped at the CPU count (and the batch size when known), with a note on
     stderr (also under --quiet: the run uses fewer processes than asked)."""
@@ -233,21 +169,19 @@ _plan_options = [
     click.option("--smooth-ends", is_flag=True, default=None,
                  help="bspline: also zero end accelerations."),
     click.option("--duration", type=float, default=None,
-                 help="Transfer time T, s (dlcc, min-effort)."),
+                 help="Transfer time T, s, of the objectives that fix it (dlcc, min-effort, "
+                      "min-residual)."),
     click.option("--payload", type=float, default=None,
-                 help="Fixed tip mass, kg (min-time, min-effort)."),
+                 help="Fixed tip mass, kg, of the objectives that fix it (min-time, "
+                      "min-effort, min-residual, min-settled-time)."),
     click.option("--elements", type=int, default=None, help="Finite elements per link."),
     click.option("--budget", type=int, default=None,
                  help="Design vectors to evaluate (default depends on objective and model)."),
-    click.option("--workers", default="1", show_default=True, metavar="N|dask[:N]",
-                 help="Local processes evaluating each batch, or 'dask[:N]' for a Dask "
-                      "LocalCluster (same result for any choice)."),
-    click.option("--scheduler", default=None, metavar="tcp://HOST:PORT",
-                 help="Evaluate on an existing Dask cluster (its scheduler's address)."),
 ]
 
 
 def plan_options(func):
+    func = executor_options(func)
     for opt in reversed(_plan_options):
         func = opt(func)
     return func
@@ -276,25 +210,6 @@ def _check_plan_args(objective, payload, duration, budget) -> None:
         _positive_number("--duration", duration, "s")
     if budget is not None and budget < 1:
         raise ConfigError("--budget", budget, "must be a positive integer")
-
-
-def _positive_number(option: str, value: float, unit: str) -> float:
-    """A finite, positive option value no larger than the config bound MAX_MAGNITUDE."""
-    from flexarm.arm import MAX_MAGNITUDE
-
-    if not (np.isfinite(value) and 0 < value <= MAX_MAGNITUDE):
-        raise ConfigError(option, value, f"must be a positive number of {unit}, at most "
-                          f"{MAX_MAGNITUDE:g}")
-    return float(value)
-
-
-def _mass_max_option(objective: str, mass_max: float | None) -> dict[str, Any]:
-    """``plan(..., mass_max=KG)`` for ``--mass-max`` (dlcc only, finite and > 0)."""
-    if mass_max is None:
-        return {}
-    if objective != "dlcc":
-        raise ConfigError("--mass-max", mass_max, "only applies to --objective dlcc")
-    return {"mass_max": _positive_number("--mass-max", mass_max, "kg")}
 
 
 def _parse_opt(text: str) -> tuple[str, Any]:
@@ -383,12 +298,15 @@ def _profile_options(profile: str, spline_param: str | None, control_points: int
               help="Output directory (default: the --resume directory).")
 def plan(preset, config_file, sets, objective, model, profile, spline_param, control_points,
          smooth_ends, duration, payload,
-         elements, budget, workers, scheduler, optimizer, seed, mass_max, opt_sets, resume_dir,
+         elements, budget, workers, optimizer, seed, mass_max, opt_sets, resume_dir,
          fmt, no_plots, fidelity, starts, quiet, out) -> None:
-    """Plan an optimal motion (DLCC, minimum time or minimum effort)."""
+    """Plan an optimal motion (DLCC, minimum time, minimum effort, minimum residual
+    vibration or minimum settled time)."""
     from flexarm import io
-    from flexarm.planning.api import plan as run_plan
+    from flexarm import plan as run_plan  # the composed plan (flexarm.bound registers its start)
     from flexarm.planning.api import planned_evaluations
+    from flexarm.planning.problems import OBJECTIVES
+    from flexarm.planning.settings import ProblemSettings, RunSettings, SearchSettings
     from flexarm.report.outputs import write_plan
 
     if out is None:
@@ -411,11 +329,12 @@ def plan(preset, config_file, sets, objective, model, profile, spline_param, con
     opt_settings = dict(_parse_opt(o) for o in opt_sets)
     opt = _make_optimizer(optimizer, opt_settings)  # validates settings before running
     popts = _profile_options(profile, spline_param, control_points, smooth_ends)
-    workers = _cap_workers(_workers_spec(workers, scheduler), _useful_workers(opt, profile, sc))
+    workers = _cap_workers(workers, _useful_workers(opt, profile, sc))
     if fidelity == "multi" and (sc.model.kind == "rigid"
-                                or objective not in ("dlcc", "min-time")):
+                                or not OBJECTIVES[objective].spec.multifidelity):
+        names = [n for n, c in OBJECTIVES.items() if c.spec.multifidelity]
         raise ConfigError("--fidelity", fidelity,
-                          "multi applies to dlcc and min-time on a flexible model")
+                          f"multi applies to {' and '.join(names)} on a flexible model")
     total = planned_evaluations(sc, objective, budget, fidelity, profile)
     ckpt = Path(resume_dir if resume_dir is not None else out) / ".checkpoint"
     bar = _Progress(total, f"{optimizer} {objective} {sc.model.kind}", quiet)
@@ -424,12 +343,16 @@ def plan(preset, config_file, sets, objective, model, profile, spline_param, con
     try:
         with guard:
             try:
-                result = run_plan(sc, objective, profile, optimizer=optimizer, seed=seed,
-                                  budget=budget, payload=payload, workers=workers,
-                                  checkpoint_dir=ckpt, resume=resume_dir is not None,
-                                  callback=bar, duration=duration,
-                                  optimizer_settings=opt_settings, fidelity=fidelity,
-                                  after_optimize=guard.defer, starts=starts, **extra, **popts)
+                result = run_plan(
+                    sc, objective, profile,
+                    problem=ProblemSettings(duration=duration, payload=payload, options=extra),
+                    search=SearchSettings(optimizer=optimizer, seed=seed, budget=budget,
+                                          optimizer_settings=opt_settings, fidelity=fidelity,
+                                          starts=starts),
+                    run=RunSettings(workers=workers, checkpoint_dir=ckpt,
+                                    resume=resume_dir is not None, callback=bar,
+                                    after_optimize=guard.defer),
+                    profile_options=popts)
             finally:
                 bar.close()
             with io.output_dir(out) as stage:
@@ -465,7 +388,7 @@ def plan(preset, config_file, sets, objective, model, profile, spline_param, con
 @click.option("--out", required=True, type=click.Path(file_okay=False))
 def compare(preset, config_file, sets, objective, model, profile, spline_param, control_points,
             smooth_ends, duration,
-            payload, elements, budget, workers, scheduler, optimizers, seeds, fmt, quiet,
+            payload, elements, budget, workers, optimizers, seeds, fmt, quiet,
             out) -> None:
     """Run several optimizers over several seeds on one planning problem."""
     from flexarm.report.compare import run_compare
@@ -483,7 +406,7 @@ def compare(preset, config_file, sets, objective, model, profile, spline_param, 
     _check_out(out)
     sc = _plan_scenario(preset, config_file, sets, objective, model, payload, duration, elements,
                         budget)
-    workers = _cap_workers(_workers_spec(workers, scheduler))
+    workers = _cap_workers(workers)
     table = run_compare(sc, objective, profile, names, list(range(seeds)), budget=budget,
                         payload=payload, duration=duration,
                         workers=workers, out=Path(out), fmt=fmt, quiet=quiet,
@@ -498,10 +421,7 @@ def compare(preset, config_file, sets, objective, model, profile, spline_param, 
 @click.option("--budget", "level", type=click.Choice(["quick", "full"]), default="quick",
               show_default=True, help="quick: reduced budgets (minutes); full: the budgets "
                                       "that reach the optima.")
-@click.option("--workers", default="1", show_default=True, metavar="N|dask[:N]",
-              help="Local processes, or 'dask[:N]' for a Dask LocalCluster.")
-@click.option("--scheduler", default=None, metavar="tcp://HOST:PORT",
-              help="Run the cases on an existing Dask cluster.")
+@executor_options
 @click.option("--optimizer", type=_RegistryChoice("optimizer"), default="de", show_default=True,
               help="Optimizer of every case ('hs': the paper's Harmony Search, HMS 10, "
                    "HMCR 0.75, PAR 0.25).")
@@ -512,12 +432,12 @@ def compare(preset, config_file, sets, objective, model, profile, spline_param, 
               show_default=True)
 @click.option("--quiet", "-q", is_flag=True, help="No progress, no per-case lines.")
 @click.option("--out", required=True, type=click.Path(file_okay=False))
-def reproduce(level, workers, scheduler, optimizer, seed, sets, fmt, quiet, out) -> None:
+def reproduce(level, workers, optimizer, seed, sets, fmt, quiet, out) -> None:
     """Reproduce the paper's Tables 4 and 5 and the Table-2 validation case."""
     from flexarm.report.reproduce import reproduce as run
 
     _check_out(out)
-    workers = _cap_workers(_workers_spec(workers, scheduler))
+    workers = _cap_workers(workers)
     overrides = [cfg.parse_override(s) for s in sets]
     cfg.load_preset("paper-table3", overrides)  # validate before the long run
     res = run(Path(out), level=level, workers=workers, optimizer=optimizer, seed=seed,

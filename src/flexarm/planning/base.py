@@ -32,6 +32,7 @@ from flexarm.dynamics import rigid
 from flexarm.errors import ConfigError, FlexarmError, SimulationError
 from flexarm.models import Response, Trajectory, get_model
 from flexarm.profiles import Profile, adapted_grid
+from flexarm.results import Outcome
 
 from .constraints import (
     CONSTRAINTS,
@@ -41,6 +42,7 @@ from .constraints import (
     constraint_grid,
     endpoint_margin,
     exact_kinematic_margins,
+    margins_from_dict,
     motion_margins,
     order_margin,
     response_torque_endpoint,
@@ -49,6 +51,8 @@ from .constraints import (
     torque_margin,
     with_rest_samples,
 )
+from .motion import hold_of, hold_spacing, motion_trajectory, rest_poses
+from .poses import control_ranges, joint_endpoints
 
 __all__ = [
     "Candidate",
@@ -87,51 +91,6 @@ class TipInertia:
         return self.constant + self.radius**2 * np.asarray(mass, dtype=float)
 
 
-def joint_endpoints(scenario: Scenario) -> tuple[np.ndarray, np.ndarray]:
-    """Start and goal joint angles from the task's points and elbow branch."""
-    lengths = scenario.arm.lengths
-    q0 = kinematics.inverse(lengths, scenario.task.start, scenario.task.elbow)
-    q1 = kinematics.inverse(lengths, scenario.task.goal, scenario.task.elbow, seed=None
-                            if len(lengths) == 2 else q0)
-    return np.asarray(q0, float), np.asarray(q1, float)
-
-
-def control_ranges(scenario: Scenario, q0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Absolute range of each joint's motion for a profile's box, rad.
-
-    ``limits.position`` where given, intersected for the inner joints (2..m) with
-    the singularity band of the start, ``(k pi + s, (k + 1) pi - s)`` with
-    ``k = floor(q0_j / pi)`` and s = ``task.singularity_margin`` (s > 0 only: with
-    s = 0 a motion may pass a singular configuration). -inf / +inf where a joint
-    has no limit on that side.
-
-    Parameters
-    ----------
-    scenario : Scenario
-    q0 : array, shape (m,)
-        Start joint angles.
-
-    Returns
-    -------
-    lower, upper : arrays, shape (m,)
-    """
-    q0 = np.asarray(q0, dtype=float)
-    m = q0.size
-    lo, hi = np.full(m, -np.inf), np.full(m, np.inf)
-    if scenario.arm.limits.position is not None:
-        lo, hi = (np.array(a, dtype=float) for a in np.array(scenario.arm.limits.position).T)
-    s = float(scenario.task.singularity_margin)
-    if m >= 2 and s > 0:
-        band_lo, band_hi = kinematics.singularity_band(q0, s)
-        lo[1:] = np.maximum(lo[1:], band_lo)
-        hi[1:] = np.minimum(hi[1:], band_hi)
-    bad = lo >= hi
-    if np.any(bad):         # a position range outside the band: the band alone (infeasible
-        lo[bad] = -np.inf   # either way; the margins say so)
-        hi[bad] = np.inf
-    return lo, hi
-
-
 @dataclass(frozen=True)
 class Candidate:
     """Full evaluation of one design vector (used for the optimum and re-checks).
@@ -161,9 +120,52 @@ class Candidate:
     duration: float
     payload: float
     margins: tuple[Margin, ...]
-    trajectory: Trajectory
+    trajectory: Trajectory | None
     response: Response | None
     info: dict = field(default_factory=dict)
+
+    # -- the result family (flexarm.results) ---------------------------------------------
+    @property
+    def status(self) -> Outcome:
+        """FEASIBLE or INFEASIBLE."""
+        return Outcome.FEASIBLE if self.feasible else Outcome.INFEASIBLE
+
+    @property
+    def message(self) -> str:
+        """The simulation's error, if any ("" otherwise)."""
+        return str(self.info.get("simulation_error", ""))
+
+    def summary(self) -> str:
+        """One line: value, feasibility, T and tip mass, the violated margins."""
+        bad = [m.name for m in self.margins if not m.satisfied]
+        return (f"candidate: value {self.value:.6g} ({self.status.value}), "
+                f"T = {self.duration:.6g} s, m_tip = {self.payload:.6g} kg"
+                + (f"; violated: {', '.join(bad)}" if bad else "")
+                + (f"; {self.message}" if self.message else ""))
+
+    def to_dict(self) -> dict:
+        """JSON-able dict: value, x, feasible, status, message, duration, payload,
+        margins and info (not the time series)."""
+        from flexarm.io import to_jsonable
+
+        return to_jsonable({"value": float(self.value), "x": np.asarray(self.x, float),
+                            "feasible": bool(self.feasible), "status": self.status.value,
+                            "message": self.message, "duration": float(self.duration),
+                            "payload": float(self.payload),
+                            "margins": {m.name: m.to_dict() for m in self.margins},
+                            "info": dict(self.info)})
+
+    @classmethod
+    def from_dict(cls, data: dict) -> Candidate:
+        """The inverse of :meth:`to_dict` (``trajectory`` and ``response`` None)."""
+        def num(v):
+            return math.nan if v is None else float(v)
+
+        return cls(x=np.array([num(v) for v in data["x"]], dtype=float),
+                   value=num(data["value"]), feasible=bool(data["feasible"]),
+                   duration=num(data["duration"]), payload=num(data["payload"]),
+                   margins=margins_from_dict(data.get("margins", {})), trajectory=None,
+                   response=None, info=dict(data.get("info") or {}))
 
 
 @dataclass(frozen=True)
@@ -210,8 +212,26 @@ class ObjectiveSpec:
     rigid_surrogate : str, optional
         The objective of the rigid arm whose optima (the rigid bound's motion, a
         trapezoid's) start a free-form family on this one
-        (:mod:`flexarm.planning.starts`): one of "dlcc", "min-time", "min-effort";
-        None: the objective itself.
+        (:mod:`flexarm.planning.starts`): an objective with ``bound`` set; None: the
+        objective itself.
+    multifidelity : bool
+        The multi-fidelity pipeline (:mod:`.multifidelity`) applies on a flexible
+        model (``fidelity="auto"`` chooses it). The class then implements the
+        pipeline's hooks: :meth:`PlanningProblem.estimate` (the short root search of
+        the screening), :meth:`PlanningProblem.epigraph_point`,
+        :attr:`PlanningProblem.value_cap` and, optionally,
+        :meth:`PlanningProblem.epigraph_margins` (the epigraph search of
+        :mod:`.epigraph`).
+    survey : bool
+        The pipeline's survey applies (:meth:`PlanningProblem.survey_value`).
+    smooth : {"mass", "time"} or None
+        The smooth epigraph NLP with exact gradients on the rigid closed form
+        (:mod:`.smooth`): its scalar is the tip mass at fixed T ("mass") or 1/T^2 at
+        a fixed tip mass ("time"); None: no such NLP (SLSQP takes finite
+        differences).
+    bound : bool
+        The rigid optimal-control bound (:mod:`flexarm.bound`) transcribes this
+        objective under the same name.
     """
 
     name: str
@@ -222,6 +242,10 @@ class ObjectiveSpec:
     budgets: tuple[tuple[str, int], ...]
     options: tuple[ObjectiveOption, ...] = ()
     rigid_surrogate: str | None = None
+    multifidelity: bool = False
+    survey: bool = False
+    smooth: Literal["mass", "time"] | None = None
+    bound: bool = False
 
     def __post_init__(self) -> None:
         if self.sense not in ("max", "min"):
@@ -231,14 +255,27 @@ class ObjectiveSpec:
             raise ValueError(f"ObjectiveSpec.fixes {sorted(bad)} not in duration, payload")
         if {k for k, _ in self.budgets} != {"rigid", "flexible"}:
             raise ValueError("ObjectiveSpec.budgets needs 'rigid' and 'flexible'")
-        if self.rigid_surrogate not in (None, "dlcc", "min-time", "min-effort"):
-            raise ValueError(f"ObjectiveSpec.rigid_surrogate {self.rigid_surrogate!r} not in "
-                             "dlcc, min-time, min-effort")
+        if self.smooth not in (None, "mass", "time"):
+            raise ValueError(f"ObjectiveSpec.smooth {self.smooth!r} must be 'mass', 'time' "
+                             "or None")
+        if self.survey and not self.multifidelity:
+            raise ValueError("ObjectiveSpec.survey needs multifidelity")
 
     @property
     def surrogate(self) -> str:
         """The rigid objective whose optima start a free-form family (``rigid_surrogate``)."""
         return self.name if self.rigid_surrogate is None else self.rigid_surrogate
+
+    @property
+    def finds(self) -> tuple[str, ...]:
+        """The inputs of ("payload", "duration") the objective finds rather than fixes
+        (DLCC finds the tip mass, minimum time T; minimum effort neither)."""
+        return tuple(k for k in ("payload", "duration") if k not in self.fixes)
+
+    @property
+    def sign(self) -> float:
+        """F = sign x value: -1 for a maximized value, +1 for a minimized one."""
+        return -1.0 if self.sense == "max" else 1.0
 
     def budget(self, kind: str) -> int:
         """Default budget for a model kind ("rigid", "small", "large")."""
@@ -366,9 +403,13 @@ class PlanningProblem:
             raise ConfigError("per_piece", per_piece, "must be an integer >= 1")
         self.per_piece = int(per_piece)
         self.kind = scenario.model.kind
-        #: Use the rigid closed forms (bands, affine payload); False forces the
-        #: simulation-based searches of the flexible models (also on "rigid").
-        self.closed_form = self.kind == "rigid"
+        self._model = None
+        #: The model's links deform (:class:`~flexarm.dynamics.protocol.Model`): rest poses
+        #: and holding torques from its static state, a simulated hold, an integration grid.
+        self.deforms = bool(self.model.deforms)
+        #: Use the rigid closed forms (bands, affine payload; the model's capability
+        #: ``closed_form``); False forces the simulation-based searches (also on "rigid").
+        self.closed_form = bool(self.model.closed_form)
         closed = tuple(k for k in self.strategies if k != "search")
         if rigid_strategy not in closed:
             raise ConfigError("rigid_strategy", rigid_strategy,
@@ -386,7 +427,6 @@ class PlanningProblem:
         self.n_var = int(profile.n_params)
         self.n_con = len(self.con_names)
         self.n_sim = 0
-        self._model = None
 
     # -- pickling: the model is rebuilt lazily -------------------------------------
     def __getstate__(self) -> dict:
@@ -441,8 +481,7 @@ class PlanningProblem:
         :attr:`zeta` for the flexible models (integration grid).
         """
         pp = self.pieces(x)
-        return simulation_grid(pp, 0, None if self.kind == "rigid" else self.zeta,
-                               self.per_piece)
+        return simulation_grid(pp, 0, self.zeta if self.deforms else None, self.per_piece)
 
     def holding_torques(self, mass: float) -> np.ndarray:
         """Static holding torques at the start and goal poses, shape (2, m), N m.
@@ -457,7 +496,7 @@ class PlanningProblem:
             poses = np.stack(self.poses(mass))
             cache[mass] = rest_holding_torques(self.model, self.arm_with(mass), poses,
                                                self.scenario.model.time_step)
-            if self.kind != "rigid":
+            if self.deforms:
                 self.n_sim += len(poses)
         return cache[mass]
 
@@ -474,7 +513,7 @@ class PlanningProblem:
         :func:`~.settle.rigid_hold`), so nothing is simulated for it; its hold
         torque is the static holding torque at the goal, already a rest sample.
         """
-        return 0.0 if self.kind == "rigid" else float(self.scenario.task.settle_time)
+        return float(self.scenario.task.settle_time) if self.deforms else 0.0
 
     def poses(self, mass: float | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Start and goal joint angles for tip mass ``mass`` (rad, shapes (m,)).
@@ -484,17 +523,13 @@ class PlanningProblem:
         (:func:`~.compensate.compensated_pose`), cached per mass; otherwise the
         inverse kinematics of the points (:attr:`q0`, :attr:`q1`).
         """
-        if self.scenario.task.compensate != "static" or self.kind == "rigid":
+        if self.scenario.task.compensate != "static" or not self.deforms:
             return self.q0, self.q1
-        from .compensate import compensated_pose
-
         mass = self.payload if mass is None else float(mass)
         cache = self.__dict__.setdefault("_poses", {})
         if mass not in cache:
-            arm = self.arm_with(mass)
-            task = self.scenario.task
-            qa, _ = compensated_pose(self.model, arm, task.start, self.q0)
-            qb, _ = compensated_pose(self.model, arm, task.goal, self.q1)
+            qa, qb, _ = rest_poses(self.model, self.arm_with(mass), self.scenario.task,
+                                   self.q0, self.q1)
             cache[mass] = (qa, qb)
         return cache[mass]
 
@@ -507,16 +542,10 @@ class PlanningProblem:
         :meth:`poses` at ``mass``.
         """
         q0, q1 = self.poses(mass)
-        pp = self.profile.pieces(np.atleast_2d(x), q0, q1)
-        z = simulation_grid(pp, 0, None if self.kind == "rigid" else self.zeta,
-                            self.per_piece)
-        q, dq, ddq = pp.evaluate(z[None])
-        traj = Trajectory(t=z * T, q=q[0], dq=dq[0] / T, ddq=ddq[0] / T**2)
         S = self.settle_time
-        if S > 0:
-            from .settle import hold_trajectory
-
-            traj, _ = hold_trajectory(traj, S, spacing=self.hold_spacing(T))
+        traj, _ = motion_trajectory(self.profile, x, q0, q1, T,
+                                    self.zeta if self.deforms else None, self.per_piece, S,
+                                    self.hold_spacing(T) if S > 0 else None)
         return traj
 
     def hold_spacing(self, T: float) -> float:
@@ -526,15 +555,13 @@ class PlanningProblem:
         integrator steps to every output sample, and a hold sampled finer than the
         step would cost steps without adding accuracy (bench/bench_settle.py).
         """
-        return max(float(T) * float(self.zeta[1] - self.zeta[0]),
-                   self.scenario.model.time_step)
+        return hold_spacing(T, float(self.zeta[1] - self.zeta[0]),
+                            self.scenario.model.time_step)
 
     def _uncompensated_trajectory(self, x: np.ndarray, T: float) -> Trajectory:
         """The trajectory between the uncompensated poses (for a failed compensation)."""
-        pp = self.profile.pieces(np.atleast_2d(x), self.q0, self.q1)
-        z = simulation_grid(pp, 0, self.zeta, self.per_piece)
-        q, dq, ddq = pp.evaluate(z[None])
-        return Trajectory(t=z * T, q=q[0], dq=dq[0] / T, ddq=ddq[0] / T**2)
+        return motion_trajectory(self.profile, x, self.q0, self.q1, T, self.zeta,
+                                 self.per_piece)[0]
 
     def simulate(self, x: np.ndarray, T: float, mass: float) -> Response:
         """Model response of one candidate over [0, T + S] (raises SimulationError)."""
@@ -546,17 +573,7 @@ class PlanningProblem:
 
         The rigid model gives :func:`~.settle.rigid_hold` (nothing simulated).
         """
-        from .settle import hold_metrics, rigid_hold
-
-        task = self.scenario.task
-        if task.settle_time <= 0:
-            return None
-        if self.kind == "rigid":
-            return rigid_hold(task.settle_band, task.settle_time)
-        if resp is None:
-            return None
-        return hold_metrics(resp.t, resp.tip, task.goal, T, task.settle_band,
-                            task.settle_time)
+        return hold_of(resp, T, self.scenario.task, self.deforms)
 
     # -- margins -------------------------------------------------------------------
     def _static_margins(self, X, pp, T) -> dict:
@@ -748,9 +765,10 @@ class PlanningProblem:
     def smooth_nlp(self):
         """The smooth epigraph NLP with exact gradients (:mod:`.smooth`), or None.
 
-        Available for dlcc and min-time with a profile affine in its design vector
-        (bspline): on the rigid closed forms (:mod:`.smooth`) and on the flexible
-        models (:mod:`.flexible_nlp`, forward sensitivities); SLSQP uses it when present.
+        Available for an objective that declares a form (:attr:`ObjectiveSpec.smooth`:
+        dlcc, min-time) with a profile affine in its design vector (bspline): on the
+        rigid closed forms (:mod:`.smooth`) and, for dlcc, on the flexible models
+        (:mod:`.flexible_nlp`, forward sensitivities); SLSQP uses it when present.
         """
         from .flexible_nlp import flexible_epigraph_nlp
         from .smooth import epigraph_nlp
@@ -758,8 +776,42 @@ class PlanningProblem:
         return epigraph_nlp(self) if self.closed_form else flexible_epigraph_nlp(self)
 
     def value_of(self, F: np.ndarray) -> np.ndarray:
-        """Objective in natural sign from the minimized F."""
-        return np.asarray(F, dtype=float)
+        """Objective in natural sign from the minimized F (``spec.sign * F``)."""
+        return self.spec.sign * np.asarray(F, dtype=float)
+
+    # -- hooks of the multi-fidelity pipeline (ObjectiveSpec.multifidelity) ------------
+    def estimate(self, x: np.ndarray, tol: float, guess: float | None = None
+                 ) -> tuple[float, np.ndarray, int]:
+        """(F, G, n_sim) of one candidate from a short root search (the screening's value).
+
+        F is minimized; a design that violates a static margin or has no feasible
+        value gets the objective's worst F and a positive G. ``tol``: the search's
+        tolerance (kg or s, :attr:`ObjectiveSpec.finds`); ``guess``: a nearby
+        design's F, where the search starts. Implemented by the objectives with
+        :attr:`ObjectiveSpec.multifidelity`.
+        """
+        raise ConfigError("objective", self.spec.name, "has no fast estimate: the "
+                          "multi-fidelity pipeline does not apply to it")
+
+    def epigraph_point(self, v: float) -> tuple[float, float]:
+        """(T, mass) at which the epigraph form's scalar ``v`` (the value) is simulated
+        (:func:`.epigraph.epigraph_search`)."""
+        raise ValueError(f"the epigraph search supports the objectives with the "
+                         f"multi-fidelity hooks, not {self.spec.name!r}")
+
+    @property
+    def value_cap(self) -> float:
+        """Largest value the epigraph search tries (kg or s)."""
+        raise ValueError(f"{self.spec.name!r} has no epigraph form")
+
+    def epigraph_margins(self, x: np.ndarray, T: float) -> np.ndarray:
+        """Margins of the epigraph form that need no simulation beyond ``static_g``
+        (>= 0: met), shape (k,); none by default."""
+        return np.zeros(0)
+
+    def survey_value(self, x: np.ndarray, m_ref: float) -> tuple[float, np.ndarray]:
+        """(F, G) of one design for the pipeline's survey (:attr:`ObjectiveSpec.survey`)."""
+        raise ValueError(f"{self.spec.name!r} has no survey")
 
     def candidate(self, x: np.ndarray) -> Candidate:
         """Evaluate one design vector fully: value, every margin and the response."""
@@ -794,8 +846,7 @@ class PlanningProblem:
             info["hold"] = hm.to_dict()
         if tuple(self.con_names) != tuple(m.name for m in margins):
             info["constraints"] = list(self.con_names)   # the margins imposed
-        if self.scenario.task.compensate == "static" and self.kind != "rigid" \
-                and bm is not None:
+        if self.scenario.task.compensate == "static" and self.deforms and bm is not None:
             qa, qb = self.poses(mass)
             info["compensated_poses"] = {"q_start": qa.tolist(), "q_goal": qb.tolist(),
                                          "correction_start": (qa - self.q0).tolist(),
