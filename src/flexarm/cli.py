@@ -161,6 +161,7 @@ def simulate(preset, config_file, sets, model, profile, spline_param, control_po
              no_plots, quiet, out) -> None:
     """Simulate one motion: prescribed joint profile, or open loop under torques."""
     from flexarm import io
+    from flexarm.report.html import after_run
     from flexarm.report.outputs import write_simulation
     from flexarm.simulation import MAX_SAMPLES, read_torques
     from flexarm.simulation import simulate as run_simulation
@@ -193,6 +194,7 @@ def simulate(preset, config_file, sets, model, profile, spline_param, control_po
             raise
     with io.output_dir(out) as stage:
         write_simulation(stage, sc, res.response, res.to_dict(), fmt=fmt, plots=not no_plots)
+        after_run(stage)
     _echo(quiet, f"{res.summary()} -> {out}")
 
 
@@ -389,6 +391,7 @@ def plan(preset, config_file, sets, objective, model, profile, spline_param, con
     from flexarm import io
     from flexarm.planning.api import plan as run_plan
     from flexarm.planning.api import planned_evaluations
+    from flexarm.report.html import after_run
     from flexarm.report.outputs import write_plan
 
     if out is None:
@@ -434,6 +437,7 @@ def plan(preset, config_file, sets, objective, model, profile, spline_param, con
                 bar.close()
             with io.output_dir(out) as stage:
                 write_plan(stage, result, fmt=fmt, plots=not no_plots)
+                after_run(stage)
     except CheckpointError as exc:
         raise FlexarmError(f"--resume {resume_dir}: {exc.reason}") from None
     except BaseException:
@@ -572,6 +576,7 @@ class _InterruptGuard:
 from flexarm.cli_bound import bound as _bound; cli.add_command(_bound)  # noqa: E402,E702,I001
 from flexarm.cli_study import register as _register_study  # noqa: E402, I001
 _register_study(cli)
+from flexarm.cli_report import register as _register_report; _register_report(cli)  # noqa: E402,E702,I001
 # ----------------------------------------------------------------------------- entry point
 def main(argv: list[str] | None = None) -> int:
     """Console entry point; returns the exit code.

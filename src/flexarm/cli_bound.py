@@ -29,12 +29,14 @@ def write_bound(stage, result, fmt: str = "png", plots: bool = True) -> None:
     from flexarm import config as cfg
     from flexarm import io
     from flexarm.report.outputs import timeseries_table
+    from flexarm.report.shapes import SHAPES_NAME, write_shapes
 
     io.write_json(stage / "result.json", result.to_dict())
     io.atomic_write_text(stage / "summary.txt", result.summary() + "\n")
     io.atomic_write_text(stage / "config.toml", cfg.dump_toml(result.scenario))
     cols, data = timeseries_table(result.response)
     io.write_csv(stage / "timeseries.csv", cols, data)
+    write_shapes(stage / SHAPES_NAME, result.scenario, result.response)
     m = result.nodes_q.shape[1]
     pad = np.full((1, m), np.nan)
     a0 = np.vstack([result.controls_a0, pad])
@@ -77,6 +79,7 @@ def bound(preset, config_file, sets, objective, model, payload, duration, interv
     """Best rigid motion of any shape (optimal control, CasADi/IPOPT): the yardstick."""
     from flexarm import io
     from flexarm.bound import bound as run_bound
+    from flexarm.report.html import after_run
 
     io.check_output_dir(out)  # before any computation
     extra = _mass_max_option(objective, mass_max)
@@ -89,6 +92,7 @@ def bound(preset, config_file, sets, objective, model, payload, duration, interv
                        jerk=jerk, max_iter=max_iter, verbose=verbose, **extra)
     with io.output_dir(out) as stage:
         write_bound(stage, result, fmt=fmt, plots=not no_plots)
+        after_run(stage)
     if not result.feasible:
         why = (f"IPOPT: {result.status}" if not result.converged else
                f"dense re-check violation {result.max_violation:.3g} > tolerance")

@@ -12,6 +12,7 @@ import numpy as np
 from flexarm import config as cfg
 from flexarm import io
 from flexarm.report import plots
+from flexarm.report.html import after_run
 from flexarm.report.progress import progress_bar
 
 __all__ = ["compare_table", "run_compare"]
@@ -111,4 +112,5 @@ def run_compare(scenario, objective: str, profile: str, optimizers: list[str],
         plots.convergence_figure(curves, labels, stage / f"convergence.{fmt}",
                                  ylabel=f"best feasible {objective} [{unit}]",
                                  title=f"{objective}, {scenario.model.kind} model, {profile}")
+        after_run(stage)
     return table

@@ -9,6 +9,7 @@ import numpy as np
 
 from flexarm import config as cfg
 from flexarm import io
+from flexarm.report.shapes import SHAPES_NAME, write_shapes
 
 __all__ = ["phases", "scenario_at", "timeseries_table", "tip_error", "write_plan",
            "write_simulation", "write_timeseries"]
@@ -84,6 +85,7 @@ def write_simulation(stage: Path, scenario, resp, result: dict, fmt: str = "png"
         else float(resp.t[-1])
     write_timeseries(stage / "timeseries.csv", resp, scenario.task.goal, T,
                      result.get("hold") is not None)
+    write_shapes(stage / SHAPES_NAME, scenario, resp)
     io.write_json(stage / "result.json", result)
     io.atomic_write_text(stage / "config.toml", cfg.dump_toml(scenario))
     if plots:
@@ -108,6 +110,7 @@ def write_plan(stage: Path, result, fmt: str = "png", plots: bool = True) -> Non
         write_timeseries(stage / "timeseries.csv", result.response,
                          result.scenario.task.goal, float(result.duration),
                          result.hold is not None)
+        write_shapes(stage / SHAPES_NAME, result.scenario, result.response)
     if plots:
         from flexarm.report import plots as p
 

@@ -21,6 +21,7 @@ import numpy as np
 from flexarm import config as cfg
 from flexarm import io
 from flexarm.executors import Executor, get_executor, workers_label
+from flexarm.report.html import after_run, write_cases
 from flexarm.report.outputs import scenario_at
 from flexarm.report.progress import progress_bar
 from flexarm.report.yardstick import gap_percent, rigid_bounds
@@ -391,6 +392,8 @@ def reproduce(out: Path, level: str = "quick", workers: int | str | Executor = 1
         io.atomic_write_text(stage / "report.md", _report(rows, validation, level, optimizer,
                                                           seed, budgets, base, wall,
                                                           figures, bounds))
+        write_cases(stage, results)
+        after_run(stage)
     return {"table4": rows["table4"], "table5": rows["table5"],
             "validation": {k: v for k, v in validation.items() if not k.startswith("_")},
             "wall_s": wall}

@@ -28,6 +28,7 @@ from flexarm import config as cfg
 from flexarm import io
 from flexarm.arm import Scenario
 from flexarm.executors import Executor, executor_context
+from flexarm.report.html import after_run
 
 __all__ = ["COLUMNS", "non_dominated", "run_pareto", "time_objective"]
 
@@ -195,4 +196,5 @@ def run_pareto(scenario: Scenario, models: Sequence[str], profile: str,
                 from flexarm.study.plots import pareto_figure
 
                 pareto_figure(stage / f"pareto.{fmt}", rows)
+            after_run(stage)
     return rows

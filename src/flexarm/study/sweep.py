@@ -41,6 +41,7 @@ from flexarm import io
 from flexarm.arm import Scenario
 from flexarm.errors import ConfigError
 from flexarm.executors import Executor, executor_context
+from flexarm.report.html import after_run
 
 __all__ = [
     "ALIASES",
@@ -616,6 +617,7 @@ def run_sweep(spec: SweepSpec, out: str | Path, workers: int | str | Executor = 
         from flexarm.study.plots import sweep_figures
 
         sweep_figures(out, spec, ordered, fmt=fmt)
+    after_run(out)
     return ordered
 
 
