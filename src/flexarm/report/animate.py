@@ -79,7 +79,7 @@ def _writer_check(suffix: str) -> None:
 
 
 def animate(run_dir: str | Path, out: str | Path, magnify: float = 1.0, fps: int = 25,
-            size: tuple[int, int] = (720, 540)) -> dict:
+            size: tuple[int, int] = (800, 600)) -> dict:
     """Render the run's motion into ``out`` (.gif or .mp4) in real time.
 
     Parameters

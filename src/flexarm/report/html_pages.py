@@ -334,7 +334,8 @@ def motion_page(d: Path) -> dict:
                     + "".join(f'<div class="plot" id="{f["id"]}"></div>' for f in figs)
                     + "</div></section>")
     sections.append(_files(d))
-    sub = f"{d.resolve().name} · T = {T:g} s · {sc.arm.n_links} links"
+    sub = (f"{sc.arm.name} · T = {T:g} s · {sc.arm.n_links} links · payload "
+           f"{_fmt(result.get('payload', sc.arm.payload.mass))} kg")
     return {"title": title, "subtitle": sub, "sections": sections, "figures": figs,
             "arm": arm}
 
@@ -414,7 +415,7 @@ def sweep_page(d: Path) -> dict:
                 '<section id="plots"><div class="plot" id="fig-sweep"></div></section>',
                 '<section id="points"><h2>Points</h2>' + _table(header, trs, "margins", True)
                 + "</section>", _files(d)]
-    return {"title": "flexarm sweep", "subtitle": d.resolve().name, "sections": sections,
+    return {"title": "flexarm sweep", "subtitle": "", "sections": sections,
             "figures": [fig]}
 
 
@@ -446,8 +447,8 @@ def pareto_page(d: Path) -> dict:
     sections = ['<section id="plots"><div class="plot" id="fig-pareto"></div></section>',
                 '<section id="points"><h2>Points</h2>' + _table(header, trs, "margins")
                 + "</section>", _files(d)]
-    return {"title": "flexarm pareto", "subtitle": f"{d.resolve().name} · profile "
-            f"{info.get('profile')}", "sections": sections, "figures": [fig]}
+    return {"title": "flexarm pareto", "subtitle": f"profile {info.get('profile')}",
+            "sections": sections, "figures": [fig]}
 
 
 def compare_page(d: Path) -> dict:
@@ -478,7 +479,7 @@ def compare_page(d: Path) -> dict:
                 + _table(cols, trs, "margins") + "</section>",
                 '<section id="plots"><div class="plot" id="fig-compare"></div></section>',
                 _files(d)]
-    return {"title": "flexarm compare", "subtitle": d.resolve().name, "sections": sections,
+    return {"title": "flexarm compare", "subtitle": "", "sections": sections,
             "figures": [fig]}
 
 
@@ -515,7 +516,7 @@ def reproduce_page(d: Path) -> dict:
     sections.append('<section id="plots">' + "".join(
         f'<div class="plot" id="{f["id"]}"></div>' for f in figs) + "</section>")
     sections.append(_files(d))
-    return {"title": "flexarm reproduce", "subtitle": d.resolve().name, "sections": sections,
+    return {"title": "flexarm reproduce", "subtitle": "", "sections": sections,
             "figures": figs}
 
 

@@ -136,7 +136,7 @@ def node_positions(shapes: Shapes, magnify: float = 1.0) -> np.ndarray:
         Deformation magnification K (1: the model's shape; 0: the rigid chain).
     """
     N, m = shapes.q.shape
-    pts = [np.zeros((N, 2))]
+    pts = [np.zeros((N, 1, 2))]
     r = np.zeros((N, 2))
     phi = np.zeros(N)
     off = 0
