@@ -36,7 +36,7 @@
         R.plotsReady = true;
         R.readyMs = window.performance.now();
         document.body.setAttribute("data-plots", "ready");
-        drawCursor(true);
+        if (D.arm) { drawCursor(true); }
         return;
       }
       plotOne(queue.shift()).then(function () {
@@ -154,11 +154,16 @@
     drawCursor(false);
   }
 
-  var lastCursor = 0;
-  function drawCursor(force) {
-    var now = Date.now();
-    if (!R.plotsReady || (!force && R.playing && now - lastCursor < 200)) { return; }
-    lastCursor = now;
+  // the time cursor of the time-series plots: one relayout per 250 ms at most (a relayout
+  // redraws the plot; the slider and the animation move much faster)
+  var cursorTimer = null;
+  function drawCursor(now) {
+    if (!R.plotsReady) { return; }
+    if (now) { updateCursor(); return; }
+    if (cursorTimer === null) { cursorTimer = window.setTimeout(updateCursor, 250); }
+  }
+  function updateCursor() {
+    cursorTimer = null;
     var t = A.t[R.frame];
     timeFigs.forEach(function (tf) {
       var cur = { type: "line", xref: "x", yref: "paper", x0: t, x1: t, y0: 0, y1: 1,
