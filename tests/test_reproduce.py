@@ -143,6 +143,22 @@ def test_report_and_figures_written(quick):
     assert info["level"] == "quick" and info["wall_s"] > 0
 
 
+def test_html_report_links_every_row_to_its_case(quick):
+    import re
+
+    text = (quick / "report.html").read_text("utf-8")
+    info = json.loads((quick / "reproduce.json").read_text())
+    links = re.findall(r'href="(cases/[^"]+/report\.html)"', text)
+    assert len(links) == len(info["table4"]) + len(info["table5"])
+    for link in links:
+        case = quick / link
+        assert case.is_file() and (case.parent / "shapes.npz").is_file()
+        res = json.loads((case.parent / "result.json").read_text())
+        table, profile, model = case.parent.name.split("-")
+        row = next(r for r in info[table] if (r["profile"], r["model"]) == (profile, model))
+        assert res["value"] == pytest.approx(row["flexarm"], rel=1e-12)
+
+
 def test_reproduce_bad_level_exits_2(tmp_path, capsys):
     assert main(["reproduce", "--budget", "huge", "--out", str(tmp_path / "x")]) == 2
     assert not (tmp_path / "x").exists()

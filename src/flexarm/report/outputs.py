@@ -1,4 +1,5 @@
-"""Write the files of a plan: result.json, timeseries.csv, config.toml and figures."""
+"""Write the files of a plan: result.json, timeseries.csv, shapes.npz, config.toml and
+figures (report.html is written by the commands, :func:`flexarm.report.html.after_run`)."""
 
 from __future__ import annotations
 
