@@ -161,7 +161,14 @@ def test_compare_and_pareto_reports(tmp_path):
                  "--quiet"]) == 0
     rows = json.loads((par / "pareto.json").read_text())["rows"]
     fig = embedded(par / REPORT_NAME)["figures"][0]
-    assert sum(len(tr["x"]) for tr in fig["data"] if "all points" in tr["name"]) == len(rows)
+    points = [tr for tr in fig["data"] if "all points" in tr["name"]]
+    assert sum(len(tr["x"]) for tr in points) == len(rows)
+    for tr in points:                    # each point opens its plan's report
+        for link, t in zip(tr["customdata"], tr["x"], strict=True):
+            if t is None:                # an infeasible point has no time
+                continue
+            res = json.loads((par / link).parent.joinpath("result.json").read_text())
+            assert res["objective"] == "min-time" and res["value"] == pytest.approx(t, 1e-5)
 
 
 def test_bound_writes_shapes_and_report(tmp_path):

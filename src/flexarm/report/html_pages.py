@@ -421,8 +421,17 @@ def sweep_page(d: Path) -> dict:
 
 def pareto_page(d: Path) -> dict:
     """The page of ``pareto``: minimum time against payload per model, the fronts."""
+    from flexarm.study.pareto import run_key
+
     info = _json(d / "pareto.json")
     rows = info.get("rows", []) if isinstance(info, dict) else []
+    links = sub_reports(d, "runs")
+
+    def link(r: dict) -> str:
+        try:
+            return links.get(run_key(r), "")
+        except (KeyError, TypeError, ValueError):
+            return ""
     data = []
     for model in info.get("models", []):
         rs = [r for r in rows if r.get("model") == model]
@@ -433,19 +442,23 @@ def pareto_page(d: Path) -> dict:
                      "marker": {"size": 8, "color": color, "symbol": "circle-open"},
                      "text": [f"requested {r.get('payload_requested')} kg, active "
                               f"{r.get('active') or '-'}" for r in rs],
-                     "hovertemplate": "T %{x:.4g} s, m %{y:.4g} kg<br>%{text}<extra></extra>"})
+                     "customdata": [link(r) for r in rs],
+                     "hovertemplate": "T %{x:.4g} s, m %{y:.4g} kg<br>%{text}<br>click: its "
+                                      "report<extra></extra>"})
         data.append({"type": "scatter", "mode": "lines+markers", "name": f"{model}: front",
                      "x": [r["min_time"] for r in front], "y": [r["payload"] for r in front],
                      "line": {"color": color, "shape": "hv"}, "marker": {"color": color}})
-    fig = {"id": "fig-pareto", "time": False, "data": data,
-           "layout": _layout("Payload–time fronts", "minimum time [s]", "payload [kg]",
-                             hovermode="closest", height=440)}
+    fig = {"id": "fig-pareto", "time": False, "links": True, "data": data,
+           "layout": _layout("Payload–time fronts: click a point to open its plan's report",
+                             "minimum time [s]", "payload [kg]", hovermode="closest",
+                             height=440)}
     header = ["model", "payload requested [kg]", "min time [s]", "payload [kg]", "on front",
-              "active", "error"]
-    trs = [[r.get("model"), r.get("payload_requested"), r.get("min_time"), r.get("payload"),
-            r.get("on_front"), r.get("active"), r.get("error")] for r in rows]
+              "active", "error", "plan"]
+    trs = [[*(escape(_fmt(r.get(c))) for c in ("model", "payload_requested", "min_time",
+                                                "payload", "on_front", "active", "error")),
+            _link(link(r) or None)] for r in rows]
     sections = ['<section id="plots"><div class="plot" id="fig-pareto"></div></section>',
-                '<section id="points"><h2>Points</h2>' + _table(header, trs, "margins")
+                '<section id="points"><h2>Points</h2>' + _table(header, trs, "margins", True)
                 + "</section>", _files(d)]
     return {"title": "flexarm pareto", "subtitle": f"profile {info.get('profile')}",
             "sections": sections, "figures": [fig]}

@@ -28,7 +28,7 @@ from flexarm import config as cfg
 from flexarm import io
 from flexarm.arm import Scenario
 from flexarm.executors import Executor, executor_context
-from flexarm.report.html import after_run
+from flexarm.report.html import after_run, write_cases
 
 __all__ = ["COLUMNS", "non_dominated", "run_pareto", "time_objective"]
 
@@ -89,11 +89,18 @@ def _at(sc: Scenario, model: str) -> Scenario:
     return dataclasses.replace(sc, model=dataclasses.replace(sc.model, kind=model))
 
 
-def _min_time_task(task: tuple) -> dict[str, Any]:
+def run_key(row: dict[str, Any]) -> str:
+    """Folder of a point's plan in the pareto directory's ``runs/`` (for its report)."""
+    return f"{row['model']}-m{row['payload_requested']:g}"
+
+
+def _min_time_task(task: tuple) -> tuple[dict[str, Any], Any]:
+    """The point's row and its plan (None if the plan failed)."""
     sc, model, payload, profile, optimizer, budget, seed = task
     from flexarm.planning.api import plan
 
     t0 = time.perf_counter()
+    res = None
     objective = time_objective(sc)
     row: dict[str, Any] = {"model": model, "payload_requested": float(payload),
                            "time_kind": "settled" if objective != "min-time" else "arrival"}
@@ -107,7 +114,7 @@ def _min_time_task(task: tuple) -> dict[str, Any]:
         row.update(min_time=math.nan, arrival_time=math.nan, feasible=False, active="",
                    error=f"{type(exc).__name__}: {exc}".replace("\n", " "))
     row["wall_s"] = time.perf_counter() - t0
-    return row
+    return row, res
 
 
 def _dlcc_task(task: tuple) -> tuple[float, float, str]:
@@ -158,7 +165,9 @@ def run_pareto(scenario: Scenario, models: Sequence[str], profile: str,
              for m in models for p in payloads]
     started = time.perf_counter()
     with executor_context(workers, scheduler) as ex:
-        rows = ex.map(_min_time_task, tasks)
+        done = ex.map(_min_time_task, tasks)
+        rows = [row for row, _ in done]
+        plans = {run_key(row): res for row, res in done}
         for r in rows:
             r["dlcc_at_min_time"] = math.nan
             r["payload"] = r["payload_requested"] if r["feasible"] else math.nan
@@ -196,5 +205,6 @@ def run_pareto(scenario: Scenario, models: Sequence[str], profile: str,
                 from flexarm.study.plots import pareto_figure
 
                 pareto_figure(stage / f"pareto.{fmt}", rows)
+            write_cases(stage, plans, "runs")
             after_run(stage)
     return rows
