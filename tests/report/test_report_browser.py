@@ -174,6 +174,9 @@ def test_screenshot(page, tmp_path):
                 "(window.FLEXARM.arm.t.length - 1)))")
     pg.evaluate("window.flexarmReport.setMagnify(5)")      # x 50
     pg.set_viewport_size({"width": 1280, "height": 1000})
+    pg.mouse.move(1, 1)                                    # no hover label, no focus ring
+    pg.evaluate("document.activeElement && document.activeElement.blur()")
+    pg.wait_for_timeout(300)
     target = SCREENSHOT if os.environ.get("FLEXARM_UPDATE_SCREENSHOT") == "1" else \
         tmp_path / "report.png"
     target.parent.mkdir(parents=True, exist_ok=True)

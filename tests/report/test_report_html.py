@@ -40,7 +40,7 @@ def test_simulate_writes_a_self_contained_report(sim):
     assert "plotly.js (basic - minified)" in text          # the vendored bundle, inlined
     # nothing is fetched: no external script, stylesheet, image or frame
     assert not re.search(r"<(script|link|img|iframe)[^>]+(src|href)=", text)
-    assert "http://" not in text.split("<script>")[0]
+    assert "http://" not in text.split("<script")[0] and "https://" not in text.split("<script")[0]
     assert page.stat().st_size < 5e6
     data = embedded(page)
     ids = [f["id"] for f in data["figures"]]
@@ -122,7 +122,7 @@ def test_animate_gif_runs_in_real_time(sim, tmp_path, capsys):
     T = io.read_timeseries(sim / "timeseries.csv")[1][-1, 0]
     with Image.open(out) as im:
         assert im.n_frames == int(np.floor(T * 3)) + 1
-        assert im.info["duration"] == 333
+        assert abs(im.info["duration"] - 1000 / 3) <= 10      # GIF counts centiseconds
     assert listing(tmp_path) == ["motion.gif"]            # no temp file left
 
 

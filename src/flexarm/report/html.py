@@ -171,7 +171,7 @@ def render(page: dict[str, Any], plotly: str) -> str:
 {body}
 </main>
 <footer>Written by flexarm; opens offline (plotly.js and the animation are inlined).</footer>
-<script>{_script_safe(plotly)}</script>
+<script type="text/plain" id="flexarm-plotly">{_script_safe(plotly)}</script>
 <script>window.FLEXARM = {_script_safe(dumps(data))};</script>
 <script>{_asset('arm.js')}</script>
 </body></html>

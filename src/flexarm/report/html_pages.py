@@ -254,7 +254,8 @@ def _max_frames() -> int:
 
 
 _ARM_PANEL = """<section id="animation"><h2>The arm in motion</h2>
-<div class="arm"><canvas id="arm-canvas" width="760" height="520"></canvas>
+<div class="arm-row"><div class="arm">
+<canvas id="arm-canvas" width="600" height="450"></canvas>
 <div class="controls">
 <button id="arm-play" type="button">▶ play</button>
 <label>time <input id="arm-time" type="range" min="0" max="0" step="1" value="0"></label>
@@ -264,9 +265,10 @@ value="0"></label><span id="arm-magnify-label">1</span>
 <label>speed <select id="arm-speed"><option value="0.25">0.25×</option>
 <option value="0.5">0.5×</option><option value="1" selected>1×</option>
 <option value="2">2×</option></select></label>
-</div>
-<div id="arm-readout" class="readout"></div>
-<p class="note" id="arm-note"></p></div></section>"""
+</div></div>
+<div class="arm-side"><div id="arm-readout" class="readout"></div>
+<div class="plot" id="fig-torques"></div>
+<p class="note" id="arm-note"></p></div></div></section>"""
 
 
 # ----------------------------------------------------------------------------- pages
@@ -331,7 +333,8 @@ def motion_page(d: Path) -> dict:
     sections.append('<section id="plots"><h2>Time series</h2><p class="note">Drag to zoom, '
                     'double-click to reset; click a curve to move the arm to that time.</p>'
                     + '<div class="grid">'
-                    + "".join(f'<div class="plot" id="{f["id"]}"></div>' for f in figs)
+                    + "".join(f'<div class="plot" id="{f["id"]}"></div>' for f in figs
+                              if f["id"] != "fig-torques")
                     + "</div></section>")
     sections.append(_files(d))
     sub = (f"{sc.arm.name} · T = {T:g} s · {sc.arm.n_links} links · payload "

@@ -28,8 +28,24 @@
       });
     });
   }
-  function plotAll() {
-    if (typeof Plotly === "undefined") { R.errors.push("Plotly missing"); return; }
+  // plotly.js is inlined as text and run after the first paint: the summary, the margins
+  // and the arm are on screen while it initializes (~1 MB of JavaScript)
+  function loadPlotly() {
+    if (typeof window.Plotly === "undefined") {
+      var src = document.getElementById("flexarm-plotly");
+      (0, eval)(src.textContent);  // eslint-disable-line no-eval
+    }
+    return window.Plotly;
+  }
+  var started = false;
+  function plotAll() {  // after the next paint (or 200 ms, where no frame is painted)
+    window.requestAnimationFrame(function () { window.setTimeout(plotQueue, 0); });
+    window.setTimeout(plotQueue, 200);
+  }
+  function plotQueue() {
+    if (started) { return; }
+    started = true;
+    if (!loadPlotly()) { R.errors.push("Plotly missing"); return; }
     var queue = figs.slice();
     function next() {
       if (!queue.length) {
@@ -44,7 +60,7 @@
         window.setTimeout(next, 0);
       });
     }
-    window.setTimeout(next, 0);
+    next();
   }
 
   // ------------------------------------------------------------------ the arm
