@@ -298,7 +298,8 @@ def test_reused_out_drops_stale_figures(tmp_path, capsys):
     assert run(base + ["--no-plots"], capsys)[0] == 0
     assert not list(out.glob("*.svg"))
     assert sorted(p.name for p in out.iterdir() if not p.name.startswith(".")) == [
-        "config.toml", "notes.txt", "result.json", "timeseries.csv"]
+        "config.toml", "notes.txt", "report.html", "result.json", "shapes.npz",
+        "timeseries.csv"]
 
 
 @pytest.mark.parametrize("mask", [0o022, 0o002])
