@@ -69,7 +69,7 @@ def register(group: click.Group) -> None:
         cmd = group.commands.get(name)
         if cmd is None or any(p.name == "no_report" for p in cmd.params):
             continue
-        cmd.params.append(click.Option(["--no-report"], "no_report", is_flag=True,
+        cmd.params.append(click.Option(["--no-report", "no_report"], is_flag=True,
                                        help="Do not write report.html."))
         cmd.callback = _without_report(cmd.callback)
     group.add_command(report)
