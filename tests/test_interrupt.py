@@ -26,7 +26,8 @@ from flexarm.dynamics import integrate
 
 RIGID = ["plan", "--preset", "paper-table3", "--objective", "dlcc", "--model", "rigid",
          "--no-plots", "-q"]
-TEXT_OUTPUTS = {"config.toml", "result.json", "summary.txt", "timeseries.csv"}
+TEXT_OUTPUTS = {"config.toml", "result.json", "summary.txt", "timeseries.csv", "shapes.npz",
+                "report.html"}
 SRC = str(Path(__file__).resolve().parents[1] / "src")
 
 
