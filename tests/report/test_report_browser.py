@@ -80,7 +80,8 @@ def page(loaded):
     """The loaded report at frame 0, magnification 1, paused."""
     pg, errors = loaded
     pg.evaluate("window.flexarmReport.playing && document.getElementById('arm-play').click();"
-                "window.flexarmReport.setFrame(0); window.flexarmReport.setMagnify(0)")
+                "window.flexarmReport.setFrame(0); window.flexarmReport.setMagnify(0);"
+                "document.getElementById('arm-speed').value = '1'")
     return pg, errors
 
 
@@ -104,10 +105,13 @@ def test_pressing_play_changes_the_frame(page):
     pg, errors = page
     assert pg.evaluate("window.flexarmReport.frame") == 0
     before, label = _canvas(pg), pg.inner_text("#arm-time-label")
+    pg.select_option("#arm-speed", "0.25")                 # 4x slow motion
     pg.click("#arm-play")
     pg.wait_for_function("window.flexarmReport.frame > 5", timeout=30_000)
-    pg.click("#arm-play")                                  # pause
+    # pause (unless a loaded machine let the motion reach its end, which pauses it)
+    pg.evaluate("window.flexarmReport.playing && document.getElementById('arm-play').click()")
     assert not pg.evaluate("window.flexarmReport.playing")
+    assert pg.inner_text("#arm-play") == "▶ play"
     assert _canvas(pg) != before
     assert pg.inner_text("#arm-time-label") != label
     assert int(pg.input_value("#arm-time")) == pg.evaluate("window.flexarmReport.frame")

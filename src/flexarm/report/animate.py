@@ -17,11 +17,10 @@ from pathlib import Path
 import numpy as np
 
 from flexarm.errors import ConfigError, FlexarmError
+from flexarm.report.html_pages import MAGNIFICATIONS
 
 __all__ = ["FORMATS", "MAGNIFICATIONS", "MAX_VIDEO_FRAMES", "animate", "check_video_args"]
 
-#: Deflection magnifications of the report's slider.
-MAGNIFICATIONS = (1, 2, 5, 10, 20, 50, 100, 200, 500, 1000)
 #: Video formats by file suffix.
 FORMATS = (".gif", ".mp4")
 #: Largest number of frames of a video (fps x duration).

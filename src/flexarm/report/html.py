@@ -25,18 +25,14 @@ from typing import Any
 import numpy as np
 
 from flexarm.errors import ConfigError
+from flexarm.report import html_pages
+from flexarm.report.html_pages import MAX_FRAMES, MAX_SAMPLES, REPORT_NAME, SUB_RUNS
 
-__all__ = ["REPORT_NAME", "after_run", "disabled", "enabled", "plotly_js", "run_kind",
-           "write_cases", "write_report"]
+__all__ = ["MAX_FRAMES", "MAX_SAMPLES", "REPORT_NAME", "after_run", "disabled", "enabled",
+           "plotly_js", "run_kind", "write_cases", "write_report"]
 
 #: The vendored plotly.js bundle (``assets/``) and its version.
 PLOTLY_ASSET = "plotly-basic.min.js"
-#: File name of the report in a run directory.
-REPORT_NAME = "report.html"
-#: Largest number of animation frames embedded (the samples are thinned evenly above it).
-MAX_FRAMES = 800
-#: Largest number of samples per time-series trace (thinned evenly above it).
-MAX_SAMPLES = 6000
 
 _ENABLED: contextvars.ContextVar[bool] = contextvars.ContextVar("flexarm_report", default=True)
 _MARKERS = {"compare.json": "compare", "reproduce.json": "reproduce", "sweep.json": "sweep",
@@ -83,7 +79,8 @@ def after_run(stage: Path) -> Path | None:
     return None
 
 
-def write_cases(stage: Path, results: dict[str, Any], folder: str = "cases") -> None:
+def write_cases(stage: Path, results: dict[str, Any], folder: str = SUB_RUNS["reproduce"]
+                ) -> None:
     """Write the files of each plan of a study (``flexarm plan``'s, without figures) into
     ``stage/folder/KEY/``, for the study's report to link to.
 
@@ -138,10 +135,14 @@ def write_report(run_dir: str | Path) -> Path:
         (nothing is written).
     """
     from flexarm import io
-    from flexarm.report import html_pages
 
     d = Path(run_dir)
     kind = run_kind(d)
+    sub = d / SUB_RUNS.get(kind, "")
+    if kind in SUB_RUNS and sub.is_dir():  # a study's runs first: its page links to them
+        for run in sorted(p for p in sub.iterdir() if p.is_dir()):
+            if (run / "result.json").is_file() and (run / "timeseries.csv").is_file():
+                write_report(run)
     page = html_pages.BUILDERS[kind](d)
     js = plotly_js()
     text = render(page, js)

@@ -19,7 +19,19 @@ import numpy as np
 
 from flexarm.errors import ConfigError
 
-__all__ = ["BUILDERS", "arm_data", "motion_page"]
+__all__ = ["BUILDERS", "MAGNIFICATIONS", "MAX_FRAMES", "MAX_SAMPLES", "REPORT_NAME", "SUB_RUNS",
+           "arm_data", "motion_page", "run_key"]
+
+#: File name of the report in a run directory.
+REPORT_NAME = "report.html"
+#: Largest number of animation frames embedded (the samples are thinned evenly above it).
+MAX_FRAMES = 800
+#: Largest number of samples per time-series trace (thinned evenly above it).
+MAX_SAMPLES = 6000
+#: Deflection magnifications of the report's slider.
+MAGNIFICATIONS = (1, 2, 5, 10, 20, 50, 100, 200, 500, 1000)
+#: The folder of a study's runs, whose reports its page links to (by kind of study).
+SUB_RUNS = {"sweep": "points", "reproduce": "cases", "pareto": "runs"}
 
 _COLORS = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b"]
 _MODEL_COLORS = {"rigid": "#1f77b4", "small": "#ff7f0e", "large": "#2ca02c"}
@@ -90,8 +102,6 @@ def _table(header: list[str], rows: list[list[Any]], cls: str = "", raw: bool = 
 
 
 def _files(d: Path) -> str:
-    from flexarm.report.html import REPORT_NAME
-
     names = sorted(p.name + ("/" if p.is_dir() else "") for p in d.iterdir()
                    if not p.name.startswith(".") and p.name != REPORT_NAME)
     items = "".join(f'<li><a href="{escape(n)}">{escape(n)}</a></li>' for n in names)
@@ -232,7 +242,7 @@ def arm_data(d: Path, ts: dict[str, np.ndarray], sc, T: float) -> dict:
                    lengths=np.asarray(sc.arm.lengths, float),
                    elements=np.zeros(m, dtype=np.int64), complete=False)
         note = f"no {SHAPES_NAME} in the run directory: the links are drawn straight"
-    idx = _thin(len(s.t), _max_frames())
+    idx = _thin(len(s.t), MAX_FRAMES)
     ft = s.t[idx]
     tau = np.column_stack([np.interp(ft, ts["t"], ts[f"tau{j + 1}"]) for j in range(m)])
     goal = np.asarray(sc.task.goal, float)
@@ -245,12 +255,6 @@ def arm_data(d: Path, ts: dict[str, np.ndarray], sc, T: float) -> dict:
             "start": np.asarray(sc.task.start, float), "tolerance": float(sc.task.tolerance),
             "duration": T, "path": np.column_stack([ts["tip_x"][pidx], ts["tip_z"][pidx]]),
             "note": note}
-
-
-def _max_frames() -> int:
-    from flexarm.report.html import MAX_FRAMES
-
-    return MAX_FRAMES
 
 
 _ARM_PANEL = """<section id="animation"><h2>The arm in motion</h2>
@@ -324,11 +328,9 @@ def motion_page(d: Path) -> dict:
                           "time [s]", "joint", "satisfied", "binding"],
                          _margin_rows(margins), "margins") + "</div>")
     sections = [f'<section class="side">{top}</section>']
-    from flexarm.report.animate import MAGNIFICATIONS
-
     sections.append(_ARM_PANEL.replace("{kmax}", str(len(MAGNIFICATIONS) - 1)))
     arm = {**arm_data(d, ts, sc, T), "magnifications": list(MAGNIFICATIONS)}
-    idx = _thin(len(ts["t"]), _max_samples())
+    idx = _thin(len(ts["t"]), MAX_SAMPLES)
     figs = _motion_figures(ts, sc, T, idx)
     sections.append('<section id="plots"><h2>Time series</h2><p class="note">Drag to zoom, '
                     'double-click to reset; click a curve to move the arm to that time.</p>'
@@ -343,24 +345,18 @@ def motion_page(d: Path) -> dict:
             "arm": arm}
 
 
-def _max_samples() -> int:
-    from flexarm.report.html import MAX_SAMPLES
-
-    return MAX_SAMPLES
-
-
 def sub_reports(d: Path, folder: str) -> dict[str, str]:
-    """Write the report of every run directory in ``d/folder/*/``; ``{name: relative link}``.
-    """
-    from flexarm.report.html import REPORT_NAME, write_report
-
-    links = {}
+    """``{name: relative link}`` of the reports in the run directories ``d/folder/*/``
+    (:func:`flexarm.report.html.write_report` writes them before the study's page)."""
     base = d / folder
-    for sub in sorted(p for p in base.iterdir() if p.is_dir()) if base.is_dir() else []:
-        if (sub / "result.json").is_file() and (sub / "timeseries.csv").is_file():
-            write_report(sub)
-            links[sub.name] = f"{folder}/{sub.name}/{REPORT_NAME}"
-    return links
+    return {sub.name: f"{folder}/{sub.name}/{REPORT_NAME}"
+            for sub in (sorted(base.iterdir()) if base.is_dir() else [])
+            if (sub / REPORT_NAME).is_file()}
+
+
+def run_key(row: dict[str, Any]) -> str:
+    """Folder of a pareto point's plan in the pareto directory's ``runs/``."""
+    return f"{row['model']}-m{row['payload_requested']:g}"
 
 
 def _link(href: str | None, text: str = "report") -> str:
@@ -376,15 +372,16 @@ def _float(v: Any) -> float:
 
 def sweep_page(d: Path) -> dict:
     """The page of ``sweep``: the value against the varied keys, each point linked."""
-    from flexarm.study.sweep import CSV_NAME, POINTS_DIR, read_sweep_csv
+    import csv as _csv
 
     spec = _json(d / "sweep.json")
     labels = [v["label"] for v in spec.get("varies", [])] if isinstance(spec, dict) else []
-    csv = d / CSV_NAME
-    if not csv.is_file():
-        raise ConfigError(str(csv), "<missing>", "the sweep has no sweep.csv")
-    rows = read_sweep_csv(csv)
-    links = {str(int(name)): href for name, href in sub_reports(d, POINTS_DIR).items()
+    path = d / "sweep.csv"
+    if not path.is_file():
+        raise ConfigError(str(path), "<missing>", "the sweep has no sweep.csv")
+    with path.open(encoding="utf-8", newline="") as fh:
+        rows = list(_csv.DictReader(fh))
+    links = {str(int(name)): href for name, href in sub_reports(d, SUB_RUNS["sweep"]).items()
              if name.isdigit()}
     x_label = labels[0] if labels else "index"
     groups: dict[str, list[dict]] = {}
@@ -424,11 +421,9 @@ def sweep_page(d: Path) -> dict:
 
 def pareto_page(d: Path) -> dict:
     """The page of ``pareto``: minimum time against payload per model, the fronts."""
-    from flexarm.study.pareto import run_key
-
     info = _json(d / "pareto.json")
     rows = info.get("rows", []) if isinstance(info, dict) else []
-    links = sub_reports(d, "runs")
+    links = sub_reports(d, SUB_RUNS["pareto"])
 
     def link(r: dict) -> str:
         try:
@@ -502,7 +497,7 @@ def compare_page(d: Path) -> dict:
 def reproduce_page(d: Path) -> dict:
     """The page of ``reproduce``: Tables 4 and 5 side by side, each row linked to its case."""
     info = _json(d / "reproduce.json")
-    links = sub_reports(d, "cases")
+    links = sub_reports(d, SUB_RUNS["reproduce"])
     sections = [f'<section id="summary"><h2>The paper\'s Tables 4 and 5</h2><p>Budget '
                 f'{escape(str(info.get("level")))}, optimizer {escape(str(info.get("optimizer")))}'
                 f', seed {info.get("seed")}; wall time {_fmt(info.get("wall_s"), 4)} s.</p>'

@@ -29,6 +29,7 @@ from flexarm import io
 from flexarm.arm import Scenario
 from flexarm.executors import Executor, executor_context
 from flexarm.report.html import after_run, write_cases
+from flexarm.report.html_pages import SUB_RUNS, run_key
 
 __all__ = ["COLUMNS", "non_dominated", "run_pareto", "time_objective"]
 
@@ -89,24 +90,22 @@ def _at(sc: Scenario, model: str) -> Scenario:
     return dataclasses.replace(sc, model=dataclasses.replace(sc.model, kind=model))
 
 
-def run_key(row: dict[str, Any]) -> str:
-    """Folder of a point's plan in the pareto directory's ``runs/`` (for its report)."""
-    return f"{row['model']}-m{row['payload_requested']:g}"
-
-
 def _min_time_task(task: tuple) -> tuple[dict[str, Any], Any]:
     """The point's row and its plan (None if the plan failed)."""
     sc, model, payload, profile, optimizer, budget, seed = task
-    from flexarm.planning.api import plan
+    from flexarm import plan  # composed: the bound start registered
+    from flexarm.planning.settings import ProblemSettings, RunSettings, SearchSettings
 
     t0 = time.perf_counter()
     res = None
     objective = time_objective(sc)
     row: dict[str, Any] = {"model": model, "payload_requested": float(payload),
-                           "time_kind": "settled" if objective != "min-time" else "arrival"}
+                           "time_kind": "settled" if sc.task.settle_time > 0 else "arrival"}
     try:
-        res = plan(_at(sc, model), objective, profile, optimizer=optimizer, seed=seed,
-                   budget=budget, payload=float(payload), workers=1)
+        res = plan(_at(sc, model), objective, profile,
+                   problem=ProblemSettings(payload=float(payload)),
+                   search=SearchSettings(optimizer=optimizer, seed=seed, budget=budget),
+                   run=RunSettings(workers=1))
         row.update(min_time=float(res.value) if res.feasible else math.nan,
                    arrival_time=float(res.duration) if res.feasible else math.nan,
                    feasible=bool(res.feasible), active="+".join(res.active), error="")
@@ -119,12 +118,15 @@ def _min_time_task(task: tuple) -> tuple[dict[str, Any], Any]:
 
 def _dlcc_task(task: tuple) -> tuple[float, float, str]:
     sc, model, duration, profile, optimizer, budget, seed = task
-    from flexarm.planning.api import plan
+    from flexarm import plan  # composed: the bound start registered
+    from flexarm.planning.settings import ProblemSettings, RunSettings, SearchSettings
 
     t0 = time.perf_counter()
     try:
-        res = plan(_at(sc, model), "dlcc", profile, optimizer=optimizer, seed=seed,
-                   budget=budget, duration=float(duration), workers=1)
+        res = plan(_at(sc, model), "dlcc", profile,
+                   problem=ProblemSettings(duration=float(duration)),
+                   search=SearchSettings(optimizer=optimizer, seed=seed, budget=budget),
+                   run=RunSettings(workers=1))
         return (float(res.value) if res.feasible else math.nan, time.perf_counter() - t0, "")
     except Exception as exc:  # noqa: BLE001
         return math.nan, time.perf_counter() - t0, f"{type(exc).__name__}: {exc}"
@@ -205,6 +207,6 @@ def run_pareto(scenario: Scenario, models: Sequence[str], profile: str,
                 from flexarm.study.plots import pareto_figure
 
                 pareto_figure(stage / f"pareto.{fmt}", rows)
-            write_cases(stage, plans, "runs")
+            write_cases(stage, plans, SUB_RUNS["pareto"])
             after_run(stage)
     return rows
