@@ -16,7 +16,7 @@ import numpy as np
 from flexarm import config as cfg
 from flexarm.arm import Scenario
 from flexarm.cli_choices import RegistryChoice as _RegistryChoice
-from flexarm.cli_choices import output_options, scenario_options
+from flexarm.cli_choices import output_options, scenario_options, shaper_options
 from flexarm.cli_choices import registry_names as _registry_names
 from flexarm.errors import ConfigError, FlexarmError
 
@@ -155,10 +155,11 @@ def presets() -> None:
               help="Open loop: CSV with columns t,tau1..taum replayed from the start pose.")
 @click.option("--samples", type=int, default=None,
               help="Output samples over [0, T] (default: the config's model.grid).")
+@shaper_options
 @output_options
 def simulate(preset, config_file, sets, model, profile, spline_param, control_points,
              smooth_ends, params, duration, payload, elements, torques_file, samples, fmt,
-             no_plots, quiet, out) -> None:
+             no_plots, quiet, out, shaper) -> None:
     """Simulate one motion: prescribed joint profile, or open loop under torques."""
     from flexarm import io
     from flexarm.report.outputs import write_simulation
@@ -172,7 +173,7 @@ def simulate(preset, config_file, sets, model, profile, spline_param, control_po
     if torques_file is not None and samples is not None:
         raise ConfigError("--samples", samples, "cannot be combined with --torques: the "
                           "output samples are the times of the torque file")
-    popts = _profile_options(profile, spline_param, control_points, smooth_ends)
+    popts = {**_profile_options(profile, spline_param, control_points, smooth_ends), **shaper}
     if torques_file is not None and popts:
         raise ConfigError("--torques", torques_file, "cannot be combined with profile options ("
                           + ", ".join(popts) + "): an open-loop run uses no profile")
@@ -381,10 +382,11 @@ def _profile_options(profile: str, spline_param: str | None, control_points: int
 @click.option("--quiet", "-q", is_flag=True, help="No progress bar, no summary.")
 @click.option("--out", default=None, type=click.Path(file_okay=False),
               help="Output directory (default: the --resume directory).")
+@shaper_options
 def plan(preset, config_file, sets, objective, model, profile, spline_param, control_points,
          smooth_ends, duration, payload,
          elements, budget, workers, scheduler, optimizer, seed, mass_max, opt_sets, resume_dir,
-         fmt, no_plots, fidelity, starts, quiet, out) -> None:
+         fmt, no_plots, fidelity, starts, quiet, out, shaper) -> None:
     """Plan an optimal motion (DLCC, minimum time or minimum effort)."""
     from flexarm import io
     from flexarm.planning.api import plan as run_plan
@@ -410,7 +412,7 @@ def plan(preset, config_file, sets, objective, model, profile, spline_param, con
                         budget)
     opt_settings = dict(_parse_opt(o) for o in opt_sets)
     opt = _make_optimizer(optimizer, opt_settings)  # validates settings before running
-    popts = _profile_options(profile, spline_param, control_points, smooth_ends)
+    popts = {**_profile_options(profile, spline_param, control_points, smooth_ends), **shaper}
     workers = _cap_workers(_workers_spec(workers, scheduler), _useful_workers(opt, profile, sc))
     if fidelity == "multi" and (sc.model.kind == "rigid"
                                 or objective not in ("dlcc", "min-time")):

@@ -8,7 +8,8 @@ from __future__ import annotations
 
 import click
 
-__all__ = ["RegistryChoice", "output_options", "registry_names", "scenario_options"]
+__all__ = ["RegistryChoice", "output_options", "registry_names", "scenario_options",
+           "shaper_options"]
 
 
 def registry_names(kind: str) -> list[str]:
@@ -83,3 +84,29 @@ def scenario_options(func):
     for opt in reversed(_scenario_options):
         func = opt(func)
     return func
+
+
+def shaper_options(func):
+    """--shaper, --shaper-frequency, --shaper-damping, passed to the command as one
+    ``shaper`` dict of the profile options they set (``{}`` without them)."""
+    import functools
+
+    @functools.wraps(func)
+    def wrapper(*args, **kwargs):
+        opts = {"shaper": kwargs.pop("shaper_kind"),
+                "shaper_frequency": kwargs.pop("shaper_frequency"),
+                "shaper_damping": kwargs.pop("shaper_damping")}
+        return func(*args, shaper={k: v for k, v in opts.items() if v is not None}, **kwargs)
+
+    for opt in reversed([
+            click.option("--shaper", "shaper_kind", type=click.Choice(["zv", "zvd", "ei"]),
+                         default=None, help="Input shaper convolved with the profile (any "
+                         "family; dlcc, min-effort, min-residual): tuned to the first "
+                         "locked-joint mode at the start pose, payload.mass on."),
+            click.option("--shaper-frequency", type=float, default=None, metavar="HZ",
+                         help="Frequency the shaper is tuned to, Hz (default: that mode's)."),
+            click.option("--shaper-damping", type=float, default=None,
+                         help="Damping ratio the shaper assumes (default: that mode's under "
+                              "the model's damping).")]):
+        wrapper = opt(wrapper)
+    return wrapper

@@ -22,6 +22,7 @@ from typing import Any
 
 import numpy as np
 
+from flexarm import shaping
 from flexarm.arm import MAX_MAGNITUDE, Scenario
 from flexarm.errors import ConfigError, SimulationError
 
@@ -390,6 +391,7 @@ def simulate(scenario: Scenario, profile: str = "trapezoid", params: Any = None,
     n = _check_samples(samples, scenario.model.grid)
     task = scenario.task
     T = float(task.duration)
+    prof = shaping.bind(prof, scenario, T)
     rigid_kind = scenario.model.kind == "rigid"
     compensation = None
     if task.compensate == "static" and not rigid_kind:

@@ -10,6 +10,7 @@ from typing import Any
 
 import numpy as np
 
+from flexarm import shaping
 from flexarm.arm import Scenario
 from flexarm.errors import ConfigError
 from flexarm.executors import Executor, workers_label
@@ -80,6 +81,8 @@ def make(scenario: Scenario, objective: str, profile: str = "trapezoid", *,
         raise ConfigError("--objective", objective, "must be one of " + ", ".join(OBJECTIVES))
     spec = OBJECTIVES[objective].spec
     prof = get_profile(profile, scenario.arm.n_links, **profile_options)
+    prof = shaping.bind(prof, scenario, scenario.task.duration if duration is None else duration,
+                        objective=objective, fixes_duration="duration" in spec.fixes)
     kw: dict[str, Any] = {"tip_inertia": tip_inertia, "min_samples": min_samples,
                           **(problem_options or {})}
     if mass_max is not None:
@@ -189,6 +192,7 @@ def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", optimiz
     from flexarm.optim import get_optimizer, minimize
 
     t0 = time.perf_counter()
+    profile_options = shaping.resolve_options(scenario, profile_options)
     problem = make(scenario, objective, profile, duration=duration, payload=payload,
                    tip_inertia=tip_inertia, effort=effort, problem_options=problem_options,
                    min_samples=min_samples, mass_max=mass_max, **profile_options)
@@ -280,7 +284,9 @@ def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", optimiz
         history_nfev=res.history_nfev,
         history_best=hist, wall_s=float(wall), optimizer=res.optimizer, settings=settings,
         info={**cand.info, "optimizer_value": float(problem.value_of(res.fun)),
-              "optimizer_status": res.status.name, **extra}, message=res.message,
+              "optimizer_status": res.status.name, **extra,
+              **shaping.shaper_record(problem.profile, scenario, cand.trajectory)},
+        message=res.message,
         status=status,
     )
 

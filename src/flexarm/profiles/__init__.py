@@ -22,6 +22,9 @@ quintic
     Rest-to-rest quintic, no design variables, :mod:`.quintic`.
 bspline
     Clamped quintic B-spline with K free control points per joint, :mod:`.bspline`.
+
+Any family takes an input shaper (``shaper="zv" | "zvd" | "ei"``, options
+``shaper_frequency`` and ``shaper_damping``): :mod:`.shaped`, :mod:`.shapers`.
 """
 
 from __future__ import annotations
@@ -32,6 +35,7 @@ from .base import PairProfile, Profile
 from .bspline import BSpline
 from .piecewise import PiecewisePoly, adapted_grid, real_roots_in
 from .quintic import Quintic
+from .shaped import ShapedProfile
 from .spline import Spline
 from .trapezoid import Trapezoid
 
@@ -42,6 +46,7 @@ __all__ = [
     "PiecewisePoly",
     "Profile",
     "Quintic",
+    "ShapedProfile",
     "Spline",
     "Trapezoid",
     "adapted_grid",
@@ -58,8 +63,35 @@ PROFILES: dict[str, type[Profile]] = {
 """Registry of profile families by name."""
 
 
+#: Profile options of the input shaper (:mod:`.shaped`), taken by every family.
+SHAPER_OPTIONS = ("shaper", "shaper_frequency", "shaper_damping")
+
+
 def get_profile(name: str, n_joints: int, **options) -> Profile:
-    """Profile family by name: one of ``PROFILES``."""
+    """Profile family by name: one of ``PROFILES``.
+
+    ``shaper`` ("zv", "zvd", "ei"; with ``shaper_frequency`` Hz and
+    ``shaper_damping``) wraps the family in a :class:`~.shaped.ShapedProfile`, to be
+    bound to a scenario and a duration (:func:`flexarm.shaping.bind`).
+    """
+    shaping = {k: options.pop(k) for k in SHAPER_OPTIONS if k in options}
+    kind = shaping.get("shaper")
+    if kind is None:
+        extra = sorted(k for k, v in shaping.items() if v is not None)
+        if extra:
+            raise ConfigError("--" + extra[0].replace("_", "-"), shaping[extra[0]],
+                              "needs --shaper zv|zvd|ei")
+        return _family(name, n_joints, options)
+    base = _family(name, n_joints, options)
+    conflict = base.shaper_conflict()
+    if conflict is not None:
+        raise ConfigError("--shaper", kind, conflict)
+    return ShapedProfile(n_joints=n_joints, base=base, shaper=kind,
+                         frequency=shaping.get("shaper_frequency"),
+                         damping=shaping.get("shaper_damping"))
+
+
+def _family(name: str, n_joints: int, options: dict) -> Profile:
     try:
         cls = PROFILES[name]
     except KeyError:

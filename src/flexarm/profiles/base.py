@@ -91,6 +91,10 @@ class Profile:
         """
         return self
 
+    def shaper_conflict(self) -> str | None:
+        """Why this family's options cannot take an input shaper (:mod:`.shaped`), or None."""
+        return None
+
     def repair(self, X: np.ndarray) -> np.ndarray:
         """Map a batch (B, n_params) into the feasible design set (clip to the bounds)."""
         X = np.array(np.atleast_2d(X), dtype=float, copy=True)

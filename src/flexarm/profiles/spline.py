@@ -104,6 +104,12 @@ class Spline(PairProfile):
             raise ConfigError("profile.parameterization", self.parameterization,
                               "must be 'blend' or 'via'")
 
+    def shaper_conflict(self) -> str | None:
+        if self.parameterization == "via":
+            return ("cannot take --spline-parameterization via: the shaped motion does not "
+                    "pass through the via points")
+        return None
+
     def knots(self, x: np.ndarray, q0: np.ndarray, q1: np.ndarray):
         """Knot times and values, each shape (B, m, 4)."""
         za, zb = self.split(x)
