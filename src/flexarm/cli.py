@@ -574,6 +574,7 @@ class _InterruptGuard:
 from flexarm.cli_bound import bound as _bound; cli.add_command(_bound)  # noqa: E402,E702,I001
 from flexarm.cli_study import register as _register_study  # noqa: E402, I001
 _register_study(cli)
+from flexarm.cli_robustness import robustness as _rb; cli.add_command(_rb)  # noqa: E402,E702,I001
 # ----------------------------------------------------------------------------- entry point
 def main(argv: list[str] | None = None) -> int:
     """Console entry point; returns the exit code.
