@@ -16,7 +16,7 @@ import numpy as np
 from flexarm import config as cfg
 from flexarm.arm import Scenario
 from flexarm.cli_choices import RegistryChoice as _RegistryChoice
-from flexarm.cli_choices import output_options, scenario_options, shaper_options
+from flexarm.cli_choices import output_options, robust_options, scenario_options, shaper_options
 from flexarm.cli_choices import registry_names as _registry_names
 from flexarm.errors import ConfigError, FlexarmError
 
@@ -383,10 +383,11 @@ def _profile_options(profile: str, spline_param: str | None, control_points: int
 @click.option("--out", default=None, type=click.Path(file_okay=False),
               help="Output directory (default: the --resume directory).")
 @shaper_options
+@robust_options
 def plan(preset, config_file, sets, objective, model, profile, spline_param, control_points,
          smooth_ends, duration, payload,
          elements, budget, workers, scheduler, optimizer, seed, mass_max, opt_sets, resume_dir,
-         fmt, no_plots, fidelity, starts, quiet, out, shaper) -> None:
+         fmt, no_plots, fidelity, starts, quiet, out, shaper, robust) -> None:
     """Plan an optimal motion (DLCC, minimum time or minimum effort)."""
     from flexarm import io
     from flexarm.planning.api import plan as run_plan
@@ -413,6 +414,9 @@ def plan(preset, config_file, sets, objective, model, profile, spline_param, con
     opt_settings = dict(_parse_opt(o) for o in opt_sets)
     opt = _make_optimizer(optimizer, opt_settings)  # validates settings before running
     popts = {**_profile_options(profile, spline_param, control_points, smooth_ends), **shaper}
+    from flexarm.planning.robust import ModelSet
+
+    robust_set = ModelSet.from_options(*robust, seed)
     workers = _cap_workers(_workers_spec(workers, scheduler), _useful_workers(opt, profile, sc))
     if fidelity == "multi" and (sc.model.kind == "rigid"
                                 or objective not in ("dlcc", "min-time")):
@@ -431,7 +435,8 @@ def plan(preset, config_file, sets, objective, model, profile, spline_param, con
                                   checkpoint_dir=ckpt, resume=resume_dir is not None,
                                   callback=bar, duration=duration,
                                   optimizer_settings=opt_settings, fidelity=fidelity,
-                                  after_optimize=guard.defer, starts=starts, **extra, **popts)
+                                  after_optimize=guard.defer, starts=starts, robust=robust_set,
+                                  **extra, **popts)
             finally:
                 bar.close()
             with io.output_dir(out) as stage:

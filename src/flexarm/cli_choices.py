@@ -9,7 +9,7 @@ from __future__ import annotations
 import click
 
 __all__ = ["RegistryChoice", "output_options", "registry_names", "scenario_options",
-           "shaper_options"]
+           "robust_options", "shaper_options"]
 
 
 def registry_names(kind: str) -> list[str]:
@@ -108,5 +108,27 @@ def shaper_options(func):
             click.option("--shaper-damping", type=float, default=None,
                          help="Damping ratio the shaper assumes (default: that mode's under "
                               "the model's damping).")]):
+        wrapper = opt(wrapper)
+    return wrapper
+
+
+def robust_options(func):
+    """--robust KEY=LO:HI (repeatable) and --robust-samples N, passed to the command as
+    ``robust = (texts, samples)``."""
+    import functools
+
+    @functools.wraps(func)
+    def wrapper(*args, **kwargs):
+        robust = (tuple(kwargs.pop("robust_ranges")), kwargs.pop("robust_samples"))
+        return func(*args, robust=robust, **kwargs)
+
+    for opt in reversed([
+            click.option("--robust", "robust_ranges", multiple=True, metavar="KEY=LO:HI",
+                         help="Plan on every model of relative errors of a numeric config "
+                              "key, e.g. links.stiffness=0.8:1.2 (E and G together) or "
+                              "payload.mass=0.9:1.1 (repeatable): corners and nominal."),
+            click.option("--robust-samples", type=int, default=None, metavar="N",
+                         help="Also N scrambled Sobol points inside the --robust box "
+                              "(seeded by --seed).")]):
         wrapper = opt(wrapper)
     return wrapper

@@ -49,7 +49,8 @@ def make(scenario: Scenario, objective: str, profile: str = "trapezoid", *,
          duration: float | None = None, payload: float | None = None,
          tip_inertia: TipInertia | None = None, effort: str = "peak",
          min_samples: int = 2001, problem_options: dict | None = None,
-         mass_max: float | None = None, **profile_options: Any) -> PlanningProblem:
+         mass_max: float | None = None, robust=None,
+         **profile_options: Any) -> PlanningProblem:
     """Build the optimizer Problem of an objective (see :mod:`.problems`).
 
     Parameters
@@ -73,10 +74,20 @@ def make(scenario: Scenario, objective: str, profile: str = "trapezoid", *,
     mass_max : float, optional
         Upper end of the DLCC search for m*, kg (default 1000); a result that
         reaches it has status "unbounded".
+    robust : flexarm.planning.robust.ModelSet, optional
+        Model errors: the problem on every model of the set (:mod:`.robust`).
     **profile_options
         Passed to :func:`flexarm.profiles.get_profile` (e.g. parameterization="via",
         control_points=12, smooth_ends=True).
     """
+    if robust is not None:
+        from . import robust as rb
+
+        return rb.build(make, scenario, objective, profile, robust, payload=payload,
+                        tip_inertia=tip_inertia, make_options={
+                            "duration": duration, "effort": effort, "min_samples": min_samples,
+                            "problem_options": problem_options, "mass_max": mass_max},
+                        **profile_options)
     if objective not in OBJECTIVES:
         raise ConfigError("--objective", objective, "must be one of " + ", ".join(OBJECTIVES))
     spec = OBJECTIVES[objective].spec
@@ -110,7 +121,7 @@ def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", optimiz
          after_optimize: Callable[[], Any] | None = None,
          mass_max: float | None = None, x0: np.ndarray | None = None,
          fidelity: str = "auto", multifidelity=None, starts: str | Sequence[str] = "auto",
-         **profile_options: Any) -> PlanResult:
+         robust=None, **profile_options: Any) -> PlanResult:
     """Plan an optimal point-to-point motion.
 
     Parameters
@@ -175,6 +186,10 @@ def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", optimiz
         model the rigid optimum at the same K instead of the continuation), and
         nothing otherwise. With
         starts and SLSQP, ``exact_starts`` defaults to their number plus one.
+    robust : flexarm.planning.robust.ModelSet, optional
+        Plan on every model of a set of relative model errors (:mod:`.robust`): every
+        constraint on every model, the value the worst model's; ``info["robust"]``
+        gives each constraint's worst margin and its model.
     **profile_options
         Options of the profile family.
 
@@ -195,10 +210,15 @@ def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", optimiz
     profile_options = shaping.resolve_options(scenario, profile_options)
     problem = make(scenario, objective, profile, duration=duration, payload=payload,
                    tip_inertia=tip_inertia, effort=effort, problem_options=problem_options,
-                   min_samples=min_samples, mass_max=mass_max, **profile_options)
+                   min_samples=min_samples, mass_max=mass_max, robust=robust,
+                   **profile_options)
     if fidelity not in ("auto", "multi", "full"):
         raise ConfigError("fidelity", fidelity, "must be one of auto, multi, full")
     multi = _use_multifidelity(fidelity, objective, scenario, multifidelity)
+    if robust is not None and (multi is not None or resume):
+        raise ConfigError("--robust", list(robust.keys), "is not supported yet with "
+                          + ("--resume" if resume else "the multi-fidelity pipeline (give "
+                                                       "--fidelity full)"))
     if budget is None:
         budget = (multi.screen_budget if multi is not None
                   else default_budget(objective, scenario.model.kind))
