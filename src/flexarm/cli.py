@@ -452,6 +452,10 @@ def plan(preset, config_file, sets, objective, model, profile, spline_param, con
     interrupted = guard.pending or result.info.get("optimizer_status") == "INTERRUPTED"
     if not quiet:
         click.echo(result.summary())
+        if "robust" in result.info:
+            from flexarm.planning.robust import summary_line
+
+            click.echo(summary_line(result.info["robust"]))
         click.echo(f"-> {out}")
     if interrupted:
         click.echo(f"flexarm: interrupted; best so far written to {out}; continue with "

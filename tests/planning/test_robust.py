@@ -124,3 +124,18 @@ def test_bad_robust_inputs_are_one_line_errors(tmp_path, capsys, args, text):
     err = capsys.readouterr().err
     assert "Traceback" not in err and text in err and len(err.strip().splitlines()) == 1
     assert not out.exists()
+
+
+def test_cli_robust_plan_writes_the_worst_margins(tmp_path, capsys):
+    import json
+
+    out = tmp_path / "r"
+    assert main(["plan", "--preset", "paper-table3", "--objective", "dlcc", "--budget", "30",
+                 "--robust", "payload.mass=0.9:1.1", "--robust-samples", "2", "--no-plots",
+                 "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "robust over 5 models (2 Sobol samples)" in text
+    rec = json.loads((out / "result.json").read_text())["info"]["robust"]
+    assert len(rec["models"]) == 5 and rec["n_models"] == 5
+    assert rec["worst_margins"]["torque"]["factors"] == {"payload.mass": 1.1}
+    assert rec["infeasible_models"] == []

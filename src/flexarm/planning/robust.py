@@ -46,7 +46,7 @@ from flexarm.arm import Scenario
 from flexarm.errors import ConfigError
 from flexarm.perturb import FactorRange, check_keys, scaled
 
-__all__ = ["MAX_KEYS", "ModelSet", "RobustProblem", "SUPPORTED"]
+__all__ = ["MAX_KEYS", "SUPPORTED", "ModelSet", "RobustProblem", "build", "summary_line"]
 
 MAX_KEYS = 8
 """Largest number of ranges (2^8 = 256 corners)."""
@@ -314,3 +314,17 @@ def build(make, scenario: Scenario, objective: str, profile: str, models: ModelS
                              **(make_options or {}), **profile_options))
     return RobustProblem(nominal=problems[0], problems=problems, models=models,
                          factors=factors)
+
+
+def summary_line(rec: dict) -> str:
+    """One line of ``info["robust"]``: the models, the smallest worst margin and its model."""
+    finite = {k: v for k, v in rec["worst_margins"].items() if math.isfinite(v["value"])}
+    text = f"robust over {len(rec['models'])} models ({rec['samples']} Sobol samples)"
+    if finite:
+        k, v = min(finite.items(), key=lambda kv: kv[1]["value"])
+        at = ", ".join(f"{key} x{f:g}" for key, f in v["factors"].items())
+        text += f": worst margin {k} {v['value']:+.5g} at {at}"
+    bad = rec["infeasible_models"]
+    text += "; infeasible on models " + ", ".join(map(str, bad)) if bad else \
+        "; feasible on every model"
+    return text
