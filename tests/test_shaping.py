@@ -266,3 +266,26 @@ def test_shaped_profile_unbound_is_refused():
 def test_residual_vibration_shapes():
     v = residual_vibration([0.5, 0.5], [0.0, 0.1], np.linspace(1, 50, 7), 0.0)
     assert v.shape == (7,)
+
+
+def test_compare_and_simulate_take_the_shaper(tmp_path):
+    import json
+
+    assert main(["compare", "--preset", "paper-table3", "--objective", "dlcc", "--shaper", "zv",
+                 "--shaper-frequency", "6", "--optimizers", "de", "--seeds", "1", "--budget",
+                 "20", "-q", "--out", str(tmp_path / "c")]) == 0
+    info = json.loads((tmp_path / "c" / "compare.json").read_text())
+    assert info["profile"] == "trapezoid"
+    for kind in ("zv", None):
+        out = tmp_path / f"s{kind}"
+        args = ["simulate", "--preset", "paper-table3", "--params", "0.3,0.7,0.3,0.7",
+                "--no-plots", "-q", "--out", str(out)]
+        assert main(args + (["--shaper", kind, "--shaper-frequency", "6"] if kind else [])) == 0
+    shaped, plain = (json.loads((tmp_path / n / "result.json").read_text())
+                     for n in ("szv", "sNone"))
+    assert shaped["profile_options"] == {"shaper": "zv", "shaper_frequency": 6.0}
+    # the cruise is convolved into the same plateau of the shortened motion: the peak
+    # velocity is the unshaped one times T / (T - t_last), t_last = 1 / (2 * 6 Hz)
+    T = 2.0
+    np.testing.assert_allclose(shaped["peak_velocity"],
+                               np.array(plain["peak_velocity"]) * T / (T - 1 / 12), rtol=1e-9)

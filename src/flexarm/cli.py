@@ -474,10 +474,11 @@ def plan(preset, config_file, sets, objective, model, profile, spline_param, con
               show_default=True)
 @click.option("--quiet", "-q", is_flag=True)
 @click.option("--out", required=True, type=click.Path(file_okay=False))
+@shaper_options
 def compare(preset, config_file, sets, objective, model, profile, spline_param, control_points,
             smooth_ends, duration,
             payload, elements, budget, workers, scheduler, optimizers, seeds, fmt, quiet,
-            out) -> None:
+            out, shaper) -> None:
     """Run several optimizers over several seeds on one planning problem."""
     from flexarm.report.compare import run_compare
 
@@ -498,8 +499,9 @@ def compare(preset, config_file, sets, objective, model, profile, spline_param, 
     table = run_compare(sc, objective, profile, names, list(range(seeds)), budget=budget,
                         payload=payload, duration=duration,
                         workers=workers, out=Path(out), fmt=fmt, quiet=quiet,
-                        profile_options=_profile_options(profile, spline_param,
-                                                         control_points, smooth_ends))
+                        profile_options={**_profile_options(profile, spline_param,
+                                                            control_points, smooth_ends),
+                                         **shaper})
     if not quiet:
         click.echo(table)
         click.echo(f"-> {out}")
