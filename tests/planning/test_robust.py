@@ -139,3 +139,15 @@ def test_cli_robust_plan_writes_the_worst_margins(tmp_path, capsys):
     assert len(rec["models"]) == 5 and rec["n_models"] == 5
     assert rec["worst_margins"]["torque"]["factors"] == {"payload.mass": 1.1}
     assert rec["infeasible_models"] == []
+
+
+def test_payload_only_robust_dlcc_is_the_nominal_optimum_over_the_largest_factor(table3):
+    # with payload.mass x [0.9, 1.1] alone, F_robust = max(-m/0.9, -m, -m/1.1) = F / 1.1 for
+    # every design and G is the nominal one: DE (comparisons only) takes the same path, and
+    # the robust value is exactly the nominal optimum's payload over 1.1
+    ms = ModelSet((FactorRange("payload.mass", 0.9, 1.1),))
+    rob = plan(table3, "dlcc", "trapezoid", budget=200, seed=5, robust=ms)
+    nom = plan(table3, "dlcc", "trapezoid", budget=200, seed=5)
+    np.testing.assert_array_equal(rob.x, nom.x)
+    assert rob.value == pytest.approx(nom.value / 1.1, rel=1e-12)
+    assert rob.info["robust"]["worst_margins"]["torque"]["factors"] == {"payload.mass": 1.1}
