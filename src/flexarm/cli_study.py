@@ -11,7 +11,7 @@ from pathlib import Path
 import click
 import numpy as np
 
-from flexarm.cli_choices import RegistryChoice, executor_options, scenario_options
+from flexarm.cli_choices import RegistryChoice, executor_options, robust_options, scenario_options
 from flexarm.errors import ConfigError
 
 __all__ = ["pareto", "register", "sweep"]
@@ -61,9 +61,10 @@ def _source(preset: str | None, config_file: str | None) -> str:
 @click.option("--quiet", "-q", is_flag=True, help="No progress, no summary.")
 @click.option("--out", default=None, type=click.Path(file_okay=False),
               help="Output directory (default: the --resume directory).")
+@robust_options
 def sweep(preset, config_file, sets, varies, plan_flag, simulate_flag, objective, model,
           profile, params, optimizer, budget, seed, workers, resume_dir, fmt,
-          no_plots, quiet, out) -> None:
+          no_plots, quiet, out, robust) -> None:
     """Run a plan or a simulation at every point of a grid of config values."""
     from flexarm import config as cfg
     from flexarm import io
@@ -108,7 +109,13 @@ def sweep(preset, config_file, sets, varies, plan_flag, simulate_flag, objective
     spec = SweepSpec(source=source, sets=tuple(base), varies=tuple(parse_vary(v) for v in
                                                                     varies),
                      mode=mode, objective=objective, profile=profile, params=x,
-                     optimizer=optimizer, budget=budget, seed=seed)
+                     optimizer=optimizer, budget=budget, seed=seed, robust=robust[0],
+                     robust_samples=int(robust[1] or 0))
+    if spec.robust:     # unknown or non-numeric keys: refused before any point runs
+        from flexarm.perturb import check_keys
+
+        check_keys(cfg.load_preset(preset, base) if preset is not None
+                   else cfg.load_config(config_file, base), spec.model_set().keys)
     bar = None
     if not quiet:
         from flexarm.report.progress import progress_bar

@@ -151,3 +151,29 @@ def test_payload_only_robust_dlcc_is_the_nominal_optimum_over_the_largest_factor
     np.testing.assert_array_equal(rob.x, nom.x)
     assert rob.value == pytest.approx(nom.value / 1.1, rel=1e-12)
     assert rob.info["robust"]["worst_margins"]["torque"]["factors"] == {"payload.mass": 1.1}
+
+
+def test_sweep_plans_every_point_robustly(tmp_path, table3):
+    import json
+
+    out = tmp_path / "sw"
+    assert main(["sweep", "--preset", "paper-table3", "--plan", "--objective", "dlcc",
+                 "--vary", "task.duration=1.8,2.2", "--robust", "payload.mass=0.9:1.1",
+                 "--budget", "60", "-q", "--no-plots", "--out", str(out)]) == 0
+    rows = (out / "sweep.csv").read_text().splitlines()[1:]
+    ms = ModelSet((FactorRange("payload.mass", 0.9, 1.1),))
+    for row, T in zip(rows, (1.8, 2.2), strict=True):
+        sc = replace(table3, task=replace(table3.task, duration=T))
+        ref = plan(sc, "dlcc", "trapezoid", budget=60, seed=0, robust=ms)
+        assert float(row.split(",")[2]) == pytest.approx(ref.value, rel=1e-12)
+    spec = json.loads((out / "sweep.json").read_text())
+    assert spec["robust"] == ["payload.mass=0.9:1.1"]
+
+
+def test_sweep_robust_bad_key_is_refused_up_front(tmp_path, capsys):
+    out = tmp_path / "sw"
+    assert main(["sweep", "--preset", "paper-table3", "--plan", "--objective", "dlcc",
+                 "--vary", "task.duration=1.8,2.2", "--robust", "links.nope=0.9:1.1",
+                 "-q", "--out", str(out)]) == 2
+    assert "unknown key" in capsys.readouterr().err
+    assert not out.exists()

@@ -210,6 +210,11 @@ class SweepSpec:
         Design vector of simulate mode.
     optimizer, budget, seed
         Plan mode: the optimizer, its budget (None: the objective's default) and seed.
+    robust : tuple of str
+        Plan mode: ``KEY=LO:HI`` model errors each point's plan must hold for
+        (:mod:`flexarm.planning.robust`, relative to the point's scenario).
+    robust_samples : int
+        Sobol points of the robust set (seeded by ``seed``).
     """
 
     source: str
@@ -222,6 +227,8 @@ class SweepSpec:
     optimizer: str = "de"
     budget: int | None = None
     seed: int = 0
+    robust: tuple = ()
+    robust_samples: int = 0
 
     def __post_init__(self) -> None:
         if not self.source.startswith(("preset:", "config:")):
@@ -257,6 +264,16 @@ class SweepSpec:
                 raise ConfigError("--budget", self.budget, "must be a positive integer")
         elif self.objective is not None:
             raise ConfigError("--objective", self.objective, "only with --plan")
+        object.__setattr__(self, "robust", tuple(self.robust))
+        if self.robust and self.mode != "plan":
+            raise ConfigError("--robust", list(self.robust), "only with --plan")
+        self.model_set()      # validates the ranges
+
+    def model_set(self):
+        """The :class:`~flexarm.planning.robust.ModelSet` of ``robust``, or None."""
+        from flexarm.planning.robust import ModelSet
+
+        return ModelSet.from_options(self.robust, self.robust_samples, self.seed)
 
     @property
     def labels(self) -> list[str]:
@@ -353,6 +370,7 @@ class SweepSpec:
         d["varies"] = [v.to_dict() for v in self.varies]
         d["sets"] = [list(s) for s in self.sets]
         d["params"] = list(self.params)
+        d["robust"] = list(self.robust)
         return io.to_jsonable(d)
 
 
@@ -419,9 +437,10 @@ def evaluate_point(spec: SweepSpec, index: int, point: dict, sc: Scenario) -> Po
 
 def _plan_point(spec: SweepSpec, sc: Scenario):
     from flexarm import plan  # composed: the bound start registered
-    from flexarm.planning.settings import RunSettings, SearchSettings
+    from flexarm.planning.settings import ProblemSettings, RunSettings, SearchSettings
 
     return plan(sc, spec.objective, spec.profile,
+                problem=ProblemSettings(robust=spec.model_set()),
                 search=SearchSettings(optimizer=spec.optimizer, seed=spec.seed,
                                       budget=spec.budget), run=RunSettings(workers=1))
 
