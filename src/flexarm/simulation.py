@@ -22,6 +22,7 @@ from typing import Any
 
 import numpy as np
 
+from flexarm import shaping
 from flexarm.arm import MAX_MAGNITUDE, Scenario
 from flexarm.errors import ConfigError, SimulationError
 
@@ -447,6 +448,7 @@ def simulate(scenario: Scenario, profile: str = "trapezoid", params: Any = None,
     n = _check_samples(samples, scenario.model.grid)
     task = scenario.task
     T = float(task.duration)
+    prof = shaping.bind(prof, scenario, T)
     # the motion as the planning problems pose, sample and hold it (planning.motion)
     q0, q1, compensation = rest_poses(mdl, scenario.arm, task, q0, q1)
     started = time.perf_counter()
