@@ -338,8 +338,8 @@ def sensitivity_loop(t, th, dth, ddth, dTH, dDTH, dDDTH, dD, dsc, dbeta, static,
         for a in range(nf):
             sa[m + a, p] = r[a]
             sal[a, p] = r[a]
-    _store(0, q, v, acc, Phi, tip, Jq, Jv, Ja, Jsc, Jb, Jtip, sq, sv, sa, dsc, dbeta, m, Q, V, A, TAU,
-           TIP, dQ, dV, dA, dTAU, dTIP)
+    _store(0, q, v, acc, Phi, tip, Jq, Jv, Ja, Jsc, Jtip, sq, sv, sa, dsc, m, Q, V, A, TAU, TIP,
+           dQ, dV, dA, dTAU, dTIP)
     # old state
     qo = q[m:].copy()
     vo = v[m:].copy()
@@ -470,8 +470,8 @@ def sensitivity_loop(t, th, dth, ddth, dTH, dDTH, dDDTH, dD, dsc, dbeta, static,
             Jv_o[:, :] = Jv
             Ja_o[:, :] = Ja
             steps += 1
-        _store(k + 1, q, v, acc, Phi, tip, Jq, Jv, Ja, Jsc, Jb, Jtip, sq, sv, sa, dsc, dbeta, m, Q, V,
-               A, TAU, TIP, dQ, dV, dA, dTAU, dTIP)
+        _store(k + 1, q, v, acc, Phi, tip, Jq, Jv, Ja, Jsc, Jtip, sq, sv, sa, dsc, m, Q, V, A,
+               TAU, TIP, dQ, dV, dA, dTAU, dTIP)
     stats[0] = 0
     stats[1] = t[N - 1]
     stats[2] = steps
@@ -523,8 +523,10 @@ def _joint_tangent(p, k, js, ns, tau_, d, th, dth, ddth, dTH, dDTH, dDDTH, dD, t
 
 
 @njit(cache=True)
-def _store(k, q, v, acc, Phi, tip, Jq, Jv, Ja, Jsc, Jb, Jtip, sq, sv, sa, dsc, dbeta, m, Q, V, A, TAU,
-           TIP, dQ, dV, dA, dTAU, dTIP):
+def _store(k, q, v, acc, Phi, tip, Jq, Jv, Ja, Jsc, Jtip, sq, sv, sa, dsc, m, Q, V, A, TAU, TIP,
+           dQ, dV, dA, dTAU, dTIP):
+    """Output sample k and its sensitivities (TAU: the joint rows of Phi; no elastic or
+    damping terms there, so no beta derivative)."""
     n = q.shape[0]
     P = sq.shape[1]
     for a in range(n):
