@@ -1,8 +1,9 @@
 """Compile (or load from numba's cache) the kernels most tests use, in one process per
-group: ``python tests/_warmup.py rigid|flexible``. tests/conftest.py runs both groups in
+group: ``python tests/_warmup.py rigid|flexible|gradient``. tests/conftest.py runs both groups in
 parallel before the xdist workers start, so that in a fresh clone the workers and the
 processes the tests spawn load the cache instead of each compiling the same kernels
-(~36 s CPU rigid, ~48 s flexible, measured cold; issue 22 part 9)."""
+(~36 s CPU rigid, ~48 s flexible, measured cold; the sensitivity loop of the flexible
+gradients ~3 min; issue 22 part 9)."""
 
 import sys
 
@@ -30,5 +31,20 @@ def flexible() -> None:
             simulate(sc, "trapezoid", x)
 
 
+def gradient() -> None:
+    """The forward-sensitivity loop of the flexible gradients (~3 min CPU cold)."""
+    from flexarm.planning.api import make
+    from flexarm.planning.flexible_gradients import affine_path, flexible_margins
+
+    for preset in ("paper-table3", "table3-physical"):
+        for kind in ("small", "large"):
+            sc = load_preset(preset, [("model.kind", kind), ("links.elements", 2),
+                                      ("task.duration", 0.3), ("model.grid", 31)])
+            pb = make(sc, "dlcc", "bspline", control_points=3)
+            flexible_margins(pb, affine_path(pb), np.zeros(pb.n_var), 0.3, 1.0)
+
+
+GROUPS = {"rigid": rigid, "flexible": flexible, "gradient": gradient}
+
 if __name__ == "__main__":
-    {"rigid": rigid, "flexible": flexible}[sys.argv[1]]()
+    GROUPS[sys.argv[1]]()

@@ -81,6 +81,6 @@ def pytest_configure(config):
     script = Path(__file__).with_name("_warmup.py")
     procs = [subprocess.Popen([sys.executable, str(script), group],
                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-             for group in ("flexible", "rigid")]
+             for group in ("gradient", "flexible", "rigid")]
     for p in procs:
         p.wait()
