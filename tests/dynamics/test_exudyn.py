@@ -41,8 +41,11 @@ def motion(sc, n=401):
     return Trajectory.from_profile(Trapezoid(2), DESIGN, q0, q1, task.duration, n)
 
 
-def exudyn_prescribed(arm, traj, elements=4, dt=1e-3, rho_inf=0.9):
-    """Run the Exudyn model; returns (t, tau (N, 2), tip (N, 2), wall time s)."""
+def exudyn_prescribed(arm, traj, elements=4, dt=1e-3, rho_inf=0.9, beta=0.0):
+    """Run the Exudyn model; returns (t, tau (N, 2), tip (N, 2), wall time s).
+
+    ``beta`` (s): material damping proportional to each stiffness (bending, axial, shear
+    damping = beta times the stiffness), flexarm's stiffness-proportional damping beta K."""
     import exudyn as exu
     from exudyn.itemInterface import (
         LoadMassProportional,
@@ -93,7 +96,10 @@ def exudyn_prescribed(arm, traj, elements=4, dt=1e-3, rho_inf=0.9):
                 crossSectionInertia=link.density * link.second_moment,
                 bendingStiffness=link.youngs_modulus * link.second_moment,
                 axialStiffness=link.youngs_modulus * link.area,
-                shearStiffness=link.shear_factor * link.shear_modulus * link.area))
+                shearStiffness=link.shear_factor * link.shear_modulus * link.area,
+                bendingDamping=beta * link.youngs_modulus * link.second_moment,
+                axialDamping=beta * link.youngs_modulus * link.area,
+                shearDamping=beta * link.shear_factor * link.shear_modulus * link.area))
             mb = mbs.AddMarker(MarkerBodyMass(bodyNumber=b))
             mbs.AddLoad(LoadMassProportional(markerNumber=mb, loadVector=[0, -g, 0]))
         mk = [mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=nodes[0], coordinate=c))
@@ -115,18 +121,15 @@ def exudyn_prescribed(arm, traj, elements=4, dt=1e-3, rho_inf=0.9):
         prev_tip = nodes[-1]
         r = r + link.length * e
     tip_node = tips[-1]
-    if arm.payload.mass > 0:
+    if arm.payload.mass > 0:  # a point mass tied to the tip node (no rotary inertia)
+        assert arm.payload.inertia == 0.0
         pn = mbs.AddNode(NodePoint2D(referenceCoordinates=list(r)))
-        mbs.AddObject(MassPoint2D(nodeNumber=pn, physicsMass=arm.payload.mass))
-        mm = mbs.AddMarker(MarkerBodyMass(bodyNumber=mbs.AddObject(MassPoint2D(
-            nodeNumber=mbs.AddNode(NodePoint2D(referenceCoordinates=list(r))),
-            physicsMass=0.0))))
-        del mm
+        pm = mbs.AddObject(MassPoint2D(nodeNumber=pn, physicsMass=arm.payload.mass))
         for c in range(2):
             ma = mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=tip_node, coordinate=c))
             mbp = mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=pn, coordinate=c))
             mbs.AddObject(ObjectConnectorCoordinate(markerNumbers=[ma, mbp]))
-        mpl = mbs.AddMarker(MarkerBodyMass(bodyNumber=mbs.NumberOfObjects() - 4))
+        mpl = mbs.AddMarker(MarkerBodyMass(bodyNumber=pm))
         mbs.AddLoad(LoadMassProportional(markerNumber=mpl, loadVector=[0, -g, 0]))
     s_tip = mbs.AddSensor(SensorNode(nodeNumber=tip_node, storeInternal=True,
                                      outputVariableType=exu.OutputVariableType.Position))
