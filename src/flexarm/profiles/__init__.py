@@ -22,6 +22,8 @@ quintic
     Rest-to-rest quintic, no design variables, :mod:`.quintic`.
 bspline
     Clamped quintic B-spline with K free control points per joint, :mod:`.bspline`.
+table
+    A sampled motion (t, q[, qdot, qddot]), quintic Hermite pieces, :mod:`.table`.
 """
 
 from __future__ import annotations
@@ -33,6 +35,7 @@ from .bspline import BSpline
 from .piecewise import PiecewisePoly, adapted_grid, real_roots_in
 from .quintic import Quintic
 from .spline import Spline
+from .table import Table
 from .trapezoid import Trapezoid
 
 __all__ = [
@@ -43,6 +46,7 @@ __all__ = [
     "Profile",
     "Quintic",
     "Spline",
+    "Table",
     "Trapezoid",
     "adapted_grid",
     "get_profile",
@@ -54,6 +58,7 @@ PROFILES: dict[str, type[Profile]] = {
     "spline": Spline,
     "quintic": Quintic,
     "bspline": BSpline,
+    "table": Table,
 }
 """Registry of profile families by name."""
 
