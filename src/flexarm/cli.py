@@ -155,10 +155,14 @@ def presets() -> None:
               help="Open loop: CSV with columns t,tau1..taum replayed from the start pose.")
 @click.option("--samples", type=int, default=None,
               help="Output samples over [0, T] (default: the config's model.grid).")
+@click.option("--motion", "motion_file", type=click.Path(dir_okay=False), default=None,
+              help="A sampled joint motion: CSV with t,q1..qm (quintic spline) or also "
+                   "dq1..dqm,ddq1..ddqm (quintic Hermite), e.g. a bound's motion.csv; "
+                   "T is its last time.")
 @output_options
 def simulate(preset, config_file, sets, model, profile, spline_param, control_points,
-             smooth_ends, params, duration, payload, elements, torques_file, samples, fmt,
-             no_plots, quiet, out) -> None:
+             smooth_ends, params, duration, payload, elements, torques_file, samples,
+             motion_file, fmt, no_plots, quiet, out) -> None:
     """Simulate one motion: prescribed joint profile, or open loop under torques."""
     from flexarm import io
     from flexarm.report.outputs import write_simulation
@@ -178,9 +182,23 @@ def simulate(preset, config_file, sets, model, profile, spline_param, control_po
                           + ", ".join(popts) + "): an open-loop run uses no profile")
     if samples is not None and not 2 <= samples <= MAX_SAMPLES:
         raise ConfigError("--samples", samples, f"must be an integer in [2, {MAX_SAMPLES}]")
+    if motion_file is not None and (torques_file is not None or params is not None
+                                    or duration is not None or popts):
+        raise ConfigError("--motion", motion_file, "cannot be combined with --torques, "
+                          "--params, --duration or profile options: the file is the motion")
     sc = _load_scenario(preset, config_file, sets,
                         _common_overrides(model, duration, payload, elements))
-    if torques_file is not None:
+    if motion_file is not None:
+        import dataclasses
+
+        from flexarm.profiles.table import read_motion
+
+        motion = read_motion(motion_file, sc.arm.n_links)
+        sc = dataclasses.replace(sc, task=dataclasses.replace(sc.task,
+                                                              duration=motion.duration))
+        res = run_simulation(sc, "table", samples=samples, t=motion.t, q=motion.q,
+                             dq=motion.dq, ddq=motion.ddq, source=motion.source)
+    elif torques_file is not None:
         table = read_torques(torques_file, sc.arm.n_links)
         res = run_simulation(sc, torques=table)
     else:

@@ -100,3 +100,35 @@ def test_a_table_off_the_task_poses_is_refused():
     assert get_profile("table", 2).n_params == 0       # the registry's empty member
     with pytest.raises(ConfigError, match="needs a sampled motion"):
         simulate(sc, "table")
+
+
+def test_cli_simulate_motion_file(tmp_path, capsys):
+    """``flexarm simulate --motion FILE``: the quintic written as a table reproduces the
+    quintic profile's peak torques; a bad combination is a one-line error, exit 2."""
+    import json
+
+    from flexarm import io
+    from flexarm.cli import main
+
+    sc = cfg.load_preset("paper-table3")
+    q0, q1 = joint_endpoints(sc)
+    t, q, dq, ddq = _quintic_table(q0, q1, 1.5, 9)
+    path = tmp_path / "motion.csv"
+    io.write_csv(path, ["t", "q1", "q2", "dq1", "dq2", "ddq1", "ddq2"],
+                 np.column_stack([t, q, dq, ddq]))
+    out = tmp_path / "sim"
+    assert main(["simulate", "--preset", "paper-table3", "--model", "rigid", "--motion",
+                 str(path), "--no-plots", "--out", str(out)]) == 0
+    ref = tmp_path / "ref"
+    assert main(["simulate", "--preset", "paper-table3", "--model", "rigid", "--profile",
+                 "quintic", "--duration", "1.5", "--no-plots", "--out", str(ref)]) == 0
+    got = json.loads((out / "result.json").read_text())
+    exp = json.loads((ref / "result.json").read_text())
+    assert got["scenario"]["task"]["duration"] == 1.5
+    assert got["peak_torque"] == pytest.approx(exp["peak_torque"], rel=1e-6)
+    capsys.readouterr()
+    code = main(["simulate", "--preset", "paper-table3", "--motion", str(path),
+                 "--duration", "2", "--out", str(tmp_path / "bad")])
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1 and "--motion" in err
+    assert not (tmp_path / "bad").exists()
