@@ -468,7 +468,10 @@ def solve_flexible(scenario: Scenario, model, chain, objective: str, q0: np.ndar
     ipopt = {"max_iter": settings.max_iter, "tol": settings.tol, "sb": "yes",
              "print_level": 5 if settings.verbose else 0,
              "hessian_approximation": settings.hessian,
-             "mu_strategy": "monotone"}
+             # MUMPS' default pivot tolerance (1e-6) gave inaccurate KKT solves here: primal
+             # regularization 1e9-1e14 and a stalled solve at N = 20, 10 ms steps; 1e-4
+             # converged in 38 iterations (docs/flexible_bound.md)
+             "mumps_pivtol": 1e-4, "mumps_pivtolmax": 0.1}
     opti.solver("ipopt", {"expand": True, "print_time": False}, ipopt)
     started = time.perf_counter()
     val = _solve(opti)
