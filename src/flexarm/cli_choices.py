@@ -1,14 +1,21 @@
 """Pieces of the command line shared by :mod:`flexarm.cli` and the commands registered
 on it (:mod:`flexarm.cli_bound`, :mod:`flexarm.cli_study`): the choices read lazily from
 the library's registries (so that ``flexarm presets`` and ``--help`` do not import the
-whole library) and the option groups every command has.
+whole library) and the option groups every command has, each declared once: the
+scenario, the output directory and the executor (``--workers`` / ``--scheduler``, parsed
+here, at the edge, into one spec).
 """
 
 from __future__ import annotations
 
+import functools
+from collections.abc import Callable
+from typing import Any
+
 import click
 
-__all__ = ["RegistryChoice", "output_options", "registry_names", "scenario_options"]
+__all__ = ["RegistryChoice", "executor_options", "output_options", "registry_names",
+           "robust_options", "scenario_options", "shaper_options"]
 
 
 def registry_names(kind: str) -> list[str]:
@@ -16,8 +23,9 @@ def registry_names(kind: str) -> list[str]:
 
     ``kind`` is "model" (:data:`flexarm.models.MODELS`), "profile"
     (:data:`flexarm.profiles.PROFILES`), "plan-profile" (the profiles with a
-    design vector to optimize), "objective" (:data:`flexarm.planning.problems.OBJECTIVES`)
-    or "optimizer" (:data:`flexarm.optim.OPTIMIZERS`). The one place to repoint when
+    design vector to optimize), "objective" (:data:`flexarm.planning.problems.OBJECTIVES`),
+    "bound-objective" (those with ``spec.bound``: the rigid bound's) or "optimizer"
+    (:data:`flexarm.optim.OPTIMIZERS`). The one place to repoint when
     a registry moves.
     """
     if kind == "model":
@@ -34,6 +42,10 @@ def registry_names(kind: str) -> list[str]:
         from flexarm.planning.problems import OBJECTIVES
 
         return list(OBJECTIVES)
+    if kind == "bound-objective":      # the objectives the rigid bound transcribes
+        from flexarm.planning.problems import OBJECTIVES
+
+        return [name for name, cls in OBJECTIVES.items() if cls.spec.bound]
     if kind == "optimizer":
         from flexarm.optim import OPTIMIZERS
 
@@ -83,3 +95,74 @@ def scenario_options(func):
     for opt in reversed(_scenario_options):
         func = opt(func)
     return func
+
+
+def shaper_options(func):
+    """--shaper, --shaper-frequency, --shaper-damping, passed to the command as one
+    ``shaper`` dict of the profile options they set (``{}`` without them)."""
+
+    @functools.wraps(func)
+    def wrapper(*args, **kwargs):
+        opts = {"shaper": kwargs.pop("shaper_kind"),
+                "shaper_frequency": kwargs.pop("shaper_frequency"),
+                "shaper_damping": kwargs.pop("shaper_damping")}
+        return func(*args, shaper={k: v for k, v in opts.items() if v is not None}, **kwargs)
+
+    for opt in reversed([
+            click.option("--shaper", "shaper_kind", type=click.Choice(["zv", "zvd", "ei"]),
+                         default=None, help="Input shaper convolved with the profile (any "
+                         "family; dlcc, min-effort, min-residual): tuned to the first "
+                         "locked-joint mode at the start pose, payload.mass on."),
+            click.option("--shaper-frequency", type=float, default=None, metavar="HZ",
+                         help="Frequency the shaper is tuned to, Hz (default: that mode's)."),
+            click.option("--shaper-damping", type=float, default=None,
+                         help="Damping ratio the shaper assumes (default: that mode's under "
+                              "the model's damping).")]):
+        wrapper = opt(wrapper)
+    return wrapper
+
+
+def robust_options(func):
+    """--robust KEY=LO:HI (repeatable) and --robust-samples N, passed to the command as
+    ``robust = (texts, samples)``."""
+
+    @functools.wraps(func)
+    def wrapper(*args, **kwargs):
+        robust = (tuple(kwargs.pop("robust_ranges")), kwargs.pop("robust_samples"))
+        return func(*args, robust=robust, **kwargs)
+
+    for opt in reversed([
+            click.option("--robust", "robust_ranges", multiple=True, metavar="KEY=LO:HI",
+                         help="Plan on every model of relative errors of a numeric config "
+                              "key, e.g. links.stiffness=0.8:1.2 (E and G together) or "
+                              "payload.mass=0.9:1.1 (repeatable): corners and nominal."),
+            click.option("--robust-samples", type=int, default=None, metavar="N",
+                         help="Also N scrambled Sobol points inside the --robust box "
+                              "(seeded by --seed).")]):
+        wrapper = opt(wrapper)
+    return wrapper
+
+
+WORKERS_HELP = ("Local processes (1: this process), or 'dask[:N]' for a Dask LocalCluster "
+                "of N workers; the results are the same for any choice.")
+SCHEDULER_HELP = "Run on an existing Dask cluster: its scheduler's address."
+
+
+def executor_options(func: Callable[..., Any]) -> Callable[..., Any]:
+    """Decorator: ``--workers N|dask[:N]`` and ``--scheduler tcp://HOST:PORT``.
+
+    The command receives ``workers`` (int, ``"dask[:N]"`` or ``"tcp://HOST:PORT"``)
+    and no ``scheduler``; a bad pair raises :class:`~flexarm.errors.ConfigError`
+    (exit 2) before the command's body runs.
+    """
+
+    @functools.wraps(func)
+    def command(*args: Any, workers: str, scheduler: str | None, **kwargs: Any) -> Any:
+        from flexarm.executors import executor_spec
+
+        return func(*args, workers=executor_spec(workers, scheduler), **kwargs)
+
+    command = click.option("--scheduler", default=None, metavar="tcp://HOST:PORT",
+                           help=SCHEDULER_HELP)(command)
+    return click.option("--workers", default="1", show_default=True, metavar="N|dask[:N]",
+                        help=WORKERS_HELP)(command)

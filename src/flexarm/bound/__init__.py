@@ -3,6 +3,8 @@
 ``bound(scenario, objective, ...)`` returns the best rigid rest-to-rest motion under the
 same constraints as ``plan`` (no profile family), re-checked on a 10x finer grid by the
 planning layer's own margin code. CasADi is imported only when this package is.
+:mod:`.starts` provides the ``bound`` start of the free-form profiles (registered by
+``flexarm/__init__.py`` in :data:`flexarm.providers.START_PROVIDERS`).
 """
 
 from .api import bound, dense_trajectory

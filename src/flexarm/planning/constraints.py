@@ -181,6 +181,25 @@ class Margin:
                 "unit": self.unit, "satisfied": self.satisfied,
                 "active": self.is_active()}
 
+    @classmethod
+    def from_dict(cls, name: str, data: dict) -> Margin:
+        """The inverse of :meth:`to_dict` (a None value is +inf if it was satisfied, nan
+        otherwise; other None numbers nan)."""
+        def num(v, missing=math.nan):
+            return missing if v is None else float(v)
+
+        value = num(data.get("value"), math.inf if data.get("satisfied") else math.nan)
+        joint = data.get("joint")
+        return cls(name=name, value=value, time=num(data.get("time")),
+                   joint=None if joint is None else int(joint),
+                   quantity=num(data.get("quantity")), limit=num(data.get("limit")),
+                   unit=str(data.get("unit", "1")))
+
+
+def margins_from_dict(data: dict[str, dict]) -> tuple[Margin, ...]:
+    """Margins from their ``{name: Margin.to_dict()}`` form, in its order."""
+    return tuple(Margin.from_dict(name, d) for name, d in data.items())
+
 
 @dataclass(frozen=True)
 class BatchMargins:
@@ -386,16 +405,6 @@ def order_margin(x: np.ndarray, profile) -> dict:
         ``{"order": (value, time, joint, quantity, limit)}``.
     """
     return profile.order_margin(np.atleast_2d(np.asarray(x, dtype=float)))
-
-
-def _peak_margin(pp, scale: float, limit: np.ndarray, T) -> tuple:
-    """Margin 1 - max_j peak|p_j| scale / limit_j of a PiecewisePoly, exact."""
-    peak, z = pp.peak_abs()                                 # (B, m)
-    ratio = peak * scale / limit
-    j = np.argmax(ratio, axis=1)
-    B = ratio.shape[0]
-    r = np.arange(B)
-    return (1.0 - ratio[r, j], z[r, j] * T, j, peak[r, j] * scale, limit[j])
 
 
 def exact_kinematic_margins(pp, T, limits: Limits, task: Task) -> dict:
@@ -620,7 +629,7 @@ def hold_endpoint_margin(t: np.ndarray, tip: np.ndarray, goal: np.ndarray, toler
 def rest_holding_torques(model, arm, poses: np.ndarray, time_step: float) -> np.ndarray:
     """Joint torques that hold the arm at rest at each pose, shape (P, m), N m.
 
-    Rigid model (``model.name == "rigid"``): the gravity torques
+    A model whose links do not deform (``model.deforms`` false): the gravity torques
     (:func:`flexarm.dynamics.rigid.gravity`). Flexible models: the joint torque of
     the arm held still in its static equilibrium, from a three-sample rest
     simulation of ``model.prescribed`` (its initial state is the static
@@ -640,7 +649,7 @@ def rest_holding_torques(model, arm, poses: np.ndarray, time_step: float) -> np.
     from flexarm.dynamics.protocol import Trajectory
 
     poses = np.atleast_2d(np.asarray(poses, dtype=float))
-    if getattr(model, "name", None) == "rigid":
+    if not model.deforms:
         return rigid.gravity(arm, poses)
     rows = []
     for q in poses:
@@ -685,7 +694,8 @@ def motion_margins(scenario, profile, x: np.ndarray, resp, duration: float | Non
         a hold).
     """
     from flexarm.dynamics import rigid
-    from flexarm.planning.problems import joint_endpoints
+
+    from .poses import joint_endpoints
 
     arm, task = scenario.arm, scenario.task
     q0, q1 = joint_endpoints(scenario) if poses is None else poses

@@ -21,6 +21,7 @@ import numpy as np
 from flexarm import config as cfg
 from flexarm import io
 from flexarm.executors import Executor, get_executor, workers_label
+from flexarm.report.html import after_run, write_cases
 from flexarm.report.outputs import scenario_at
 from flexarm.report.progress import progress_bar
 from flexarm.report.yardstick import gap_percent, rigid_bounds
@@ -198,10 +199,15 @@ def run_job(job: tuple) -> Any:
     if kind == "validation":
         return _validation(*job[1:])
     from flexarm.planning.api import plan
+    from flexarm.planning.settings import ProblemSettings, RunSettings, SearchSettings
 
     _, case, sc, optimizer, seed, budget, kw = job
-    res = plan(sc, case.objective, case.profile, optimizer=optimizer, seed=seed,
-               budget=budget, workers=1, **kw)
+    kw = dict(kw)
+    res = plan(sc, case.objective, case.profile,
+               problem=ProblemSettings(payload=kw.pop("payload", None)),
+               search=SearchSettings(optimizer=optimizer, seed=seed, budget=budget,
+                                     x0=kw.pop("x0", None)),
+               run=RunSettings(workers=1), profile_options=kw)
     _complete(res)
     row = _row(case, res, sc)
     if res.response is not None and math.isfinite(res.value):
@@ -219,7 +225,7 @@ def _case_job(case: Case, base, budgets: dict, optimizer: str, seed: int,
     if case.profile in EXTRA_PROFILES and case.model != "rigid":
         budget = budgets.get("warm", budget)
     kw: dict[str, Any] = {}
-    if case.objective == "min-time":
+    if case.table == "table5":          # Table 5: minimum time at a fixed tip mass
         kw["payload"] = TABLE5_PAYLOAD
     opt_name = optimizer
     if case.profile == "bspline":
@@ -391,6 +397,8 @@ def reproduce(out: Path, level: str = "quick", workers: int | str | Executor = 1
         io.atomic_write_text(stage / "report.md", _report(rows, validation, level, optimizer,
                                                           seed, budgets, base, wall,
                                                           figures, bounds))
+        write_cases(stage, results)
+        after_run(stage)
     return {"table4": rows["table4"], "table5": rows["table5"],
             "validation": {k: v for k, v in validation.items() if not k.startswith("_")},
             "wall_s": wall}
@@ -409,7 +417,10 @@ def _validation(budget: int, optimizer: str, seed: int, overrides) -> dict[str, 
     t0 = time.perf_counter()
     sc = cfg.load_preset("paper-table2", [o for o in overrides or []
                                           if not o[0].startswith("links.")])
-    res = plan(sc, "min-effort", "trapezoid", optimizer=optimizer, seed=seed, budget=budget)
+    from flexarm.planning.settings import SearchSettings
+
+    res = plan(sc, "min-effort", "trapezoid",
+               search=SearchSettings(optimizer=optimizer, seed=seed, budget=budget))
     _complete(res)
     traj = res.trajectory
     prescribed = {"rigid": res.response}
@@ -482,7 +493,7 @@ def _figures(stage: Path, base, results: dict, validation: dict, fmt: str) -> li
 
 def _bound_summary(b) -> dict[str, Any]:
     return {"value": float(b.value), "unit": b.unit, "feasible": bool(b.feasible),
-            "intervals": int(b.intervals), "status": b.status, "solve_s": float(b.solve_s),
+            "intervals": int(b.intervals), "status": b.solver_status, "solve_s": float(b.solve_s),
             "duration": float(b.duration), "payload": float(b.payload),
             "max_violation": float(b.max_violation)}
 

@@ -28,6 +28,8 @@ from flexarm import config as cfg
 from flexarm import io
 from flexarm.arm import Scenario
 from flexarm.executors import Executor, executor_context
+from flexarm.report.html import after_run, write_cases
+from flexarm.report.html_pages import SUB_RUNS, run_key
 
 __all__ = ["COLUMNS", "non_dominated", "run_pareto", "time_objective"]
 
@@ -88,17 +90,22 @@ def _at(sc: Scenario, model: str) -> Scenario:
     return dataclasses.replace(sc, model=dataclasses.replace(sc.model, kind=model))
 
 
-def _min_time_task(task: tuple) -> dict[str, Any]:
+def _min_time_task(task: tuple) -> tuple[dict[str, Any], Any]:
+    """The point's row and its plan (None if the plan failed)."""
     sc, model, payload, profile, optimizer, budget, seed = task
     from flexarm.planning.api import plan
+    from flexarm.planning.settings import ProblemSettings, RunSettings, SearchSettings
 
     t0 = time.perf_counter()
+    res = None
     objective = time_objective(sc)
     row: dict[str, Any] = {"model": model, "payload_requested": float(payload),
-                           "time_kind": "settled" if objective != "min-time" else "arrival"}
+                           "time_kind": "settled" if sc.task.settle_time > 0 else "arrival"}
     try:
-        res = plan(_at(sc, model), objective, profile, optimizer=optimizer, seed=seed,
-                   budget=budget, payload=float(payload), workers=1)
+        res = plan(_at(sc, model), objective, profile,
+                   problem=ProblemSettings(payload=float(payload)),
+                   search=SearchSettings(optimizer=optimizer, seed=seed, budget=budget),
+                   run=RunSettings(workers=1))
         row.update(min_time=float(res.value) if res.feasible else math.nan,
                    arrival_time=float(res.duration) if res.feasible else math.nan,
                    feasible=bool(res.feasible), active="+".join(res.active), error="")
@@ -106,17 +113,20 @@ def _min_time_task(task: tuple) -> dict[str, Any]:
         row.update(min_time=math.nan, arrival_time=math.nan, feasible=False, active="",
                    error=f"{type(exc).__name__}: {exc}".replace("\n", " "))
     row["wall_s"] = time.perf_counter() - t0
-    return row
+    return row, res
 
 
 def _dlcc_task(task: tuple) -> tuple[float, float, str]:
     sc, model, duration, profile, optimizer, budget, seed = task
     from flexarm.planning.api import plan
+    from flexarm.planning.settings import ProblemSettings, RunSettings, SearchSettings
 
     t0 = time.perf_counter()
     try:
-        res = plan(_at(sc, model), "dlcc", profile, optimizer=optimizer, seed=seed,
-                   budget=budget, duration=float(duration), workers=1)
+        res = plan(_at(sc, model), "dlcc", profile,
+                   problem=ProblemSettings(duration=float(duration)),
+                   search=SearchSettings(optimizer=optimizer, seed=seed, budget=budget),
+                   run=RunSettings(workers=1))
         return (float(res.value) if res.feasible else math.nan, time.perf_counter() - t0, "")
     except Exception as exc:  # noqa: BLE001
         return math.nan, time.perf_counter() - t0, f"{type(exc).__name__}: {exc}"
@@ -157,7 +167,9 @@ def run_pareto(scenario: Scenario, models: Sequence[str], profile: str,
              for m in models for p in payloads]
     started = time.perf_counter()
     with executor_context(workers, scheduler) as ex:
-        rows = ex.map(_min_time_task, tasks)
+        done = ex.map(_min_time_task, tasks)
+        rows = [row for row, _ in done]
+        plans = {run_key(row): res for row, res in done}
         for r in rows:
             r["dlcc_at_min_time"] = math.nan
             r["payload"] = r["payload_requested"] if r["feasible"] else math.nan
@@ -195,4 +207,6 @@ def run_pareto(scenario: Scenario, models: Sequence[str], profile: str,
                 from flexarm.study.plots import pareto_figure
 
                 pareto_figure(stage / f"pareto.{fmt}", rows)
+            write_cases(stage, plans, SUB_RUNS["pareto"])
+            after_run(stage)
     return rows

@@ -41,6 +41,7 @@ from flexarm import io
 from flexarm.arm import Scenario
 from flexarm.errors import ConfigError
 from flexarm.executors import Executor, executor_context
+from flexarm.report.html import after_run
 
 __all__ = [
     "ALIASES",
@@ -55,6 +56,11 @@ __all__ = [
     "run_sweep",
     "split_values",
 ]
+
+FOUND_KEYS = {"payload": ("payload.mass", "the largest tip mass", "duration"),
+              "duration": ("task.duration", "the shortest T", "payload")}
+"""Per input an objective may find (:attr:`~flexarm.planning.ObjectiveSpec.finds`): the
+config key a plan sweep may not vary then, what is found, and what to vary instead."""
 
 ALIASES = {"duration": "task.duration", "payload": "payload.mass"}
 """Short names accepted by ``--vary`` besides every ``--set`` key."""
@@ -205,6 +211,11 @@ class SweepSpec:
         Design vector of simulate mode.
     optimizer, budget, seed
         Plan mode: the optimizer, its budget (None: the objective's default) and seed.
+    robust : tuple of str
+        Plan mode: ``KEY=LO:HI`` model errors each point's plan must hold for
+        (:mod:`flexarm.planning.robust`, relative to the point's scenario).
+    robust_samples : int
+        Sobol points of the robust set (seeded by ``seed``).
     """
 
     source: str
@@ -217,6 +228,8 @@ class SweepSpec:
     optimizer: str = "de"
     budget: int | None = None
     seed: int = 0
+    robust: tuple = ()
+    robust_samples: int = 0
 
     def __post_init__(self) -> None:
         if not self.source.startswith(("preset:", "config:")):
@@ -236,23 +249,32 @@ class SweepSpec:
         if self.mode not in ("plan", "simulate"):
             raise ConfigError("mode", self.mode, "must be plan or simulate")
         if self.mode == "plan":
-            from flexarm.planning.problems import PROBLEMS
+            from flexarm.planning.problems import OBJECTIVES
 
-            if self.objective not in PROBLEMS:
+            if self.objective not in OBJECTIVES:
                 raise ConfigError("--objective", self.objective,
-                                  "--plan needs --objective " + "|".join(PROBLEMS))
-            if self.objective == "dlcc" and "payload.mass" in keys:
-                raise ConfigError("--vary", labels[keys.index("payload.mass")],
-                                  "dlcc finds the largest tip mass; vary duration instead")
-            if self.objective == "min-time" and "task.duration" in keys:
-                raise ConfigError("--vary", labels[keys.index("task.duration")],
-                                  "min-time finds the shortest T; vary payload instead")
+                                  "--plan needs --objective " + "|".join(OBJECTIVES))
+            for found in OBJECTIVES[self.objective].spec.finds:
+                key, what, other = FOUND_KEYS[found]
+                if key in keys:
+                    raise ConfigError("--vary", labels[keys.index(key)],
+                                      f"{self.objective} finds {what}; vary {other} instead")
             if self.params:
                 raise ConfigError("--params", list(self.params), "only with --simulate")
             if self.budget is not None and self.budget < 1:
                 raise ConfigError("--budget", self.budget, "must be a positive integer")
         elif self.objective is not None:
             raise ConfigError("--objective", self.objective, "only with --plan")
+        object.__setattr__(self, "robust", tuple(self.robust))
+        if self.robust and self.mode != "plan":
+            raise ConfigError("--robust", list(self.robust), "only with --plan")
+        self.model_set()      # validates the ranges
+
+    def model_set(self):
+        """The :class:`~flexarm.planning.robust.ModelSet` of ``robust``, or None."""
+        from flexarm.planning.robust import ModelSet
+
+        return ModelSet.from_options(self.robust, self.robust_samples, self.seed)
 
     @property
     def labels(self) -> list[str]:
@@ -349,6 +371,7 @@ class SweepSpec:
         d["varies"] = [v.to_dict() for v in self.varies]
         d["sets"] = [list(s) for s in self.sets]
         d["params"] = list(self.params)
+        d["robust"] = list(self.robust)
         return io.to_jsonable(d)
 
 
@@ -415,9 +438,12 @@ def evaluate_point(spec: SweepSpec, index: int, point: dict, sc: Scenario) -> Po
 
 def _plan_point(spec: SweepSpec, sc: Scenario):
     from flexarm.planning.api import plan
+    from flexarm.planning.settings import ProblemSettings, RunSettings, SearchSettings
 
-    return plan(sc, spec.objective, spec.profile, optimizer=spec.optimizer, seed=spec.seed,
-                budget=spec.budget, workers=1)
+    return plan(sc, spec.objective, spec.profile,
+                problem=ProblemSettings(robust=spec.model_set()),
+                search=SearchSettings(optimizer=spec.optimizer, seed=spec.seed,
+                                      budget=spec.budget), run=RunSettings(workers=1))
 
 
 def _simulate_point(spec: SweepSpec, sc: Scenario) -> tuple[Any, dict]:
@@ -616,6 +642,7 @@ def run_sweep(spec: SweepSpec, out: str | Path, workers: int | str | Executor = 
         from flexarm.study.plots import sweep_figures
 
         sweep_figures(out, spec, ordered, fmt=fmt)
+    after_run(out)
     return ordered
 
 
