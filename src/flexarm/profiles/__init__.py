@@ -22,6 +22,8 @@ quintic
     Rest-to-rest quintic, no design variables, :mod:`.quintic`.
 bspline
     Clamped quintic B-spline with K free control points per joint, :mod:`.bspline`.
+table
+    A sampled motion (t, q[, qdot, qddot]), quintic Hermite pieces, :mod:`.table`.
 
 Any family takes an input shaper (``shaper="zv" | "zvd" | "ei"``, options
 ``shaper_frequency`` and ``shaper_damping``): :mod:`.shaped`, :mod:`.shapers`.
@@ -37,6 +39,7 @@ from .piecewise import PiecewisePoly, adapted_grid, real_roots_in
 from .quintic import Quintic
 from .shaped import ShapedProfile
 from .spline import Spline
+from .table import Table
 from .trapezoid import Trapezoid
 
 __all__ = [
@@ -48,6 +51,7 @@ __all__ = [
     "Quintic",
     "ShapedProfile",
     "Spline",
+    "Table",
     "Trapezoid",
     "adapted_grid",
     "get_profile",
@@ -59,6 +63,7 @@ PROFILES: dict[str, type[Profile]] = {
     "spline": Spline,
     "quintic": Quintic,
     "bspline": BSpline,
+    "table": Table,
 }
 """Registry of profile families by name."""
 
