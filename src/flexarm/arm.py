@@ -18,6 +18,7 @@ from flexarm.errors import ConfigError
 
 __all__ = [
     "Arm",
+    "Joints",
     "Limits",
     "Link",
     "ModelOptions",
@@ -162,14 +163,37 @@ class Limits:
         tau_max, N m.
     position : tuple of (float, float), shape (m, 2), optional
         Joint ranges [lo, hi], rad; None means unlimited.
+    jerk : tuple of float, shape (m,), optional
+        k_j, rad/s^3: |d3q/dt3| <= k_j, exact between samples on a profile's pieces.
+    torque_speed : tuple of tables, one per joint, optional
+        Motor torque envelope tau_env(|q_dot|): each joint's table is a tuple of
+        (speed rad/s, torque N m) points, speeds strictly increasing from 0, linear in
+        between and the last torque beyond the last speed. The config also takes
+        ``[stall_torque, no_load_speed]`` per joint (the line from (0, stall) to
+        (no_load, 0)), or one such pair for every joint.
+    power : tuple of float, shape (m,), optional
+        P_max, W: |tau_i q_dot_i| <= P_max,i.
     """
 
     velocity: tuple[float, ...]
     acceleration: tuple[float, ...]
     torque: tuple[float, ...]
     position: tuple[tuple[float, float], ...] | None = None
+    jerk: tuple[float, ...] | None = None
+    torque_speed: tuple[tuple[tuple[float, float], ...], ...] | None = None
+    power: tuple[float, ...] | None = None
 
     def __post_init__(self) -> None:
+        self._check_basic()
+        m = len(self.velocity)
+        for name in ("jerk", "power"):
+            if getattr(self, name) is not None:
+                object.__setattr__(self, name, _vector(f"limits.{name}", getattr(self, name),
+                                                       m, positive=True))
+        if self.torque_speed is not None:
+            object.__setattr__(self, "torque_speed", _torque_speed(self.torque_speed, m))
+
+    def _check_basic(self) -> None:
         object.__setattr__(self, "velocity", _vector("limits.velocity", self.velocity,
                                                      positive=True))
         m = len(self.velocity)
@@ -203,6 +227,132 @@ class Limits:
     def n(self) -> int:
         """Number of joints the limits are given for."""
         return len(self.velocity)
+
+
+def _torque_speed(value: Any, m: int) -> tuple:
+    """``limits.torque_speed`` as one (speed, torque) table per joint (see :class:`Limits`)."""
+    key = "limits.torque_speed"
+    if isinstance(value, str):
+        raise ConfigError(key, value, "must be [stall_torque, no_load_speed] or a list of "
+                          "one entry per joint, not a string")
+    try:
+        items = list(value)
+    except TypeError:
+        raise ConfigError(key, value, "must be [stall_torque, no_load_speed] or a list of "
+                          "one entry per joint") from None
+    if len(items) == 2 and all(isinstance(v, (int, float, np.integer, np.floating))
+                               and not isinstance(v, bool) for v in items):
+        items = [items] * m                      # one line for every joint
+    if len(items) != m:
+        raise ConfigError(key, items, f"must have {m} entries (one per joint), each "
+                          "[stall_torque, no_load_speed] or [[speed, torque], ...]")
+    tables = []
+    for j, item in enumerate(items):
+        k = f"{key}[{j}]"
+        if isinstance(item, str):
+            raise ConfigError(k, item, "must be [stall_torque, no_load_speed] or "
+                              "[[speed, torque], ...], not a string")
+        try:
+            rows = list(item)
+        except TypeError:
+            raise ConfigError(k, item, "must be [stall_torque, no_load_speed] or "
+                              "[[speed, torque], ...]") from None
+        if len(rows) == 2 and not any(isinstance(r, (list, tuple)) for r in rows):
+            stall, no_load = _vector(k, rows, 2, positive=True)
+            tables.append(((0.0, stall), (no_load, 0.0)))
+            continue
+        if len(rows) < 2:
+            raise ConfigError(k, rows, "a (speed, torque) table needs at least 2 points")
+        pts = [_vector(f"{k}[{i}]", r, 2) for i, r in enumerate(rows)]
+        if pts[0][0] != 0.0:
+            raise ConfigError(k, [list(p) for p in pts], "the first speed must be 0 (the "
+                              "stall torque)")
+        for i in range(1, len(pts)):
+            if not pts[i][0] > pts[i - 1][0]:
+                raise ConfigError(k, [list(p) for p in pts], f"speeds must increase strictly:"
+                                  f" {pts[i][0]:g} rad/s after {pts[i - 1][0]:g} rad/s")
+        if any(t < 0 for _, t in pts) or pts[0][1] <= 0:
+            raise ConfigError(k, [list(p) for p in pts], "torques must be >= 0 and the stall "
+                              "torque > 0")
+        tables.append(tuple(pts))
+    return tuple(tables)
+
+
+#: Default width w of the smoothed Coulomb friction tau_c tanh(q_dot / w), rad/s.
+COULOMB_WIDTH = 1e-2
+
+
+@dataclass(frozen=True)
+class Joints:
+    """Per-joint drive properties (the ``[joints]`` table); every entry optional.
+
+    Parameters
+    ----------
+    name : tuple of str, shape (m,), optional
+        Joint names for exported trajectories (default ``joint1..jointm``).
+    viscous : tuple of float, shape (m,), optional
+        Viscous friction b_i, N m s/rad.
+    coulomb : tuple of float, shape (m,), optional
+        Coulomb friction tau_c,i, N m. The motor torque is
+        ``tau + b q_dot + tau_c tanh(q_dot / w)`` (:func:`flexarm.dynamics.friction`):
+        the smoothing keeps every torque margin continuous in the design.
+    coulomb_width : float
+        w, rad/s (default :data:`COULOMB_WIDTH` = 0.01 rad/s: the smoothed friction is
+        within 1 % of tau_c for |q_dot| >= 2.65 w).
+
+    Lengths are checked against the arm in :class:`Arm`.
+    """
+
+    name: tuple[str, ...] | None = None
+    viscous: tuple[float, ...] | None = None
+    coulomb: tuple[float, ...] | None = None
+    coulomb_width: float = COULOMB_WIDTH
+
+    def __post_init__(self) -> None:
+        if self.name is not None:
+            if isinstance(self.name, str):
+                raise ConfigError("joints.name", self.name, "must be a list of strings, one "
+                                  "per joint")
+            names = tuple(self.name)
+            for i, v in enumerate(names):
+                if not isinstance(v, str) or not v.strip():
+                    raise ConfigError(f"joints.name[{i}]", v, "must be a non-empty string")
+            if len(set(names)) != len(names):
+                raise ConfigError("joints.name", list(names), "must be distinct")
+            object.__setattr__(self, "name", names)
+        for key in ("viscous", "coulomb"):
+            v = getattr(self, key)
+            if v is not None:
+                vec = _vector(f"joints.{key}", v)
+                for i, c in enumerate(vec):
+                    _nonneg(f"joints.{key}[{i}]", c)
+                object.__setattr__(self, key, vec)
+        object.__setattr__(self, "coulomb_width",
+                           _positive("joints.coulomb_width", self.coulomb_width))
+
+    def check(self, m: int) -> None:
+        """Raise ConfigError unless every per-joint entry has m values."""
+        for key in ("name", "viscous", "coulomb"):
+            v = getattr(self, key)
+            if v is not None and len(v) != m:
+                raise ConfigError(f"joints.{key}", list(v),
+                                  f"must have {m} entries, one per joint")
+
+    @property
+    def has_friction(self) -> bool:
+        """True if any viscous or Coulomb coefficient is non-zero."""
+        return any(v is not None and any(c > 0 for c in v)
+                   for v in (self.viscous, self.coulomb))
+
+    def names(self, m: int) -> list[str]:
+        """Joint names, ``joint1..jointm`` by default."""
+        return list(self.name) if self.name is not None else [f"joint{j + 1}"
+                                                               for j in range(m)]
+
+    @property
+    def is_default(self) -> bool:
+        """True if nothing is set (the table is then left out of config.toml)."""
+        return self == Joints()
 
 
 @dataclass(frozen=True)
@@ -386,6 +536,8 @@ class Arm:
         Gravitational acceleration along -Z, m/s^2 (0 for a horizontal plane).
     name : str
         Free text.
+    joints : Joints
+        Joint names and friction (the ``[joints]`` table).
     """
 
     links: tuple[Link, ...]
@@ -393,6 +545,7 @@ class Arm:
     payload: Payload = field(default_factory=Payload)
     gravity: float = 9.81
     name: str = "arm"
+    joints: Joints = field(default_factory=Joints)
 
     def __post_init__(self) -> None:
         links = tuple(self.links)
@@ -405,6 +558,9 @@ class Arm:
         if self.limits.n != len(links):
             raise ConfigError("limits.velocity", list(self.limits.velocity),
                               f"must have {len(links)} entries, one per link")
+        if not isinstance(self.joints, Joints):
+            raise ConfigError("joints", self.joints, "must be a Joints table")
+        self.joints.check(len(links))
         object.__setattr__(self, "gravity", _nonneg("gravity", self.gravity))
         if not isinstance(self.name, str):
             raise ConfigError("name", self.name, "must be a string")

@@ -570,6 +570,7 @@ class _InterruptGuard:
 
 
 from flexarm.cli_bound import bound as _bound; cli.add_command(_bound)  # noqa: E402,E702,I001
+from flexarm.cli_export import export as _export; cli.add_command(_export)  # noqa: E402,E702,I001
 from flexarm.cli_study import register as _register_study  # noqa: E402, I001
 _register_study(cli)
 # ----------------------------------------------------------------------------- entry point

@@ -6,8 +6,9 @@ The file layout (every key is documented in the README)::
     [[links]]  length, area, density, second_moment, youngs_modulus,
                shear_modulus, shear_factor, elements      (one table per link)
     [payload]  mass, inertia
-    [limits]   velocity, acceleration, torque, position   (lists, one entry per joint;
-                                                            a single number applies to all)
+    [limits]   velocity, acceleration, torque, position,  (lists, one entry per joint;
+               jerk, torque_speed, power                    a single number applies to all)
+    [joints]   name, viscous, coulomb, coulomb_width      (optional: names and friction)
     [task]     start, goal, elbow, duration, tolerance, singularity_margin
     [model]    kind, kinematics, rotary_inertia, shear, initial, damping_mass,
                damping_stiffness, time_step, newton_tol, grid
@@ -25,7 +26,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from flexarm.arm import Arm, Limits, Link, ModelOptions, Payload, Scenario, Task
+from flexarm.arm import Arm, Joints, Limits, Link, ModelOptions, Payload, Scenario, Task
 from flexarm.errors import ConfigError
 
 __all__ = [
@@ -42,8 +43,10 @@ __all__ = [
 
 PRESETS = ("paper-table3", "paper-table2", "table3-physical")
 
-_TOP_KEYS = {"name", "gravity", "links", "payload", "limits", "task", "model", "description"}
-_TABLES = {"payload": Payload, "limits": Limits, "task": Task, "model": ModelOptions}
+_TOP_KEYS = {"name", "gravity", "links", "payload", "limits", "task", "model", "description",
+             "joints"}
+_TABLES = {"payload": Payload, "limits": Limits, "task": Task, "model": ModelOptions,
+           "joints": Joints}
 
 
 def _field_names(cls: type) -> set[str]:
@@ -112,11 +115,11 @@ def scenario_from_dict(data: dict[str, Any]) -> Scenario:
     links = tuple(_build_link(lk, i + 1) for i, lk in enumerate(links_raw))
     m = len(links)
     limits_raw = dict(data.get("limits") or {})
-    for key in ("velocity", "acceleration", "torque"):
+    for key in ("velocity", "acceleration", "torque", "jerk", "power"):
         if key in limits_raw and isinstance(limits_raw[key], (int, float)) \
                 and not isinstance(limits_raw[key], bool):
             limits_raw[key] = [limits_raw[key]] * m
-    for key in ("velocity", "acceleration", "torque", "position"):
+    for key in ("velocity", "acceleration", "torque", "position", "jerk", "power"):
         value = limits_raw.get(key)
         if isinstance(value, list) and len(value) != m:
             raise ConfigError(f"limits.{key}", value,
@@ -124,6 +127,14 @@ def scenario_from_dict(data: dict[str, Any]) -> Scenario:
     if "limits" not in data:
         raise ConfigError("limits", None, "is required: velocity, acceleration, torque")
     limits = _build(Limits, limits_raw, "limits")
+    joints_raw = dict(data.get("joints") or {}) if isinstance(data.get("joints", {}), dict) \
+        else data["joints"]
+    if isinstance(joints_raw, dict):
+        for key in ("viscous", "coulomb"):
+            v = joints_raw.get(key)
+            if isinstance(v, (int, float)) and not isinstance(v, bool):
+                joints_raw[key] = [v] * m
+    joints = _build(Joints, joints_raw, "joints")
     payload = _build(Payload, data.get("payload", {}), "payload")
     if "task" not in data:
         raise ConfigError("task", None, "is required: start, goal, ...")
@@ -133,7 +144,8 @@ def scenario_from_dict(data: dict[str, Any]) -> Scenario:
     if not isinstance(name, str):
         raise ConfigError("name", name, "must be a string")
     gravity = data.get("gravity", 9.81)
-    arm = Arm(links=links, limits=limits, payload=payload, gravity=gravity, name=name)
+    arm = Arm(links=links, limits=limits, payload=payload, gravity=gravity, name=name,
+              joints=joints)
     return Scenario(arm=arm, task=task, model=model)
 
 
@@ -147,12 +159,12 @@ def scenario_to_dict(scenario: Scenario) -> dict[str, Any]:
             if value is None:
                 continue
             if isinstance(value, tuple):
-                value = [list(v) if isinstance(v, tuple) else v for v in value]
+                value = _lists(value)
             out[f.name] = value
         return out
 
     arm = scenario.arm
-    return {
+    out = {
         "name": arm.name,
         "gravity": arm.gravity,
         "links": [table(lk) for lk in arm.links],
@@ -161,6 +173,14 @@ def scenario_to_dict(scenario: Scenario) -> dict[str, Any]:
         "task": table(scenario.task),
         "model": table(scenario.model),
     }
+    if not arm.joints.is_default:      # the table only when set (older files unchanged)
+        out["joints"] = table(arm.joints)
+    return out
+
+
+def _lists(value: Any) -> Any:
+    """Nested tuples as nested lists (TOML arrays)."""
+    return [_lists(v) for v in value] if isinstance(value, (tuple, list)) else value
 
 
 def _toml_value(value: Any) -> str:
@@ -200,7 +220,9 @@ def dump_toml(scenario: Scenario) -> str:
     lines = [f"name = {_toml_value(data['name'])}", f"gravity = {_toml_value(data['gravity'])}"]
     for link in data["links"]:
         lines += ["", "[[links]]"] + [f"{k} = {_toml_value(v)}" for k, v in link.items()]
-    for key in ("payload", "limits", "task", "model"):
+    for key in ("payload", "limits", "task", "model", "joints"):
+        if key not in data:
+            continue
         lines += ["", f"[{key}]"] + [f"{k} = {_toml_value(v)}" for k, v in data[key].items()]
     return "\n".join(lines) + "\n"
 
