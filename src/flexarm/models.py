@@ -38,10 +38,18 @@ class RigidModel:
     name: str = "rigid"
 
     def prescribed(self, arm: Arm, traj: Trajectory) -> Response:
-        tau = rigid.inverse_dynamics(arm, traj.q, traj.dq, traj.ddq)
+        """The motor torques of a prescribed motion: inverse dynamics plus the joint
+        friction of ``arm.joints`` (:mod:`flexarm.dynamics.friction`)."""
+        from flexarm.dynamics.friction import with_friction
+
+        tau = with_friction(arm.joints, traj.dq,
+                            rigid.inverse_dynamics(arm, traj.q, traj.dq, traj.ddq))
         return self._response(arm, traj.t, traj.q, traj.dq, traj.ddq, tau)
 
     def open_loop(self, arm: Arm, t, tau, q0, dq0=None) -> Response:
+        from flexarm.dynamics.friction import refuse_open_loop
+
+        refuse_open_loop(arm)
         q0 = np.asarray(q0, dtype=float)
         dq0 = np.zeros_like(q0) if dq0 is None else np.asarray(dq0, dtype=float)
         q, dq, ddq = rigid.simulate_torques(arm, t, tau, q0, dq0)

@@ -246,10 +246,21 @@ class FlexibleModel:
                            a0[ch.m:], o.time_step, *ch.args(), o.damping_mass,
                            beta, K0, RHO_INF, o.newton_tol, MAX_NEWTON, *out,
                            work=steps * ch.n**2)
-        return self._response(arm, ch, t, out, None, nstat, qf0)
+        resp = self._response(arm, ch, t, out, None, nstat, qf0)
+        if not arm.joints.has_friction:
+            return resp
+        from dataclasses import replace
+
+        from flexarm.dynamics.friction import with_friction
+
+        # the motor torque: the joint rows of eq. (5.2) plus the joint friction
+        return replace(resp, tau=with_friction(arm.joints, resp.dq, resp.tau))
 
     def open_loop(self, arm: Arm, t, tau, q0, dq0=None) -> Response:
         """Joints driven by torques tau (N, m) at times t (N,), linear in between."""
+        from flexarm.dynamics.friction import refuse_open_loop
+
+        refuse_open_loop(arm)
         ch = self.chain(arm)
         t = np.ascontiguousarray(t, dtype=float)
         tau = np.ascontiguousarray(tau, dtype=float)

@@ -17,7 +17,7 @@ import numpy as np
 
 from flexarm.arm import Joints
 
-__all__ = ["friction_torque", "with_friction"]
+__all__ = ["friction_torque", "refuse_open_loop", "with_friction"]
 
 
 def friction_torque(joints: Joints, dq: np.ndarray) -> np.ndarray | None:
@@ -50,3 +50,15 @@ def with_friction(joints: Joints, dq: np.ndarray, tau: np.ndarray) -> np.ndarray
     """``tau`` plus :func:`friction_torque` (``tau`` itself without friction)."""
     f = friction_torque(joints, dq)
     return tau if f is None else np.asarray(tau, float) + f
+
+
+def refuse_open_loop(arm) -> None:
+    """Raise ConfigError for an open-loop replay of an arm with joint friction (the
+    replayed torques would have to overcome the friction inside the integrator, which
+    is not modelled yet)."""
+    if arm.joints.has_friction:
+        from flexarm.errors import ConfigError
+
+        raise ConfigError("joints.viscous/coulomb", "set", "an open-loop replay (--torques) "
+                          "does not model joint friction yet; remove the friction or "
+                          "simulate a prescribed profile")

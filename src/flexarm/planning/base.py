@@ -369,6 +369,16 @@ class PlanningProblem:
         #: Use the rigid closed forms (bands, affine payload); False forces the
         #: simulation-based searches of the flexible models (also on "rigid").
         self.closed_form = self.kind == "rigid"
+        from .motor import extra_constraints, needs_search
+
+        if needs_search(scenario.arm):
+            # motor limits or friction: the torque is not h / T^2 + Q against a constant
+            # limit, so the closed forms do not apply; the searches do, on any model
+            self.closed_form = False
+        extra = extra_constraints(scenario.arm, fixed_time="velocity" in self.con_names)
+        if extra:
+            #: the margins of limits.jerk / torque_speed / power join the constraints
+            self.con_names = tuple(type(self).con_names) + extra
         closed = tuple(k for k in self.strategies if k != "search")
         if rigid_strategy not in closed:
             raise ConfigError("rigid_strategy", rigid_strategy,
@@ -586,6 +596,10 @@ class PlanningProblem:
             values = {k: kin[k][0] for k in ("position", "velocity", "acceleration",
                                              "singularity")}
             values["order"] = order_margin(X, self.profile)["order"][0][0]
+        if "jerk" in self.con_names:
+            from .motor import jerk_margin
+
+            values["jerk"] = jerk_margin(pp, Ta, self.scenario.arm.limits)["jerk"][0][0]
         g = np.zeros(self.n_con)
         for i, k in enumerate(self.con_names):
             if k in values:
@@ -654,6 +668,10 @@ class PlanningProblem:
         values = {"order": order_margin(X, self.profile)["order"][0],
                   "endpoint": endpoint_margin(tip, task.goal, task.tolerance, T)["endpoint"][0],
                   "torque": sampled["torque"][0]}
+        if "jerk" in self.con_names:
+            from .motor import jerk_margin
+
+            values["jerk"] = jerk_margin(pp, T, self.scenario.arm.limits)["jerk"][0]
         g = -np.stack([np.asarray(values[k] if k in values else kin[k])
                        for k in self.con_names], axis=-1)
         return np.where(np.isposinf(-g), -1.0, g)
@@ -724,7 +742,8 @@ class PlanningProblem:
         apart (:meth:`static_g`), are not computed.
         """
         parts = response_torque_endpoint(self.scenario, resp, T, self.holding_torques(mass))
-        return float(min(parts["torque"][0][0], parts["endpoint"][0][0]))
+        # with motor limits their margins too (torque_speed, power: same samples)
+        return float(min(v[0][0] for v in parts.values()))
 
     # -- evaluation ------------------------------------------------------------------
     #: Evaluation strategies of the objective, by name: "closed-form" (rigid closed
@@ -751,8 +770,11 @@ class PlanningProblem:
         Available on the rigid closed forms of dlcc and min-time for a profile
         affine in its design vector (bspline); SLSQP uses it when present.
         """
+        from .motor import needs_search
         from .smooth import epigraph_nlp
 
+        if self.scenario.arm.limits.jerk is not None or needs_search(self.scenario.arm):
+            return None              # its rows do not cover the jerk and motor limits
         return epigraph_nlp(self)
 
     def value_of(self, F: np.ndarray) -> np.ndarray:

@@ -108,7 +108,8 @@ PER_PIECE = 128
 margin by more than 0.1 % for every design in the box (see the module docstring)."""
 
 _UNITS = {"position": "rad", "velocity": "rad/s", "acceleration": "rad/s^2", "torque": "N m",
-          "endpoint": "m", "singularity": "rad", "order": "1", "settled": "m"}
+          "endpoint": "m", "singularity": "rad", "order": "1", "settled": "m",
+          "jerk": "rad/s^3", "torque_speed": "N m", "power": "W"}
 
 
 def constraint_grid(grid: int, min_samples: int = MIN_SAMPLES) -> np.ndarray:
@@ -419,7 +420,8 @@ def exact_kinematic_margins(pp, T, limits: Limits, task: Task) -> dict:
     -------
     dict
         ``{name: (value, time, joint, quantity, limit)}``, arrays shape (B,), for
-        "position", "velocity", "acceleration" and "singularity".
+        "position", "velocity", "acceleration" and "singularity", and "jerk" when
+        ``limits.jerk`` is set (:func:`flexarm.planning.motor.jerk_margin`).
     """
     B, m = pp.breaks.shape[:2]
     T = np.broadcast_to(np.asarray(T, dtype=float), (B,))
@@ -475,6 +477,10 @@ def exact_kinematic_margins(pp, T, limits: Limits, task: Task) -> dict:
         dd = flat[r, k]
         out["singularity"] = ((dd - s) / scale, zc.reshape(B, -1)[r, k] * T, j + 1, dd,
                               np.full(B, s))
+    if limits.jerk is not None:
+        from .motor import jerk_margin
+
+        out.update(jerk_margin(pp, T, limits))
     return out
 
 
@@ -721,14 +727,21 @@ def response_torque_endpoint(scenario, resp, duration: float, holding: np.ndarra
     -------
     dict
         ``{"torque": ..., "endpoint": ...}`` as :func:`torque_margin` and
-        :func:`hold_endpoint_margin`.
+        :func:`hold_endpoint_margin`; with motor limits also ``torque_speed`` and
+        ``power`` (:func:`flexarm.planning.motor.motor_margins`, same samples).
     """
     arm, task = scenario.arm, scenario.task
     T = float(duration)
     tau = np.concatenate([np.asarray(resp.tau, float), np.asarray(holding, float)])[None]
     t = np.concatenate([np.asarray(resp.t, float), [0.0, T]])[None]
-    return {**torque_margin(t, tau, arm.limits),
-            **hold_endpoint_margin(resp.t, resp.tip, np.asarray(task.goal), task.tolerance, T)}
+    out = {**torque_margin(t, tau, arm.limits),
+           **hold_endpoint_margin(resp.t, resp.tip, np.asarray(task.goal), task.tolerance, T)}
+    if arm.limits.torque_speed is not None or arm.limits.power is not None:
+        from .motor import motor_margins
+
+        dq = np.concatenate([np.asarray(resp.dq, float), np.zeros((2, tau.shape[2]))])[None]
+        out.update(motor_margins(t, dq, tau, arm.limits))
+    return out
 
 
 def response_batch_margins(scenario, resp, x: np.ndarray | None = None,
@@ -763,6 +776,10 @@ def response_batch_margins(scenario, resp, x: np.ndarray | None = None,
              torque_margin(t, tau, arm.limits),
              endpoint_margin(np.asarray(resp.tip, float)[None, -1], np.asarray(task.goal),
                              task.tolerance, T))
+    if arm.limits.torque_speed is not None or arm.limits.power is not None:
+        from .motor import motor_margins
+
+        parts = parts + (motor_margins(t, dq, tau, arm.limits),)
     return BatchMargins.merge(*parts)
 
 

@@ -120,6 +120,8 @@ def _static_margins(pb, x: np.ndarray, T: float) -> np.ndarray:
         tb = pb.bands(np.asarray(x, float)[None])
         static = np.concatenate([static, [1.0 - float(tb.T_v[0]) / T,
                                           1.0 - float(tb.T_A[0]) / T]])
+        if tb.T_J is not None:       # limits.jerk: the jerk's time bound
+            static = np.append(static, 1.0 - float(tb.T_J[0]) / T)
     return static
 
 

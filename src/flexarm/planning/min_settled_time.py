@@ -104,6 +104,12 @@ class MinSettledTimeProblem(PlanningProblem):
     def __init__(self, scenario: Scenario, profile: Profile, *, time_points: int = 6,
                  time_span: float = 2.0, time_refine: int = 6, **kw: Any) -> None:
         require_hold(scenario, self.spec.name)
+        lim = scenario.arm.limits
+        if lim.jerk is not None or lim.torque_speed is not None or lim.power is not None \
+                or scenario.arm.joints.has_friction:
+            raise ConfigError("objective", self.spec.name, "does not support limits.jerk, "
+                              "limits.torque_speed, limits.power or joint friction yet; use "
+                              "min-time or dlcc with a hold")
         for name, v, lo in (("time_points", time_points, 2), ("time_refine", time_refine, 0)):
             if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or not lo <= v <= 1000:
                 raise ConfigError(name, v, f"must be an integer in [{lo}, 1000]")

@@ -93,7 +93,12 @@ class MinTimeProblem(PlanningProblem):
         tb = time_bands(dq, ddq, h, Q, lim.velocity, lim.acceleration, lim.torque)
         # the kinematic bounds exactly, from the pieces' peaks (eq. 3.3)
         T_v, T_A = kinematic_times(pp, lim.velocity, lim.acceleration)
-        return replace(tb, T_v=T_v, T_A=T_A)
+        T_J = None
+        if lim.jerk is not None:
+            from .motor import jerk_time
+
+            T_J = jerk_time(pp, lim.jerk)
+        return replace(tb, T_v=T_v, T_A=T_A, T_J=T_J)
 
     def static_goal_error(self) -> float:
         """Tip error of the arm held at rest at the goal pose with the payload, m.
@@ -125,7 +130,7 @@ class MinTimeProblem(PlanningProblem):
         from .search1d import feasible_windows
 
         tb = self.bands(x)
-        Tk = float(max(tb.T_v[0], tb.T_A[0]))
+        Tk = float(tb.T_kin[0])
         Tr = float(tb.T_min[0]) if bool(tb.feasible[0]) else Tk
         T0 = max(Tk, Tr)
         mass = self.payload
@@ -165,7 +170,7 @@ class MinTimeReference(ClosedForm):
         pb = self.problem
         tb = pb.bands(X)
         Tmin = tb.T_min
-        Tk = np.maximum(tb.T_v, tb.T_A)
+        Tk = tb.T_kin
         finite = np.isfinite(Tmin)
         T_eval = np.where(finite, Tmin, Tk)
         bm = pb.rigid_margins(X, T_eval, pb.payload)
@@ -184,6 +189,7 @@ class MinTimeReference(ClosedForm):
         ok = bool(tb.feasible[0])
         T = float(tb.T_min[0]) if ok else math.nan
         info = {"T_v": float(tb.T_v[0]), "T_A": float(tb.T_A[0]),
+                **({} if tb.T_J is None else {"T_J": float(tb.T_J[0])}),
                 "T_lower": float(tb.T_lower[0]), "T_upper": float(tb.T_upper[0]),
                 "binding": tb.binding()[0], "feasible": ok,
                 "feasible_set": tb.sets()[0].to_list()}
@@ -221,6 +227,10 @@ class MinTimeClosedForm(MinTimeReference):
         else:
             T_v, T_A = kinematic_times(pp, lim.velocity, lim.acceleration)
         Tk = np.maximum(T_v, T_A)
+        if lim.jerk is not None:        # the jerk's time bound T_J (eq. 3.3's analogue)
+            from .motor import jerk_time
+
+            Tk = np.maximum(Tk, jerk_time(pp, lim.jerk))
         out = rk.mintime_batch(pb.scenario.arm, pp.breaks, pp.coef, pb.per_piece, pb.payload,
                                float(pb.tip_inertia(pb.payload)), T_kin=Tk)
         T_min, T_eval = out["T_min"], out["T_eval"]
@@ -240,7 +250,7 @@ class MinTimeSearch(Search):
         pb = self.problem
         X = x[None]
         tb = pb.bands(X)
-        Tk = float(max(tb.T_v[0], tb.T_A[0]))
+        Tk = float(tb.T_kin[0])
         g = pb.static_g(x, Tk)
         if np.any(g > 0):
             return Tk, g

@@ -252,6 +252,9 @@ class TimeBands:
         (``T_lower = inf, T_upper = 0`` when empty; ``T_upper = inf`` unbounded).
     where_lower, where_upper : arrays of int, shape (B, 2)
         (sample, joint) of the binding torque band ends (-1 if none).
+    T_J : array, shape (B,), optional
+        Jerk lower bound (``limits.jerk``, :func:`flexarm.planning.motor.jerk_time`);
+        None without a jerk limit.
     """
 
     T_v: np.ndarray
@@ -260,11 +263,18 @@ class TimeBands:
     T_upper: np.ndarray
     where_lower: np.ndarray
     where_upper: np.ndarray
+    T_J: np.ndarray | None = None
+
+    @property
+    def T_kin(self) -> np.ndarray:
+        """max(T_v, T_A[, T_J]), shape (B,): the kinematic lower bound of T."""
+        Tk = np.maximum(self.T_v, self.T_A)
+        return Tk if self.T_J is None else np.maximum(Tk, self.T_J)
 
     @property
     def T_min(self) -> np.ndarray:
-        """max(T_v, T_A, T_lower), shape (B,): the minimum time if feasible."""
-        return np.maximum(np.maximum(self.T_v, self.T_A), self.T_lower)
+        """max(T_v, T_A[, T_J], T_lower), shape (B,): the minimum time if feasible."""
+        return np.maximum(self.T_kin, self.T_lower)
 
     @property
     def feasible(self) -> np.ndarray:
@@ -273,9 +283,13 @@ class TimeBands:
 
     def binding(self) -> list[str]:
         """Name of the bound that sets T_min per candidate: "velocity", "acceleration", "torque"."""
-        names = np.array(["velocity", "acceleration", "torque"])
-        k = np.argmax(np.stack([self.T_v, self.T_A, self.T_lower], -1), axis=-1)
-        return names[k].tolist()
+        names = ["velocity", "acceleration", "torque"]
+        times = [self.T_v, self.T_A, self.T_lower]
+        if self.T_J is not None:
+            names.append("jerk")
+            times.append(self.T_J)
+        k = np.argmax(np.stack(times, -1), axis=-1)
+        return np.array(names)[k].tolist()
 
     def sets(self) -> list[IntervalSet]:
         """The feasible set of T per candidate."""
