@@ -134,3 +134,20 @@ def test_dlcc_imposes_jerk_and_min_time_meets_it_through_T_J():
 def test_bad_jerk(value, text):
     with pytest.raises(ConfigError, match=text):
         load_preset("paper-table3", [("limits.jerk", value)])
+
+
+def test_bound_takes_limits_jerk_and_lies_below_every_trapezoid():
+    """The rigid bound (CasADi, an independent transcription: jerk exact per interval)
+    reads ``limits.jerk``; no trapezoid's T* under the same limit is below it."""
+    from flexarm.bound import bound
+
+    sc = load_preset("paper-table3", [("limits.jerk", [30.0, 20.0])])
+    b = bound(sc, "min-time", intervals=40)
+    assert b.feasible and b.jerk == (30.0, 20.0)
+    free = bound(load_preset("paper-table3"), "min-time", intervals=40)
+    assert b.value > free.value                      # the jerk limit binds
+    mt = make(sc, "min-time", "trapezoid")
+    X = np.random.default_rng(5).uniform(0.02, 0.98, (200, 4))
+    F, G = mt.evaluate(X)
+    ok = np.all(G <= 0, axis=1)
+    assert ok.any() and F[ok].min() >= b.value * (1 - 1e-3)

@@ -88,7 +88,7 @@ def bound(scenario: Scenario, objective: str, *, duration: float | None = None,
     intervals : int
         N of :mod:`flexarm.bound.transcription`.
     jerk : float, optional
-        Jerk bound, rad/s^3.
+        Jerk bound, rad/s^3 (default the config's ``limits.jerk``, per joint, if set).
     refine : int
         The re-check grid is ``refine`` times finer than the intervals.
     max_iter, tol, verbose
@@ -135,6 +135,14 @@ def bound(scenario: Scenario, objective: str, *, duration: float | None = None,
         raise ConfigError("--mass-max", mass_max, "must be a positive number of kg, at most "
                           f"{MAX_MAGNITUDE:g}")
     cap = float(cap)
+    from flexarm.planning.motor import needs_search
+
+    if needs_search(scenario.arm):
+        raise ConfigError("limits.torque_speed/power, joints.viscous/coulomb", "set",
+                          "the bound does not model motor limits or joint friction yet; "
+                          "plan with them instead (flexarm plan)")
+    if jerk is None and scenario.arm.limits.jerk is not None:
+        jerk = tuple(scenario.arm.limits.jerk)       # the same limit as plan's, per joint
     settings = TranscriptionSettings(intervals=intervals, jerk=jerk, max_iter=max_iter,
                                      tol=tol, verbose=verbose)
     T = float(scenario.task.duration if duration is None else duration)

@@ -80,7 +80,7 @@ class BoundResult:
     q_start: np.ndarray
     q_goal: np.ndarray
     intervals: int
-    jerk: float | None
+    jerk: float | tuple[float, ...] | None
     status: str
     iterations: int
     solve_s: float
@@ -173,7 +173,7 @@ class BoundResult:
                          f"({'feasible' if self.feasible else 'NOT feasible'})")
         lines.append(f"  T = {self.duration:.6g} s, m_tip = {self.payload:.6g} kg, "
                      f"N = {self.intervals} intervals"
-                     + (f", jerk <= {self.jerk:g} rad/s^3" if self.jerk else ""))
+                     + (f", jerk <= {_jerk_text(self.jerk)} rad/s^3" if self.jerk else ""))
         lines.append(f"  IPOPT     {self.status}, {self.iterations} iterations, "
                      f"{self.solve_s:.3g} s")
         lines.append(f"  re-check  {self.recheck_samples} samples, max relative violation "
@@ -192,3 +192,10 @@ class BoundResult:
                 where += f", joint {mg.joint}"
             lines.append(f"    {mg.name:13s} {mg.value:+.4f}  {where}")
         return "\n".join(lines)
+
+
+def _jerk_text(jerk) -> str:
+    """The jerk bound for the summary: one number, or one per joint."""
+    if isinstance(jerk, tuple):
+        return "[" + ", ".join(f"{v:g}" for v in jerk) + "]"
+    return f"{jerk:g}"

@@ -104,7 +104,7 @@ class TranscriptionSettings:
     ----------
     intervals : int
         Number N of uniform intervals, in [4, 20000].
-    jerk : float or None
+    jerk : float, tuple of float (one per joint) or None
         Jerk bound J, rad/s^3 (None: no bound).
     max_iter : int
         IPOPT iteration limit.
@@ -130,10 +130,17 @@ class TranscriptionSettings:
         object.__setattr__(self, "intervals", int(n))
         if self.jerk is not None:
             j = self.jerk
-            if isinstance(j, bool) or not isinstance(j, (int, float)) or not math.isfinite(j) \
-                    or j <= 0:
+            if isinstance(j, (tuple, list)):      # per joint (limits.jerk)
+                if not j or any(isinstance(v, bool) or not isinstance(v, (int, float))
+                                or not math.isfinite(v) or v <= 0 for v in j):
+                    raise ConfigError("limits.jerk", list(j), "must be positive numbers "
+                                      "(rad/s^3)")
+                object.__setattr__(self, "jerk", tuple(float(v) for v in j))
+            elif isinstance(j, bool) or not isinstance(j, (int, float)) \
+                    or not math.isfinite(j) or j <= 0:
                 raise ConfigError("--jerk", j, "must be a positive number (rad/s^3)")
-            object.__setattr__(self, "jerk", float(j))
+            else:
+                object.__setattr__(self, "jerk", float(j))
         if isinstance(self.max_iter, bool) or not isinstance(self.max_iter, int) \
                 or self.max_iter < 1:
             raise ConfigError("--max-iter", self.max_iter, "must be a positive integer")
@@ -393,7 +400,7 @@ def solve_transcription(arm: Arm, task: Task, q0: np.ndarray, q1: np.ndarray,
             opti.subject_to(opti.bounded(-1, g, 1))
     if settings.jerk is not None:
         # continuous acceleration, zero at both ends, slope |a1 - a0| / h <= J
-        jb = ca.repmat(ca.DM(settings.jerk / ka), 1, N) * h   # J h in units of k_a
+        jb = ca.repmat(ca.DM(np.asarray(settings.jerk, float) / ka), 1, N) * h  # J h / k_a
         opti.subject_to(A0h[:, 1:] == A1h[:, :-1])
         opti.subject_to(A0h[:, 0] == 0)
         opti.subject_to(A1h[:, N - 1] == 0)
