@@ -9,9 +9,10 @@ import scipy.interpolate as si
 from flexarm.cli import main
 from flexarm.config import load_preset
 from flexarm.dynamics import rigid
-from flexarm.export import export_run, hermite_pieces, load_run, render, sample_times
+from flexarm.export import export_run, load_run, render, sample_times
 from flexarm.planning.problems import joint_endpoints
 from flexarm.profiles import get_profile
+from flexarm.profiles.piecewise import hermite_pieces
 
 TRAP = [0.2, 0.7, 0.3, 0.6]
 

@@ -299,6 +299,17 @@ class Joints:
     coulomb_width : float
         w, rad/s (default :data:`COULOMB_WIDTH` = 0.01 rad/s: the smoothed friction is
         within 1 % of tau_c for |q_dot| >= 2.65 w).
+    stiffness : tuple of float, shape (m,), optional
+        Joint (gearbox) stiffness k_i > 0, N m/rad: Spong's elastic joint
+        (:mod:`flexarm.dynamics.elastic`); None: rigid joints.
+    damping : tuple of float, shape (m,), optional
+        Joint damping d_i >= 0, N m s/rad (with ``stiffness``; default 0).
+    motor_inertia : tuple of float, shape (m,), optional
+        Rotor inertia J_m,i >= 0 reflected to the link side (n^2 J_rotor), kg m^2
+        (with ``stiffness``; default 0).
+    gear_ratio : tuple of float, shape (m,), optional
+        n_i > 0. Every motor quantity is given and reported reflected to the link side,
+        so the ratio is recorded only (default 1).
 
     Lengths are checked against the arm in :class:`Arm`.
     """
@@ -307,6 +318,10 @@ class Joints:
     viscous: tuple[float, ...] | None = None
     coulomb: tuple[float, ...] | None = None
     coulomb_width: float = COULOMB_WIDTH
+    stiffness: tuple[float, ...] | None = None
+    damping: tuple[float, ...] | None = None
+    motor_inertia: tuple[float, ...] | None = None
+    gear_ratio: tuple[float, ...] | None = None
 
     def __post_init__(self) -> None:
         if self.name is not None:
@@ -320,23 +335,43 @@ class Joints:
             if len(set(names)) != len(names):
                 raise ConfigError("joints.name", list(names), "must be distinct")
             object.__setattr__(self, "name", names)
-        for key in ("viscous", "coulomb"):
+        for key in ("viscous", "coulomb", "damping", "motor_inertia"):
             v = getattr(self, key)
             if v is not None:
                 vec = _vector(f"joints.{key}", v)
                 for i, c in enumerate(vec):
                     _nonneg(f"joints.{key}[{i}]", c)
                 object.__setattr__(self, key, vec)
+        for key in ("stiffness", "gear_ratio"):
+            v = getattr(self, key)
+            if v is not None:
+                object.__setattr__(self, key, _vector(f"joints.{key}", v, positive=True))
+        if self.stiffness is None:
+            for key in ("damping", "motor_inertia"):
+                if getattr(self, key) is not None:
+                    raise ConfigError(f"joints.{key}", list(getattr(self, key)),
+                                      "needs joints.stiffness (an elastic joint)")
         object.__setattr__(self, "coulomb_width",
                            _positive("joints.coulomb_width", self.coulomb_width))
 
     def check(self, m: int) -> None:
         """Raise ConfigError unless every per-joint entry has m values."""
-        for key in ("name", "viscous", "coulomb"):
+        for key in ("name", "viscous", "coulomb", "stiffness", "damping", "motor_inertia",
+                    "gear_ratio"):
             v = getattr(self, key)
             if v is not None and len(v) != m:
                 raise ConfigError(f"joints.{key}", list(v),
                                   f"must have {m} entries, one per joint")
+
+    @property
+    def elastic(self) -> bool:
+        """True if the joints are elastic (``stiffness`` set)."""
+        return self.stiffness is not None
+
+    def elastic_arrays(self, m: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """k, d, J_m as arrays of shape (m,) (0 where not given)."""
+        return tuple(np.zeros(m) if v is None else np.asarray(v, float)
+                     for v in (self.stiffness, self.damping, self.motor_inertia))
 
     @property
     def has_friction(self) -> bool:

@@ -8,7 +8,9 @@ The file layout (every key is documented in the README)::
     [payload]  mass, inertia
     [limits]   velocity, acceleration, torque, position,  (lists, one entry per joint;
                jerk, torque_speed, power                    a single number applies to all)
-    [joints]   name, viscous, coulomb, coulomb_width      (optional: names and friction)
+    [joints]   name, viscous, coulomb, coulomb_width,     (optional: names, friction,
+               stiffness, damping, motor_inertia,          elastic joints)
+               gear_ratio
     [task]     start, goal, elbow, duration, tolerance, singularity_margin
     [model]    kind, kinematics, rotary_inertia, shear, initial, damping_mass,
                damping_stiffness, time_step, newton_tol, grid
@@ -130,7 +132,8 @@ def scenario_from_dict(data: dict[str, Any]) -> Scenario:
     joints_raw = dict(data.get("joints") or {}) if isinstance(data.get("joints", {}), dict) \
         else data["joints"]
     if isinstance(joints_raw, dict):
-        for key in ("viscous", "coulomb"):
+        for key in ("viscous", "coulomb", "stiffness", "damping", "motor_inertia",
+                    "gear_ratio"):
             v = joints_raw.get(key)
             if isinstance(v, (int, float)) and not isinstance(v, bool):
                 joints_raw[key] = [v] * m

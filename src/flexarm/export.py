@@ -245,46 +245,10 @@ def _bound_motion(path: Path, data: dict, sc: Scenario, run: str) -> RunMotion:
     return RunMotion(scenario=_with(sc, T, mass), pieces=pp, duration=T, source="bound")
 
 
-def hermite_pieces(t: np.ndarray, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray):
-    """The quintic Hermite interpolant of samples as pieces on zeta = t / t[-1].
-
-    On every interval the quintic matching q, q_dot and q_ddot at both ends
-    (:func:`flexarm.dynamics._kernels.hermite5`).
-
-    Parameters
-    ----------
-    t : array, shape (N,)
-        Strictly increasing, t[0] = 0, s.
-    q, dq, ddq : arrays, shape (N, m)
-
-    Returns
-    -------
-    PiecewisePoly
-        breaks (1, m, N), coef (1, m, N - 1, 6) in powers of the local zeta.
-    """
-    from flexarm.profiles import PiecewisePoly
-
-    T = float(t[-1])
-    d = np.diff(t)[:, None]                               # (N - 1, 1) s
-    # in the local variable s (s): p = c0 + c1 s + ... + c5 s^5
-    c0, c1, c2 = q[:-1], dq[:-1], ddq[:-1] / 2
-    dq_ = q[1:] - (c0 + c1 * d + c2 * d**2)               # residuals at s = d
-    dv = dq[1:] - (c1 + 2 * c2 * d)
-    da = ddq[1:] - 2 * c2
-    c3 = (20 * dq_ - 8 * dv * d + da * d**2) / (2 * d**3)
-    c4 = (-30 * dq_ + 14 * dv * d - 2 * da * d**2) / (2 * d**4)
-    c5 = (12 * dq_ - 6 * dv * d + da * d**2) / (2 * d**5)
-    coef = np.stack([c * T**k for k, c in enumerate((c0, c1, c2, c3, c4, c5))], axis=-1)
-    m = q.shape[1]
-    breaks = t / T
-    breaks[0], breaks[-1] = 0.0, 1.0
-    return PiecewisePoly(np.broadcast_to(breaks, (1, m, t.size)).copy(),
-                         np.transpose(coef, (1, 0, 2))[None].copy())
-
-
 def _sampled_motion(path: Path, sc: Scenario, run: str) -> RunMotion:
     """An open-loop run: the quintic Hermite interpolant of its samples."""
     from flexarm import io
+    from flexarm.profiles.piecewise import hermite_pieces
 
     file = path / "timeseries.csv"
     if not file.is_file():

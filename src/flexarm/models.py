@@ -42,6 +42,10 @@ class RigidModel:
         friction of ``arm.joints`` (:mod:`flexarm.dynamics.friction`)."""
         from flexarm.dynamics.friction import with_friction
 
+        if arm.joints.elastic:      # Spong's elastic joints: the link side is dynamic
+            from flexarm.dynamics.elastic import elastic_prescribed
+
+            return elastic_prescribed(arm, traj)
         tau = with_friction(arm.joints, traj.dq,
                             rigid.inverse_dynamics(arm, traj.q, traj.dq, traj.ddq))
         return self._response(arm, traj.t, traj.q, traj.dq, traj.ddq, tau)
@@ -50,6 +54,10 @@ class RigidModel:
         from flexarm.dynamics.friction import refuse_open_loop
 
         refuse_open_loop(arm)
+        if arm.joints.elastic:
+            raise ConfigError("joints.stiffness", list(arm.joints.stiffness),
+                              "an open-loop replay (--torques) of elastic joints is not "
+                              "implemented; simulate a prescribed profile")
         q0 = np.asarray(q0, dtype=float)
         dq0 = np.zeros_like(q0) if dq0 is None else np.asarray(dq0, dtype=float)
         q, dq, ddq = rigid.simulate_torques(arm, t, tau, q0, dq0)

@@ -390,7 +390,8 @@ def simulate(scenario: Scenario, profile: str = "trapezoid", params: Any = None,
     n = _check_samples(samples, scenario.model.grid)
     task = scenario.task
     T = float(task.duration)
-    rigid_kind = scenario.model.kind == "rigid"
+    # rigid links on rigid joints settle trivially (elastic joints vibrate after arrival)
+    rigid_kind = scenario.model.kind == "rigid" and not scenario.arm.joints.elastic
     compensation = None
     if task.compensate == "static" and not rigid_kind:
         from flexarm.planning.compensate import compensated_pose

@@ -225,6 +225,10 @@ class FlexibleModel:
     # -- protocol ----------------------------------------------------------------
     def prescribed(self, arm: Arm, traj: Trajectory) -> Response:
         """Prescribed joint motion (planning case): flexible response and torques (eq. 5.2)."""
+        if arm.joints.elastic:
+            raise ConfigError("joints.stiffness", list(arm.joints.stiffness),
+                              "elastic joints are implemented for rigid links only (model.kind "
+                              "= 'rigid'); flexible links on elastic joints are not done yet")
         ch = self.chain(arm)
         t = np.ascontiguousarray(traj.t, dtype=float)
         th = np.ascontiguousarray(traj.q, dtype=float)

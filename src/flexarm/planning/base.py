@@ -484,7 +484,13 @@ class PlanningProblem:
         :func:`~.settle.rigid_hold`), so nothing is simulated for it; its hold
         torque is the static holding torque at the goal, already a rest sample.
         """
-        return 0.0 if self.kind == "rigid" else float(self.scenario.task.settle_time)
+        return 0.0 if self.settles_trivially else float(self.scenario.task.settle_time)
+
+    @property
+    def settles_trivially(self) -> bool:
+        """True on rigid links with rigid joints (the tip is at the goal from T on);
+        elastic joints vibrate after arrival, as flexible links do."""
+        return self.kind == "rigid" and not self.scenario.arm.joints.elastic
 
     def poses(self, mass: float | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Start and goal joint angles for tip mass ``mass`` (rad, shapes (m,)).
@@ -561,7 +567,7 @@ class PlanningProblem:
         task = self.scenario.task
         if task.settle_time <= 0:
             return None
-        if self.kind == "rigid":
+        if self.settles_trivially:
             return rigid_hold(task.settle_band, task.settle_time)
         if resp is None:
             return None

@@ -646,7 +646,7 @@ def rest_holding_torques(model, arm, poses: np.ndarray, time_step: float) -> np.
     from flexarm.dynamics.protocol import Trajectory
 
     poses = np.atleast_2d(np.asarray(poses, dtype=float))
-    if getattr(model, "name", None) == "rigid":
+    if getattr(model, "name", None) == "rigid" and not arm.joints.elastic:
         return rigid.gravity(arm, poses)
     rows = []
     for q in poses:

@@ -150,10 +150,12 @@ def motor_margins(t: np.ndarray, dq: np.ndarray, tau: np.ndarray, limits: Limits
 
 
 def needs_search(arm: Arm) -> bool:
-    """True if the rigid closed forms do not cover the arm: motor limits or friction
-    (the torque is then no longer h / T^2 + Q, nor its limit a constant)."""
+    """True if the rigid closed forms do not cover the arm: motor limits, friction or
+    elastic joints (the torque is then no longer h / T^2 + Q, nor its limit a constant;
+    elastic joints make the rigid arm a dynamic model)."""
     lim = arm.limits
-    return lim.torque_speed is not None or lim.power is not None or arm.joints.has_friction
+    return lim.torque_speed is not None or lim.power is not None or \
+        arm.joints.has_friction or arm.joints.elastic
 
 
 def extra_constraints(arm: Arm, fixed_time: bool) -> tuple[str, ...]:

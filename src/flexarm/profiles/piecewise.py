@@ -20,7 +20,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["PiecewisePoly", "adapted_grid", "real_roots_in"]
+__all__ = ["PiecewisePoly", "adapted_grid", "hermite_coefficients", "hermite_pieces",
+           "real_roots_in"]
 
 
 @dataclass(frozen=True)
@@ -281,3 +282,49 @@ def adapted_grid(pp: PiecewisePoly, per_piece: int) -> np.ndarray:
     frac = np.arange(per_piece) / per_piece
     z = K[:, :-1, None] + np.diff(K, axis=-1)[:, :, None] * frac  # (B, L - 1, per_piece)
     return np.concatenate([z.reshape(B, -1), np.ones((B, 1))], axis=-1)
+
+
+def hermite_coefficients(t: np.ndarray, q: np.ndarray, dq: np.ndarray,
+                         ddq: np.ndarray) -> np.ndarray:
+    """Quintic Hermite interpolant of samples: per interval the quintic matching q, q_dot
+    and q_ddot at both ends (as :func:`flexarm.dynamics._kernels.hermite5`).
+
+    Parameters
+    ----------
+    t : array, shape (N,)
+        Strictly increasing times, s.
+    q, dq, ddq : arrays, shape (N, m)
+
+    Returns
+    -------
+    array, shape (N - 1, m, 6)
+        Ascending coefficients in the local time s = t - t_k (s).
+    """
+    d = np.diff(t)[:, None]                               # (N - 1, 1) s
+    c0, c1, c2 = q[:-1], dq[:-1], ddq[:-1] / 2
+    r = q[1:] - (c0 + c1 * d + c2 * d**2)                 # residuals at s = d
+    dv = dq[1:] - (c1 + 2 * c2 * d)
+    da = ddq[1:] - 2 * c2
+    c3 = (20 * r - 8 * dv * d + da * d**2) / (2 * d**3)
+    c4 = (-30 * r + 14 * dv * d - 2 * da * d**2) / (2 * d**4)
+    c5 = (12 * r - 6 * dv * d + da * d**2) / (2 * d**5)
+    return np.stack([c0, c1, c2, c3, c4, c5], axis=-1)
+
+
+def hermite_pieces(t: np.ndarray, q: np.ndarray, dq: np.ndarray,
+                   ddq: np.ndarray) -> PiecewisePoly:
+    """The quintic Hermite interpolant of samples (:func:`hermite_coefficients`) as
+    pieces on zeta = t / t[-1] (t[0] = 0).
+
+    Returns
+    -------
+    PiecewisePoly
+        breaks (1, m, N), coef (1, m, N - 1, 6) in powers of the local zeta.
+    """
+    T = float(t[-1])
+    coef = hermite_coefficients(t, q, dq, ddq) * T ** np.arange(6)
+    m = q.shape[1]
+    breaks = np.asarray(t, float) / T
+    breaks[0], breaks[-1] = 0.0, 1.0
+    return PiecewisePoly(np.broadcast_to(breaks, (1, m, breaks.size)).copy(),
+                         np.transpose(coef, (1, 0, 2))[None].copy())

@@ -18,8 +18,10 @@ def timeseries_table(resp, goal=None) -> tuple[list[str], np.ndarray]:
     """Columns and data of ``timeseries.csv`` for a model Response.
 
     Columns: ``t, q1..qm, dq1..dqm, ddq1..ddqm, tau1..taum, tip_x, tip_z,
-    defl1..deflm, rigid_tip_x, rigid_tip_z`` (SI units, rad), and ``tip_error``
-    (|X_tip - X_goal|, m) when ``goal`` (shape (2,)) is given.
+    defl1..deflm, rigid_tip_x, rigid_tip_z`` (SI units, rad), with elastic joints
+    ``qlink1..m`` (link-side angles) and ``spring1..m`` (q - qlink, the spring's
+    deflection), and ``tip_error`` (|X_tip - X_goal|, m) when ``goal`` (shape (2,)) is
+    given.
     """
     m = resp.q.shape[1]
     cols = ["t"]
@@ -29,6 +31,9 @@ def timeseries_table(resp, goal=None) -> tuple[list[str], np.ndarray]:
     cols += ["rigid_tip_x", "rigid_tip_z"]
     parts = [resp.t, resp.q, resp.dq, resp.ddq, resp.tau, resp.tip, resp.deflection,
              resp.rigid_tip]
+    if resp.info.get("elastic_joints"):     # Spong's joints: link side and spring
+        cols += [f"qlink{j + 1}" for j in range(m)] + [f"spring{j + 1}" for j in range(m)]
+        parts += [resp.qf, np.asarray(resp.q) - np.asarray(resp.qf)]
     if goal is not None:
         cols.append("tip_error")
         parts.append(tip_error(resp, goal))
