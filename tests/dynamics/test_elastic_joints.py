@@ -166,3 +166,19 @@ def test_simulate_writes_the_link_side_and_simulates_the_hold(tmp_path):
     assert res["hold"]["residual_amplitude"] > 0                 # the joints ring on
     # the torque is the spring's: k (q - qlink) at rest at the start (motor inertia 0)
     np.testing.assert_allclose(col["tau1"][0], 2e4 * col["spring1"][0], rtol=1e-6)
+
+
+def test_the_compiled_chain_matches_the_batched_rnea():
+    from flexarm.dynamics import rigid
+    from flexarm.dynamics.elastic import chain_mass_bias
+
+    arm = Arm(links=(rod(0.5, 4.0), rod(0.8, 2.5), rod(0.3, 1.0)),
+              limits=Limits((3,) * 3, (10,) * 3, (230,) * 3),
+              payload=Payload(mass=0.7, inertia=0.02), gravity=9.81)
+    rng = np.random.default_rng(4)
+    for _ in range(5):
+        th, w = rng.normal(size=3), rng.normal(size=3)
+        h, M = rigid._bias_and_mass(arm, th, w)
+        M2, h2 = chain_mass_bias(th, w, arm.lengths, arm.masses, 9.81, 0.7, 0.02)
+        np.testing.assert_allclose(M2, M, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(h2, h, rtol=0, atol=1e-12)

@@ -32,6 +32,7 @@ are not implemented.
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 from scipy.integrate import solve_ivp
 
@@ -87,24 +88,14 @@ def elastic_prescribed(arm: Arm, traj: Trajectory, rtol: float = 1e-9,
     k, d, Jm = arm.joints.elastic_arrays(m)
     t = np.asarray(traj.t, float)
     qm, vm, am = (np.asarray(a, float) for a in (traj.q, traj.dq, traj.ddq))
-    if t.size >= 2:
-        coef = hermite_coefficients(t, qm, vm, am)           # (N - 1, m, 6)
+    coef = (hermite_coefficients(t, qm, vm, am) if t.size >= 2
+            else np.zeros((1, m, 6)))                          # (N - 1, m, 6)
 
-    def motor(time: float) -> tuple[np.ndarray, np.ndarray]:
-        i = min(max(int(np.searchsorted(t, time, side="right")) - 1, 0), t.size - 2)
-        s = time - t[i]
-        c = coef[i]
-        q = ((((c[:, 5] * s + c[:, 4]) * s + c[:, 3]) * s + c[:, 2]) * s + c[:, 1]) * s \
-            + c[:, 0]
-        v = (((5 * c[:, 5] * s + 4 * c[:, 4]) * s + 3 * c[:, 3]) * s + 2 * c[:, 2]) * s \
-            + c[:, 1]
-        return q, v
+    lengths, masses = arm.lengths, arm.masses
+    mt, it, g = float(arm.payload.mass), float(arm.payload.inertia), float(arm.gravity)
 
     def rhs(time: float, y: np.ndarray) -> np.ndarray:
-        th, w = y[:m], y[m:]
-        q, v = motor(time)
-        h, M = rigid._bias_and_mass(arm, th, w)
-        return np.concatenate([w, np.linalg.solve(M, k * (q - th) + d * (v - w) - h)])
+        return _rhs(time, y, t, coef, k, d, lengths, masses, g, mt, it)
 
     def runaway(time: float, y: np.ndarray) -> float:
         return MAX_RATE - float(np.max(np.abs(y[m:])))
@@ -135,3 +126,82 @@ def elastic_prescribed(arm: Arm, traj: Trajectory, rtol: float = 1e-9,
                     energy={"kinetic": ke, "gravity": pe, "strain": strain},
                     info={"model": "rigid", "elastic_joints": True,
                           "integrator": f"DOP853 (rtol {rtol:g})"})
+
+
+@numba.njit(cache=True)
+def chain_mass_bias(th, w, lengths, masses, g, mt, it):
+    """M(theta) and h = C + Q of a planar chain of uniform rods with a tip payload.
+
+    The same arm as :mod:`flexarm.dynamics.rigid` (rod inertia m l^2 / 12 about the
+    centre, tip point mass mt with rotary inertia it, gravity g along -z), written with
+    the Jacobians of the centres and the tip: ``M = sum m J^T J + I J_w^T J_w`` and
+    ``h = sum m J^T (a0 + g e_z)``, a0 the centres' accelerations at zero joint
+    acceleration (centripetal only, planar). Scalar loops for one state (the elastic
+    joints' ODE right-hand side); checked against the batched RNEA in the tests.
+
+    Returns
+    -------
+    M : array, shape (m, m)
+    h : array, shape (m,)
+    """
+    m = th.size
+    phi = np.cumsum(th)
+    om = np.cumsum(w)
+    px = np.zeros(m + 1)
+    pz = np.zeros(m + 1)
+    for i in range(m):
+        px[i + 1] = px[i] + lengths[i] * np.cos(phi[i])
+        pz[i + 1] = pz[i] + lengths[i] * np.sin(phi[i])
+    M = np.zeros((m, m))
+    h = np.zeros(m)
+    ax = 0.0     # acceleration of joint i at zero joint acceleration
+    az = 0.0
+    for i in range(m + 1):
+        if i < m:
+            s = 0.5 * lengths[i]
+            mass = masses[i]
+            inertia = masses[i] * lengths[i] ** 2 / 12.0
+            body = i
+            cx = px[i] + s * np.cos(phi[i])
+            cz = pz[i] + s * np.sin(phi[i])
+            acx = ax - s * om[i] ** 2 * np.cos(phi[i])
+            acz = az - s * om[i] ** 2 * np.sin(phi[i])
+        else:                                   # the tip payload on the last link
+            mass = mt
+            inertia = it
+            body = m - 1
+            cx, cz = px[m], pz[m]
+            acx, acz = ax, az
+        for j in range(body + 1):
+            jx, jz = -(cz - pz[j]), cx - px[j]
+            h[j] += mass * (jx * acx + jz * (acz + g))
+            for kk in range(body + 1):
+                kx, kz = -(cz - pz[kk]), cx - px[kk]
+                M[j, kk] += mass * (jx * kx + jz * kz) + inertia
+        if i < m:
+            ax -= lengths[i] * om[i] ** 2 * np.cos(phi[i])
+            az -= lengths[i] * om[i] ** 2 * np.sin(phi[i])
+    return M, h
+
+
+@numba.njit(cache=True)
+def _rhs(time, y, t, coef, k, d, lengths, masses, g, mt, it):
+    """d/dt (theta, theta_dot) of the link side (module docstring), motor side from the
+    quintic Hermite coefficients ``coef`` (N - 1, m, 6) on the sample times t."""
+    m = k.size
+    i = np.searchsorted(t, time, side="right") - 1
+    i = min(max(i, 0), t.size - 2)
+    s = time - t[i]
+    out = np.empty(2 * m)
+    f = np.empty(m)
+    th = y[:m]
+    w = y[m:]
+    M, h = chain_mass_bias(th, w, lengths, masses, g, mt, it)
+    for j in range(m):
+        c = coef[i, j]
+        q = ((((c[5] * s + c[4]) * s + c[3]) * s + c[2]) * s + c[1]) * s + c[0]
+        v = (((5 * c[5] * s + 4 * c[4]) * s + 3 * c[3]) * s + 2 * c[2]) * s + c[1]
+        f[j] = k[j] * (q - th[j]) + d[j] * (v - w[j]) - h[j]
+        out[j] = w[j]
+    out[m:] = np.linalg.solve(M, f)
+    return out
