@@ -198,3 +198,32 @@ def test_bound_export_is_exact_on_the_transcription(tmp_path):
     for k, name in enumerate(("q", "dq", "ddq")):
         ref = dense[:, [hd.index(f"{name}{j}") for j in (1, 2)]]
         np.testing.assert_allclose(got[k][0] / T**k, ref, rtol=1e-8, atol=1e-8)
+
+
+def test_friction_in_the_rigid_effort_and_the_flexible_effort_spline(tmp_path):
+    """Rigid: the effort is the inverse dynamics plus b qdot + tau_c tanh(qdot / w).
+    Small model: the cubic spline of the run's torques passes through its samples."""
+    from flexarm import io
+
+    d = tmp_path / "fric"
+    assert main(["simulate", "--preset", "paper-table3", "--params", "0.2,0.7,0.3,0.6",
+                 "--set", "joints.viscous=[2.0, 1.0]", "--set", "joints.coulomb=3.0",
+                 "--no-plots", "-q", "--out", str(d)]) == 0
+    traj = export_run(d, 100.0)
+    sc = load_preset("paper-table3")
+    tau = rigid.inverse_dynamics(sc.arm, traj.positions, traj.velocities, traj.accelerations)
+    v = traj.velocities
+    hand = np.array([2.0, 1.0]) * v + 3.0 * np.tanh(v / 0.01)
+    np.testing.assert_allclose(traj.effort, tau + hand, rtol=1e-12, atol=1e-9)
+    f = tmp_path / "flex"
+    assert main(["simulate", "--preset", "paper-table3", "--model", "small", "--params",
+                 "0.2,0.7,0.3,0.6", "--samples", "201", "--no-plots", "-q",
+                 "--out", str(f)]) == 0
+    header, data = io.read_timeseries(f / "timeseries.csv")
+    flex = export_run(f, 100.0)                 # the uniform samples are in the run's grid
+    t = data[:, 0]
+    k = np.searchsorted(t, flex.t)
+    np.testing.assert_allclose(t[k], flex.t, atol=1e-12)
+    np.testing.assert_allclose(flex.effort, data[k][:, [header.index("tau1"),
+                                                        header.index("tau2")]],
+                               rtol=1e-9, atol=1e-6)
