@@ -11,9 +11,11 @@ The file layout (every key is documented in the README)::
     [joints]   name, viscous, coulomb, coulomb_width,     (optional: names, friction,
                stiffness, damping, motor_inertia,          elastic joints)
                gear_ratio
-    [task]     start, goal, elbow, duration, tolerance, singularity_margin
+    [task]     start, goal, elbow, duration, tolerance, singularity_margin,
+               settle_time, settle_tolerance, compensate
     [model]    kind, kinematics, rotary_inertia, shear, initial, damping_mass,
-               damping_stiffness, time_step, newton_tol, grid
+               damping_stiffness, damping_ratio, time_step, newton_tol, grid,
+               axial_strain
 
 Unknown keys, missing required values and invalid values raise
 :class:`~flexarm.errors.ConfigError` naming the key.

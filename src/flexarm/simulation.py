@@ -199,6 +199,62 @@ class SimulationResult:
     phase: np.ndarray | None = None
     compensation: dict | None = None
 
+    # -- the result family (flexarm.results) ---------------------------------------------
+    @property
+    def value(self) -> float:
+        """max_j peak |tau_j| / tau_max,j: the motion's peak normalized torque (1)."""
+        tmax = np.asarray(self.scenario.arm.limits.torque, float)
+        return float(np.max(self.peak_torque / tmax))
+
+    @property
+    def x(self) -> np.ndarray | None:
+        """The design vector (prescribed mode; None in open loop)."""
+        return self.params
+
+    @property
+    def status(self):
+        """:class:`~flexarm.results.Outcome`: FEASIBLE if every margin is met, else
+        INFEASIBLE."""
+        from flexarm.results import Outcome
+
+        return Outcome.FEASIBLE if self.feasible else Outcome.INFEASIBLE
+
+    @property
+    def message(self) -> str:
+        """The violated margins ("" if none)."""
+        bad = [m.name for m in self.margins if not m.satisfied]
+        return "violated: " + ", ".join(bad) if bad else ""
+
+    @classmethod
+    def from_dict(cls, data: dict) -> SimulationResult:
+        """The inverse of :meth:`to_dict` (``result.json``); the time series are not in it:
+        ``response`` and ``phase`` are None, and the peaks and tip errors, computed from
+        the response, are not available on the restored result."""
+        from flexarm.config import scenario_from_dict
+        from flexarm.planning.constraints import margins_from_dict
+        from flexarm.planning.settle import HoldMetrics
+
+        hold = data.get("hold")
+        if hold is not None:
+            hold = HoldMetrics(residual_amplitude=hold["residual_amplitude"],
+                               settling_time=hold["settling_time"], settled=hold["settled"],
+                               band=hold["settle_band"], window=hold["settle_window"],
+                               simulated=hold["hold_simulated"])
+        params = data.get("params")
+        scenario = scenario_from_dict(data["scenario"])
+        return cls(scenario=scenario, response=None,
+                   mode=data["mode"], profile=data.get("profile"),
+                   params=None if params is None else np.asarray(params, float),
+                   param_names=data.get("param_names"), torques_source=data.get("torques_file"),
+                   q_start=np.asarray(data["q_start"], float),
+                   q_goal=np.asarray(data["q_goal"], float),
+                   margins=margins_from_dict(data.get("margins", {})),
+                   wall_s=float(data.get("wall_s", 0.0)),
+                   profile_options=dict(data.get("profile_options") or {}),
+                   duration=(float(scenario.task.duration) if data["mode"] == "prescribed"
+                             else None), hold=hold, phase=None,
+                   compensation=data.get("compensation"))
+
     @property
     def peak_torque(self) -> np.ndarray:
         """max_t |tau_j|, shape (m,), N m."""
@@ -343,12 +399,13 @@ def simulate(scenario: Scenario, profile: str = "trapezoid", params: Any = None,
     """
     from flexarm.models import get_model
     from flexarm.planning.constraints import (
+        PER_PIECE,
         motion_margins,
-        profile_trajectory,
         response_margins,
         rest_holding_torques,
     )
-    from flexarm.planning.problems import joint_endpoints
+    from flexarm.planning.motion import hold_of, hold_spacing, motion_trajectory, rest_poses
+    from flexarm.planning.poses import joint_endpoints
     from flexarm.profiles import get_profile
 
     m = scenario.arm.n_links
@@ -390,28 +447,19 @@ def simulate(scenario: Scenario, profile: str = "trapezoid", params: Any = None,
     n = _check_samples(samples, scenario.model.grid)
     task = scenario.task
     T = float(task.duration)
-    # rigid links on rigid joints settle trivially (elastic joints vibrate after arrival)
-    rigid_kind = scenario.model.kind == "rigid" and not scenario.arm.joints.elastic
-    compensation = None
-    if task.compensate == "static" and not rigid_kind:
-        from flexarm.planning.compensate import compensated_pose
-
-        q0c, i0 = compensated_pose(mdl, scenario.arm, task.start, q0)
-        q1c, i1 = compensated_pose(mdl, scenario.arm, task.goal, q1)
-        compensation = {"q_start": q0c.tolist(), "q_goal": q1c.tolist(),
-                        "correction_start": i0["correction"].tolist(),
-                        "correction_goal": i1["correction"].tolist(),
-                        "tip_error_start": i0["tip_error"], "tip_error_goal": i1["tip_error"]}
-        q0, q1 = q0c, q1c
+    # the motion as the planning problems pose, sample and hold it (planning.motion)
+    q0, q1, compensation = rest_poses(mdl, scenario.arm, task, q0, q1)
     started = time.perf_counter()
     with np.errstate(all="ignore"):
-        # the uniform output grid plus dense samples in every blend (adapted grid)
-        traj = profile_trajectory(prof, x, q0, q1, T, n)
-        phase = None
-        if task.settle_time > 0 and not rigid_kind:
-            from flexarm.planning.settle import hold_trajectory
-
-            traj, phase = hold_trajectory(traj, task.settle_time, spacing=T / (n - 1))
+        # the uniform output grid plus dense samples in every blend (adapted grid), then
+        # the hold on a model whose links deform
+        # elastic joints vibrate after arrival as flexible links do: their hold is simulated
+        deforms = bool(mdl.deforms or scenario.arm.joints.elastic)
+        S = float(task.settle_time) if deforms else 0.0
+        traj, phase = motion_trajectory(prof, x, q0, q1, T, np.linspace(0.0, 1.0, n),
+                                        PER_PIECE, S,
+                                        hold_spacing(T, 1.0 / (n - 1),
+                                                     scenario.model.time_step))
         resp = mdl.prescribed(scenario.arm, traj)
         _finite_response(resp, f"{scenario.model.kind} simulation")
         wall = time.perf_counter() - started
@@ -422,15 +470,7 @@ def simulate(scenario: Scenario, profile: str = "trapezoid", params: Any = None,
                                        scenario.model.time_step)
         margins = motion_margins(scenario, prof, x, resp, T, holding=holding,
                                  poses=(q0, q1)).record(0)
-    hold = None
-    if task.settle_time > 0:
-        from flexarm.planning.settle import hold_metrics, rigid_hold
-
-        hold = (rigid_hold(task.settle_band, task.settle_time) if rigid_kind else
-                hold_metrics(resp.t, resp.tip, task.goal, T, task.settle_band,
-                             task.settle_time))
-    if phase is None:
-        phase = np.full(len(resp.t), "move")
+    hold = hold_of(resp, T, task, deforms)
     return SimulationResult(scenario=scenario, response=resp, mode="prescribed",
                             profile=profile, params=x, param_names=list(prof.param_names),
                             torques_source=None, q_start=q0, q_goal=q1,

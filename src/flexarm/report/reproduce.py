@@ -197,11 +197,16 @@ def run_job(job: tuple) -> Any:
                             intervals=BOUND_INTERVALS)
     if kind == "validation":
         return _validation(*job[1:])
-    from flexarm.planning.api import plan
+    from flexarm import plan  # composed: the bound start registered
+    from flexarm.planning.settings import ProblemSettings, RunSettings, SearchSettings
 
     _, case, sc, optimizer, seed, budget, kw = job
-    res = plan(sc, case.objective, case.profile, optimizer=optimizer, seed=seed,
-               budget=budget, workers=1, **kw)
+    kw = dict(kw)
+    res = plan(sc, case.objective, case.profile,
+               problem=ProblemSettings(payload=kw.pop("payload", None)),
+               search=SearchSettings(optimizer=optimizer, seed=seed, budget=budget,
+                                     x0=kw.pop("x0", None)),
+               run=RunSettings(workers=1), profile_options=kw)
     _complete(res)
     row = _row(case, res, sc)
     if res.response is not None and math.isfinite(res.value):
@@ -219,7 +224,7 @@ def _case_job(case: Case, base, budgets: dict, optimizer: str, seed: int,
     if case.profile in EXTRA_PROFILES and case.model != "rigid":
         budget = budgets.get("warm", budget)
     kw: dict[str, Any] = {}
-    if case.objective == "min-time":
+    if case.table == "table5":          # Table 5: minimum time at a fixed tip mass
         kw["payload"] = TABLE5_PAYLOAD
     opt_name = optimizer
     if case.profile == "bspline":
@@ -403,13 +408,16 @@ def _validation(budget: int, optimizer: str, seed: int, overrides) -> dict[str, 
     oscillate about the rigid ones) and the rigid torques are replayed open loop
     on the flexible arms (their tips miss the goal), the paper's Figs. 3-4.
     """
+    from flexarm import plan  # composed: the bound start registered
     from flexarm.models import get_model
-    from flexarm.planning.api import plan
 
     t0 = time.perf_counter()
     sc = cfg.load_preset("paper-table2", [o for o in overrides or []
                                           if not o[0].startswith("links.")])
-    res = plan(sc, "min-effort", "trapezoid", optimizer=optimizer, seed=seed, budget=budget)
+    from flexarm.planning.settings import SearchSettings
+
+    res = plan(sc, "min-effort", "trapezoid",
+               search=SearchSettings(optimizer=optimizer, seed=seed, budget=budget))
     _complete(res)
     traj = res.trajectory
     prescribed = {"rigid": res.response}
@@ -482,7 +490,7 @@ def _figures(stage: Path, base, results: dict, validation: dict, fmt: str) -> li
 
 def _bound_summary(b) -> dict[str, Any]:
     return {"value": float(b.value), "unit": b.unit, "feasible": bool(b.feasible),
-            "intervals": int(b.intervals), "status": b.status, "solve_s": float(b.solve_s),
+            "intervals": int(b.intervals), "status": b.solver_status, "solve_s": float(b.solve_s),
             "duration": float(b.duration), "payload": float(b.payload),
             "max_violation": float(b.max_violation)}
 
