@@ -229,17 +229,21 @@ class Limits:
         return len(self.velocity)
 
 
+def _as_list(key: str, value: Any, what: str) -> list:
+    """``value`` as a list (ConfigError naming ``key`` for a string or a scalar)."""
+    if isinstance(value, str):
+        raise ConfigError(key, value, f"must be {what}, not a string")
+    try:
+        return list(value)
+    except TypeError:
+        raise ConfigError(key, value, f"must be {what}") from None
+
+
 def _torque_speed(value: Any, m: int) -> tuple:
     """``limits.torque_speed`` as one (speed, torque) table per joint (see :class:`Limits`)."""
     key = "limits.torque_speed"
-    if isinstance(value, str):
-        raise ConfigError(key, value, "must be [stall_torque, no_load_speed] or a list of "
-                          "one entry per joint, not a string")
-    try:
-        items = list(value)
-    except TypeError:
-        raise ConfigError(key, value, "must be [stall_torque, no_load_speed] or a list of "
-                          "one entry per joint") from None
+    items = _as_list(key, value, "[stall_torque, no_load_speed] or a list of one entry per "
+                     "joint")
     if len(items) == 2 and all(isinstance(v, (int, float, np.integer, np.floating))
                                and not isinstance(v, bool) for v in items):
         items = [items] * m                      # one line for every joint
@@ -249,14 +253,7 @@ def _torque_speed(value: Any, m: int) -> tuple:
     tables = []
     for j, item in enumerate(items):
         k = f"{key}[{j}]"
-        if isinstance(item, str):
-            raise ConfigError(k, item, "must be [stall_torque, no_load_speed] or "
-                              "[[speed, torque], ...], not a string")
-        try:
-            rows = list(item)
-        except TypeError:
-            raise ConfigError(k, item, "must be [stall_torque, no_load_speed] or "
-                              "[[speed, torque], ...]") from None
+        rows = _as_list(k, item, "[stall_torque, no_load_speed] or [[speed, torque], ...]")
         if len(rows) == 2 and not any(isinstance(r, (list, tuple)) for r in rows):
             stall, no_load = _vector(k, rows, 2, positive=True)
             tables.append(((0.0, stall), (no_load, 0.0)))
