@@ -132,11 +132,11 @@ def test_module_docstring_lists_every_config_key():
     import re
 
     from flexarm import config
-    from flexarm.arm import Limits, Link, ModelOptions, Payload, Task
+    from flexarm.arm import Joints, Limits, Link, ModelOptions, Payload, Task
 
     doc = config.__doc__
     for table, cls in (("links", Link), ("payload", Payload), ("limits", Limits),
-                       ("task", Task), ("model", ModelOptions)):
+                       ("task", Task), ("model", ModelOptions), ("joints", Joints)):
         start = doc.index(f"[{table}]") if table != "links" else doc.index("[[links]]")
         block = re.split(r"\n    \[", doc[start + 2:], maxsplit=1)[0]
         listed = set(re.findall(r"[a-z_]+", block.split("(")[0] if table == "limits"

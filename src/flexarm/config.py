@@ -6,11 +6,10 @@ The file layout (every key is documented in the README)::
     [[links]]  length, area, density, second_moment, youngs_modulus,
                shear_modulus, shear_factor, elements      (one table per link)
     [payload]  mass, inertia
-    [limits]   velocity, acceleration, torque, position,  (lists, one entry per joint;
-               jerk, torque_speed, power                    a single number applies to all)
-    [joints]   name, viscous, coulomb, coulomb_width,     (optional: names, friction,
-               stiffness, damping, motor_inertia,          elastic joints)
-               gear_ratio
+    [limits]   velocity, acceleration, torque, position, jerk, torque_speed, power
+               (lists, one entry per joint; a single number applies to all)
+    [joints]   name, viscous, coulomb, coulomb_width, stiffness, damping, motor_inertia,
+               gear_ratio   (optional: names, friction, elastic joints)
     [task]     start, goal, elbow, duration, tolerance, singularity_margin,
                settle_time, settle_tolerance, compensate
     [model]    kind, kinematics, rotary_inertia, shear, initial, damping_mass,
