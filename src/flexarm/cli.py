@@ -16,7 +16,13 @@ import numpy as np
 from flexarm import config as cfg
 from flexarm.arm import Scenario
 from flexarm.cli_choices import RegistryChoice as _RegistryChoice
-from flexarm.cli_choices import executor_options, output_options, scenario_options
+from flexarm.cli_choices import (
+    executor_options,
+    output_options,
+    robust_options,
+    scenario_options,
+    shaper_options,
+)
 from flexarm.cli_choices import registry_names as _registry_names
 from flexarm.cli_common import (
     _check_out,
@@ -91,12 +97,14 @@ def presets() -> None:
               help="Open loop: CSV with columns t,tau1..taum replayed from the start pose.")
 @click.option("--samples", type=int, default=None,
               help="Output samples over [0, T] (default: the config's model.grid).")
+@shaper_options
 @output_options
 def simulate(preset, config_file, sets, model, profile, spline_param, control_points,
              smooth_ends, params, duration, payload, elements, torques_file, samples, fmt,
-             no_plots, quiet, out) -> None:
+             no_plots, quiet, out, shaper) -> None:
     """Simulate one motion: prescribed joint profile, or open loop under torques."""
     from flexarm import io
+    from flexarm.report.html import after_run
     from flexarm.report.outputs import write_simulation
     from flexarm.simulation import MAX_SAMPLES, read_torques
     from flexarm.simulation import simulate as run_simulation
@@ -108,7 +116,7 @@ def simulate(preset, config_file, sets, model, profile, spline_param, control_po
     if torques_file is not None and samples is not None:
         raise ConfigError("--samples", samples, "cannot be combined with --torques: the "
                           "output samples are the times of the torque file")
-    popts = _profile_options(profile, spline_param, control_points, smooth_ends)
+    popts = {**_profile_options(profile, spline_param, control_points, smooth_ends), **shaper}
     if torques_file is not None and popts:
         raise ConfigError("--torques", torques_file, "cannot be combined with profile options ("
                           + ", ".join(popts) + "): an open-loop run uses no profile")
@@ -129,6 +137,7 @@ def simulate(preset, config_file, sets, model, profile, spline_param, control_po
             raise
     with io.output_dir(out) as stage:
         write_simulation(stage, sc, res.response, res.to_dict(), fmt=fmt, plots=not no_plots)
+        after_run(stage)
     _echo(quiet, f"{res.summary()} -> {out}")
 
 
@@ -296,17 +305,20 @@ def _profile_options(profile: str, spline_param: str | None, control_points: int
 @click.option("--quiet", "-q", is_flag=True, help="No progress bar, no summary.")
 @click.option("--out", default=None, type=click.Path(file_okay=False),
               help="Output directory (default: the --resume directory).")
+@shaper_options
+@robust_options
 def plan(preset, config_file, sets, objective, model, profile, spline_param, control_points,
          smooth_ends, duration, payload,
          elements, budget, workers, optimizer, seed, mass_max, opt_sets, resume_dir,
-         fmt, no_plots, fidelity, starts, quiet, out) -> None:
+         fmt, no_plots, fidelity, starts, quiet, out, shaper, robust) -> None:
     """Plan an optimal motion (DLCC, minimum time, minimum effort, minimum residual
     vibration or minimum settled time)."""
     from flexarm import io
-    from flexarm import plan as run_plan  # the composed plan (flexarm.bound registers its start)
+    from flexarm.planning.api import plan as run_plan
     from flexarm.planning.api import planned_evaluations
     from flexarm.planning.problems import OBJECTIVES
     from flexarm.planning.settings import ProblemSettings, RunSettings, SearchSettings
+    from flexarm.report.html import after_run
     from flexarm.report.outputs import write_plan
 
     if out is None:
@@ -328,7 +340,10 @@ def plan(preset, config_file, sets, objective, model, profile, spline_param, con
                         budget)
     opt_settings = dict(_parse_opt(o) for o in opt_sets)
     opt = _make_optimizer(optimizer, opt_settings)  # validates settings before running
-    popts = _profile_options(profile, spline_param, control_points, smooth_ends)
+    popts = {**_profile_options(profile, spline_param, control_points, smooth_ends), **shaper}
+    from flexarm.planning.robust import ModelSet
+
+    robust_set = ModelSet.from_options(*robust, seed)
     workers = _cap_workers(workers, _useful_workers(opt, profile, sc))
     if fidelity == "multi" and (sc.model.kind == "rigid"
                                 or not OBJECTIVES[objective].spec.multifidelity):
@@ -345,7 +360,8 @@ def plan(preset, config_file, sets, objective, model, profile, spline_param, con
             try:
                 result = run_plan(
                     sc, objective, profile,
-                    problem=ProblemSettings(duration=duration, payload=payload, options=extra),
+                    problem=ProblemSettings(duration=duration, payload=payload, options=extra,
+                                            robust=robust_set),
                     search=SearchSettings(optimizer=optimizer, seed=seed, budget=budget,
                                           optimizer_settings=opt_settings, fidelity=fidelity,
                                           starts=starts),
@@ -357,6 +373,7 @@ def plan(preset, config_file, sets, objective, model, profile, spline_param, con
                 bar.close()
             with io.output_dir(out) as stage:
                 write_plan(stage, result, fmt=fmt, plots=not no_plots)
+                after_run(stage)
     except CheckpointError as exc:
         raise FlexarmError(f"--resume {resume_dir}: {exc.reason}") from None
     except BaseException:
@@ -368,6 +385,10 @@ def plan(preset, config_file, sets, objective, model, profile, spline_param, con
     interrupted = guard.pending or result.info.get("optimizer_status") == "INTERRUPTED"
     if not quiet:
         click.echo(result.summary())
+        if "robust" in result.info:
+            from flexarm.planning.robust import summary_line
+
+            click.echo(summary_line(result.info["robust"]))
         click.echo(f"-> {out}")
     if interrupted:
         click.echo(f"flexarm: interrupted; best so far written to {out}; continue with "
@@ -386,10 +407,11 @@ def plan(preset, config_file, sets, objective, model, profile, spline_param, con
               show_default=True)
 @click.option("--quiet", "-q", is_flag=True)
 @click.option("--out", required=True, type=click.Path(file_okay=False))
+@shaper_options
 def compare(preset, config_file, sets, objective, model, profile, spline_param, control_points,
             smooth_ends, duration,
             payload, elements, budget, workers, optimizers, seeds, fmt, quiet,
-            out) -> None:
+            out, shaper) -> None:
     """Run several optimizers over several seeds on one planning problem."""
     from flexarm.report.compare import run_compare
 
@@ -410,8 +432,9 @@ def compare(preset, config_file, sets, objective, model, profile, spline_param, 
     table = run_compare(sc, objective, profile, names, list(range(seeds)), budget=budget,
                         payload=payload, duration=duration,
                         workers=workers, out=Path(out), fmt=fmt, quiet=quiet,
-                        profile_options=_profile_options(profile, spline_param,
-                                                         control_points, smooth_ends))
+                        profile_options={**_profile_options(profile, spline_param,
+                                                            control_points, smooth_ends),
+                                         **shaper})
     if not quiet:
         click.echo(table)
         click.echo(f"-> {out}")
@@ -493,6 +516,8 @@ from flexarm.cli_bound import bound as _bound; cli.add_command(_bound)  # noqa: 
 from flexarm.cli_export import export as _export; cli.add_command(_export)  # noqa: E402,E702,I001
 from flexarm.cli_study import register as _register_study  # noqa: E402, I001
 _register_study(cli)
+from flexarm.cli_report import register as _register_report; _register_report(cli)  # noqa: E402,E702,I001
+from flexarm.cli_robustness import robustness as _rb; cli.add_command(_rb)  # noqa: E402,E702,I001
 # ----------------------------------------------------------------------------- entry point
 def main(argv: list[str] | None = None) -> int:
     """Console entry point; returns the exit code.

@@ -15,7 +15,7 @@ from typing import Any
 import click
 
 __all__ = ["RegistryChoice", "executor_options", "output_options", "registry_names",
-           "scenario_options"]
+           "robust_options", "scenario_options", "shaper_options"]
 
 
 def registry_names(kind: str) -> list[str]:
@@ -95,6 +95,52 @@ def scenario_options(func):
     for opt in reversed(_scenario_options):
         func = opt(func)
     return func
+
+
+def shaper_options(func):
+    """--shaper, --shaper-frequency, --shaper-damping, passed to the command as one
+    ``shaper`` dict of the profile options they set (``{}`` without them)."""
+
+    @functools.wraps(func)
+    def wrapper(*args, **kwargs):
+        opts = {"shaper": kwargs.pop("shaper_kind"),
+                "shaper_frequency": kwargs.pop("shaper_frequency"),
+                "shaper_damping": kwargs.pop("shaper_damping")}
+        return func(*args, shaper={k: v for k, v in opts.items() if v is not None}, **kwargs)
+
+    for opt in reversed([
+            click.option("--shaper", "shaper_kind", type=click.Choice(["zv", "zvd", "ei"]),
+                         default=None, help="Input shaper convolved with the profile (any "
+                         "family; dlcc, min-effort, min-residual): tuned to the first "
+                         "locked-joint mode at the start pose, payload.mass on."),
+            click.option("--shaper-frequency", type=float, default=None, metavar="HZ",
+                         help="Frequency the shaper is tuned to, Hz (default: that mode's)."),
+            click.option("--shaper-damping", type=float, default=None,
+                         help="Damping ratio the shaper assumes (default: that mode's under "
+                              "the model's damping).")]):
+        wrapper = opt(wrapper)
+    return wrapper
+
+
+def robust_options(func):
+    """--robust KEY=LO:HI (repeatable) and --robust-samples N, passed to the command as
+    ``robust = (texts, samples)``."""
+
+    @functools.wraps(func)
+    def wrapper(*args, **kwargs):
+        robust = (tuple(kwargs.pop("robust_ranges")), kwargs.pop("robust_samples"))
+        return func(*args, robust=robust, **kwargs)
+
+    for opt in reversed([
+            click.option("--robust", "robust_ranges", multiple=True, metavar="KEY=LO:HI",
+                         help="Plan on every model of relative errors of a numeric config "
+                              "key, e.g. links.stiffness=0.8:1.2 (E and G together) or "
+                              "payload.mass=0.9:1.1 (repeatable): corners and nominal."),
+            click.option("--robust-samples", type=int, default=None, metavar="N",
+                         help="Also N scrambled Sobol points inside the --robust box "
+                              "(seeded by --seed).")]):
+        wrapper = opt(wrapper)
+    return wrapper
 
 
 WORKERS_HELP = ("Local processes (1: this process), or 'dask[:N]' for a Dask LocalCluster "

@@ -9,12 +9,14 @@ from typing import Any
 
 import numpy as np
 
+from flexarm import shaping
 from flexarm.arm import Scenario
 from flexarm.errors import ConfigError
 from flexarm.executors import workers_label
 from flexarm.models import get_model
 from flexarm.profiles import get_profile
 
+from .flexible_search import ROUTE_SETTINGS, ROUTE_STARTS, gradient_route, order_starts
 from .problems import (
     OBJECTIVES,
     Candidate,
@@ -56,7 +58,8 @@ def make(scenario: Scenario, objective: str, profile: str = "trapezoid", *,
          duration: float | None = None, payload: float | None = None,
          tip_inertia: TipInertia | None = None, effort: str = "peak",
          min_samples: int = 2001, problem_options: dict | None = None,
-         mass_max: float | None = None, **profile_options: Any) -> PlanningProblem:
+         mass_max: float | None = None, robust=None,
+         **profile_options: Any) -> PlanningProblem:
     """Build the optimizer Problem of an objective (see :mod:`.problems`).
 
     Parameters
@@ -83,14 +86,26 @@ def make(scenario: Scenario, objective: str, profile: str = "trapezoid", *,
     mass_max : float, optional
         Upper end of the DLCC search for m*, kg (default 1000); a result that
         reaches it has status "unbounded".
+    robust : flexarm.planning.robust.ModelSet, optional
+        Model errors: the problem on every model of the set (:mod:`.robust`).
     **profile_options
         Passed to :func:`flexarm.profiles.get_profile` (e.g. parameterization="via",
         control_points=12, smooth_ends=True).
     """
+    if robust is not None:
+        from . import robust as rb
+
+        return rb.build(make, scenario, objective, profile, robust, payload=payload,
+                        tip_inertia=tip_inertia, make_options={
+                            "duration": duration, "effort": effort, "min_samples": min_samples,
+                            "problem_options": problem_options, "mass_max": mass_max},
+                        **profile_options)
     if objective not in OBJECTIVES:
         raise ConfigError("--objective", objective, "must be one of " + ", ".join(OBJECTIVES))
     spec = OBJECTIVES[objective].spec
     prof = get_profile(profile, scenario.arm.n_links, **profile_options)
+    prof = shaping.bind(prof, scenario, scenario.task.duration if duration is None else duration,
+                        objective=objective, fixes_duration="duration" in spec.fixes)
     kw: dict[str, Any] = {"tip_inertia": tip_inertia, "min_samples": min_samples,
                           **(problem_options or {})}
     if mass_max is not None:
@@ -129,7 +144,10 @@ def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", *args: 
         A name of :data:`flexarm.profiles.PROFILES` with design variables
         ("trapezoid", "spline", "bspline", ...).
     problem : ProblemSettings, optional
-        What the problem fixes (T, tip mass, tip inertia), the objective's options
+        What the problem fixes (T, tip mass, tip inertia), the model errors it must hold
+        for (``robust``, :mod:`.robust`: every constraint on every model of the set, the
+        value the worst model's; ``info["robust"]`` gives each constraint's worst margin
+        and its model), the objective's options
         (``effort``, ``mass_max``: the upper end of the DLCC search, a result that
         reaches it has ``status == "unbounded"``; ``per_piece``, ...) and the
         constraint grid's ``min_samples``.
@@ -178,6 +196,7 @@ def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", *args: 
     duration, payload, tip_inertia = mk["duration"], mk["payload"], mk["tip_inertia"]
     effort, mass_max, min_samples = mk["effort"], mk["mass_max"], mk["min_samples"]
     problem_options = mk["problem_options"] or None
+    robust = mk["robust"]
     optimizer, seed, budget, x0 = ss.optimizer, ss.seed, ss.budget, ss.x0
     optimizer_settings, starts = ss.optimizer_settings, ss.starts
     fidelity, multifidelity = ss.fidelity, ss.multifidelity
@@ -186,12 +205,24 @@ def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", *args: 
     from flexarm.optim import get_optimizer, minimize
 
     t0 = time.perf_counter()
+    profile_options = shaping.resolve_options(scenario, profile_options)
     problem = make(scenario, objective, profile, duration=duration, payload=payload,
                    tip_inertia=tip_inertia, effort=effort, problem_options=problem_options,
-                   min_samples=min_samples, mass_max=mass_max, **profile_options)
+                   min_samples=min_samples, mass_max=mass_max, robust=robust,
+                   **profile_options)
     if fidelity not in ("auto", "multi", "full"):
         raise ConfigError("fidelity", fidelity, "must be one of auto, multi, full")
+    route = gradient_route(problem, optimizer, fidelity, optimizer_settings)
+    if route:           # flexible bspline dlcc: SLSQP on exact gradients
+        optimizer, fidelity = "slsqp", "full"
+        optimizer_settings = {**ROUTE_SETTINGS, **(optimizer_settings or {})}
+        if starts == "auto" and x0 is None:
+            starts = ROUTE_STARTS
     multi = _use_multifidelity(fidelity, objective, scenario, multifidelity)
+    if robust is not None and (multi is not None or resume):
+        raise ConfigError("--robust", list(robust.keys), "is not supported yet with "
+                          + ("--resume" if resume else "the multi-fidelity pipeline (give "
+                                                       "--fidelity full)"))
     if budget is None:
         budget = (multi.screen_budget if multi is not None
                   else default_budget(objective, scenario.model.kind))
@@ -205,6 +236,8 @@ def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", *args: 
         X0, start_record = free_form_starts(problem, kinds, plan, seed=int(seed))
         if X0.shape[0]:
             X0 = problem.repair(X0)
+            if route:                       # the best start first: SLSQP makes one
+                X0 = order_starts(problem, X0)
             x0v = X0 if x0v is None else np.vstack([x0v, X0])
             if optimizer == "slsqp":
                 # the warm starts and one random start (unless set): random starts in
@@ -266,6 +299,10 @@ def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", *args: 
         settings[opt.name] = getattr(problem, opt.name)
     settings["per_piece"] = int(problem.per_piece)
     settings["fidelity"] = "multi" if multi is not None else "full"
+    if route:
+        settings["search"] = "gradient"
+        extra["search"] = ("gradient: SLSQP on the flexible epigraph NLP, forward "
+                           "sensitivities (flexarm.planning.flexible_search)")
     if multi is not None:
         settings["multifidelity"] = multi.to_dict()
     value = cand.value if cand.feasible else math.nan
@@ -286,7 +323,9 @@ def plan(scenario: Scenario, objective: str, profile: str = "trapezoid", *args: 
         history_nfev=res.history_nfev,
         history_best=hist, wall_s=float(wall), optimizer=res.optimizer, settings=settings,
         info={**cand.info, "optimizer_value": float(problem.value_of(res.fun)),
-              "optimizer_status": res.status.name, **extra}, message=res.message,
+              "optimizer_status": res.status.name, **extra,
+              **shaping.shaper_record(problem.profile, scenario, cand.trajectory)},
+        message=res.message,
         status=status,
     )
 

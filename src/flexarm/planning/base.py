@@ -785,16 +785,18 @@ class PlanningProblem:
     def smooth_nlp(self):
         """The smooth epigraph NLP with exact gradients (:mod:`.smooth`), or None.
 
-        Available on the rigid closed forms of an objective that declares a form
-        (:attr:`ObjectiveSpec.smooth`: dlcc, min-time) for a profile affine in its
-        design vector (bspline); SLSQP uses it when present.
+        Available for an objective that declares a form (:attr:`ObjectiveSpec.smooth`:
+        dlcc, min-time) with a profile affine in its design vector (bspline): on the
+        rigid closed forms (:mod:`.smooth`) and, for dlcc, on the flexible models
+        (:mod:`.flexible_nlp`, forward sensitivities); SLSQP uses it when present.
         """
+        from .flexible_nlp import flexible_epigraph_nlp
         from .motor import needs_search
         from .smooth import epigraph_nlp
 
         if self.scenario.arm.limits.jerk is not None or needs_search(self.scenario.arm):
             return None              # its rows do not cover the jerk and motor limits
-        return epigraph_nlp(self)
+        return epigraph_nlp(self) if self.closed_form else flexible_epigraph_nlp(self)
 
     def value_of(self, F: np.ndarray) -> np.ndarray:
         """Objective in natural sign from the minimized F (``spec.sign * F``)."""

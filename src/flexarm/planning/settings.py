@@ -49,6 +49,8 @@ class ProblemSettings:
         ``effort``, ``mass_max``, ``time_tol``) and ``per_piece``.
     min_samples : int
         Minimum size of the constraint grid (:func:`~.constraints.constraint_grid`).
+    robust : flexarm.planning.robust.ModelSet, optional
+        Model errors the plan must hold for (:mod:`.robust`).
     """
 
     duration: float | None = None
@@ -56,6 +58,7 @@ class ProblemSettings:
     tip_inertia: Any = None
     options: Mapping[str, Any] = field(default_factory=dict)
     min_samples: int = 2001
+    robust: Any = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.options, Mapping):
@@ -68,7 +71,7 @@ class ProblemSettings:
         opts = dict(self.options)
         kw: dict[str, Any] = {"duration": self.duration, "payload": self.payload,
                               "tip_inertia": self.tip_inertia,
-                              "min_samples": self.min_samples,
+                              "min_samples": self.min_samples, "robust": self.robust,
                               "effort": opts.pop("effort", "peak"),
                               "mass_max": opts.pop("mass_max", None)}
         kw["problem_options"] = opts
@@ -151,7 +154,7 @@ class RunSettings:
 LEGACY_POSITIONAL = ("optimizer", "seed", "budget", "payload", "workers", "checkpoint_dir",
                      "resume", "callback")
 
-_PROBLEM_KEYS = ("duration", "payload", "tip_inertia", "min_samples")
+_PROBLEM_KEYS = ("duration", "payload", "tip_inertia", "min_samples", "robust")
 _SEARCH_KEYS = tuple(f.name for f in fields(SearchSettings))
 _RUN_KEYS = tuple(f.name for f in fields(RunSettings))
 #: Older keywords that are objective options (:attr:`ProblemSettings.options`).

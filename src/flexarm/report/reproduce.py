@@ -21,6 +21,7 @@ import numpy as np
 from flexarm import config as cfg
 from flexarm import io
 from flexarm.executors import Executor, get_executor, workers_label
+from flexarm.report.html import after_run, write_cases
 from flexarm.report.outputs import scenario_at
 from flexarm.report.progress import progress_bar
 from flexarm.report.yardstick import gap_percent, rigid_bounds
@@ -197,7 +198,7 @@ def run_job(job: tuple) -> Any:
                             intervals=BOUND_INTERVALS)
     if kind == "validation":
         return _validation(*job[1:])
-    from flexarm import plan  # composed: the bound start registered
+    from flexarm.planning.api import plan
     from flexarm.planning.settings import ProblemSettings, RunSettings, SearchSettings
 
     _, case, sc, optimizer, seed, budget, kw = job
@@ -396,6 +397,8 @@ def reproduce(out: Path, level: str = "quick", workers: int | str | Executor = 1
         io.atomic_write_text(stage / "report.md", _report(rows, validation, level, optimizer,
                                                           seed, budgets, base, wall,
                                                           figures, bounds))
+        write_cases(stage, results)
+        after_run(stage)
     return {"table4": rows["table4"], "table5": rows["table5"],
             "validation": {k: v for k, v in validation.items() if not k.startswith("_")},
             "wall_s": wall}
@@ -408,8 +411,8 @@ def _validation(budget: int, optimizer: str, seed: int, overrides) -> dict[str, 
     oscillate about the rigid ones) and the rigid torques are replayed open loop
     on the flexible arms (their tips miss the goal), the paper's Figs. 3-4.
     """
-    from flexarm import plan  # composed: the bound start registered
     from flexarm.models import get_model
+    from flexarm.planning.api import plan
 
     t0 = time.perf_counter()
     sc = cfg.load_preset("paper-table2", [o for o in overrides or []

@@ -28,6 +28,8 @@ from flexarm import config as cfg
 from flexarm import io
 from flexarm.arm import Scenario
 from flexarm.executors import Executor, executor_context
+from flexarm.report.html import after_run, write_cases
+from flexarm.report.html_pages import SUB_RUNS, run_key
 
 __all__ = ["COLUMNS", "non_dominated", "run_pareto", "time_objective"]
 
@@ -88,12 +90,14 @@ def _at(sc: Scenario, model: str) -> Scenario:
     return dataclasses.replace(sc, model=dataclasses.replace(sc.model, kind=model))
 
 
-def _min_time_task(task: tuple) -> dict[str, Any]:
+def _min_time_task(task: tuple) -> tuple[dict[str, Any], Any]:
+    """The point's row and its plan (None if the plan failed)."""
     sc, model, payload, profile, optimizer, budget, seed = task
-    from flexarm import plan  # composed: the bound start registered
+    from flexarm.planning.api import plan
     from flexarm.planning.settings import ProblemSettings, RunSettings, SearchSettings
 
     t0 = time.perf_counter()
+    res = None
     objective = time_objective(sc)
     row: dict[str, Any] = {"model": model, "payload_requested": float(payload),
                            "time_kind": "settled" if sc.task.settle_time > 0 else "arrival"}
@@ -109,12 +113,12 @@ def _min_time_task(task: tuple) -> dict[str, Any]:
         row.update(min_time=math.nan, arrival_time=math.nan, feasible=False, active="",
                    error=f"{type(exc).__name__}: {exc}".replace("\n", " "))
     row["wall_s"] = time.perf_counter() - t0
-    return row
+    return row, res
 
 
 def _dlcc_task(task: tuple) -> tuple[float, float, str]:
     sc, model, duration, profile, optimizer, budget, seed = task
-    from flexarm import plan  # composed: the bound start registered
+    from flexarm.planning.api import plan
     from flexarm.planning.settings import ProblemSettings, RunSettings, SearchSettings
 
     t0 = time.perf_counter()
@@ -163,7 +167,9 @@ def run_pareto(scenario: Scenario, models: Sequence[str], profile: str,
              for m in models for p in payloads]
     started = time.perf_counter()
     with executor_context(workers, scheduler) as ex:
-        rows = ex.map(_min_time_task, tasks)
+        done = ex.map(_min_time_task, tasks)
+        rows = [row for row, _ in done]
+        plans = {run_key(row): res for row, res in done}
         for r in rows:
             r["dlcc_at_min_time"] = math.nan
             r["payload"] = r["payload_requested"] if r["feasible"] else math.nan
@@ -201,4 +207,6 @@ def run_pareto(scenario: Scenario, models: Sequence[str], profile: str,
                 from flexarm.study.plots import pareto_figure
 
                 pareto_figure(stage / f"pareto.{fmt}", rows)
+            write_cases(stage, plans, SUB_RUNS["pareto"])
+            after_run(stage)
     return rows
