@@ -38,7 +38,7 @@ def test_single_joint_free_vibration_matches_sqrt_k_over_J():
     q, v, a = (x[:, None] for x in quintic(t, 0.05, 0.1))
     resp = get_model("rigid").prescribed(arm, Trajectory(t=t, q=q, dq=v, ddq=a))
     assert resp.info["elastic_joints"]
-    delta = (resp.qf - resp.q)[:, 0]
+    delta = (resp.qlink - resp.q)[:, 0]
     hold = t > 0.1
     tt, dd = t[hold], delta[hold]
     cross = np.nonzero(np.sign(dd[:-1]) != np.sign(dd[1:]))[0]
@@ -126,7 +126,7 @@ def test_two_link_arm_matches_a_sympy_lagrangian():
     q = q + ARM_Q0
     resp = get_model("rigid").prescribed(arm, Trajectory(t=t, q=q, dq=v, ddq=a))
     th_ref, w_ref = lagrangian_reference(arm, T, d, t)
-    np.testing.assert_allclose(resp.qf, th_ref, rtol=0, atol=2e-8)
+    np.testing.assert_allclose(resp.qlink, th_ref, rtol=0, atol=2e-8)
     # the motor torque from the reference's link motion, by hand
     k, dm, jm = (np.array(x) for x in ((8e3, 5e3), (4.0, 2.0), (0.3, 0.1)))
     tau_ref = jm * a + k * (q - th_ref) + dm * (v - w_ref)

@@ -24,7 +24,7 @@ pieces are the samples' (and within the interpolation error otherwise).
 
 The :class:`~flexarm.dynamics.protocol.Response` carries the motor angles as ``q``, the
 motor torque as ``tau``, the link-side tip as ``tip`` (``rigid_tip`` the tip at the motor
-angles), and the link-side angles as ``qf`` (shape (N, m)); ``info["elastic_joints"]``.
+angles), and the link-side angles as ``qlink`` (shape (N, m)); ``info["elastic_joints"]``.
 Validated against the closed-form frequency sqrt(k / J_link) and an independent SymPy
 Lagrangian (``tests/dynamics/test_elastic_joints.py``). Flexible links with elastic joints
 are not implemented.
@@ -122,7 +122,7 @@ def elastic_prescribed(arm: Arm, traj: Trajectory, rtol: float = 1e-9,
     strain = 0.5 * np.sum(k * (qm - th) ** 2, axis=-1)
     return Response(t=t, q=qm, dq=vm, ddq=am, tau=tau, tip=tip,
                     rigid_tip=kinematics.forward(arm.lengths, qm),
-                    deflection=np.zeros_like(qm), qf=th,
+                    deflection=np.zeros_like(qm), qf=np.zeros((t.size, 0)), qlink=th,
                     energy={"kinetic": ke, "gravity": pe, "strain": strain},
                     info={"model": "rigid", "elastic_joints": True,
                           "integrator": f"DOP853 (rtol {rtol:g})"})

@@ -77,6 +77,9 @@ class Response:
         Energy terms where the model provides them ("kinetic", "strain", "gravity", ...).
     info : dict
         Model-specific facts (element counts, steps, Newton iterations...).
+    qlink : array, shape (N, m), or None
+        Link-side joint angles of elastic joints (``joints.stiffness``), rad; ``q`` is then
+        the motor side. None for rigid joints.
     """
 
     t: np.ndarray
@@ -90,6 +93,7 @@ class Response:
     qf: np.ndarray
     energy: dict[str, np.ndarray] = field(default_factory=dict)
     info: dict[str, Any] = field(default_factory=dict)
+    qlink: np.ndarray | None = None
 
 
 @runtime_checkable

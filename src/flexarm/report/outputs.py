@@ -33,9 +33,10 @@ def timeseries_table(resp, goal=None) -> tuple[list[str], np.ndarray]:
     cols += ["rigid_tip_x", "rigid_tip_z"]
     parts = [resp.t, resp.q, resp.dq, resp.ddq, resp.tau, resp.tip, resp.deflection,
              resp.rigid_tip]
-    if resp.info.get("elastic_joints"):     # Spong's joints: link side and spring
+    qlink = getattr(resp, "qlink", None)
+    if qlink is not None:                   # Spong's joints: link side and spring
         cols += [f"qlink{j + 1}" for j in range(m)] + [f"spring{j + 1}" for j in range(m)]
-        parts += [resp.qf, np.asarray(resp.q) - np.asarray(resp.qf)]
+        parts += [qlink, np.asarray(resp.q) - np.asarray(qlink)]
     if goal is not None:
         cols.append("tip_error")
         parts.append(tip_error(resp, goal))

@@ -88,7 +88,8 @@ class Shapes:
 
 def shapes_of(scenario, resp) -> Shapes:
     """The :class:`Shapes` of a model Response (``resp.qf`` empty: rigid links)."""
-    q = np.asarray(resp.q, float)
+    # elastic joints: the links are drawn where they are, at the link-side angles
+    q = np.asarray(resp.q if getattr(resp, "qlink", None) is None else resp.qlink, float)
     qf = np.asarray(resp.qf, float).reshape(len(q), -1)
     if qf.shape[1] == 0:
         elements = np.zeros(q.shape[1], dtype=np.int64)
