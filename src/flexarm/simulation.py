@@ -455,7 +455,9 @@ def simulate(scenario: Scenario, profile: str = "trapezoid", params: Any = None,
     with np.errstate(all="ignore"):
         # the uniform output grid plus dense samples in every blend (adapted grid), then
         # the hold on a model whose links deform
-        S = float(task.settle_time) if mdl.deforms else 0.0
+        # elastic joints vibrate after arrival as flexible links do: their hold is simulated
+        deforms = bool(mdl.deforms or scenario.arm.joints.elastic)
+        S = float(task.settle_time) if deforms else 0.0
         traj, phase = motion_trajectory(prof, x, q0, q1, T, np.linspace(0.0, 1.0, n),
                                         PER_PIECE, S,
                                         hold_spacing(T, 1.0 / (n - 1),
@@ -470,7 +472,7 @@ def simulate(scenario: Scenario, profile: str = "trapezoid", params: Any = None,
                                        scenario.model.time_step)
         margins = motion_margins(scenario, prof, x, resp, T, holding=holding,
                                  poses=(q0, q1)).record(0)
-    hold = hold_of(resp, T, task, mdl.deforms)
+    hold = hold_of(resp, T, task, deforms)
     return SimulationResult(scenario=scenario, response=resp, mode="prescribed",
                             profile=profile, params=x, param_names=list(prof.param_names),
                             torques_source=None, q_start=q0, q_goal=q1,

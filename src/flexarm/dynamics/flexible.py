@@ -232,6 +232,10 @@ class FlexibleModel:
     # -- protocol ----------------------------------------------------------------
     def prescribed(self, arm: Arm, traj: Trajectory) -> Response:
         """Prescribed joint motion (planning case): flexible response and torques (eq. 5.2)."""
+        if arm.joints.elastic:
+            raise ConfigError("joints.stiffness", list(arm.joints.stiffness),
+                              "elastic joints are implemented for rigid links only (model.kind "
+                              "= 'rigid'); flexible links on elastic joints are not done yet")
         ch = self.chain(arm)
         t = np.ascontiguousarray(traj.t, dtype=float)
         th = np.ascontiguousarray(traj.q, dtype=float)
@@ -253,10 +257,21 @@ class FlexibleModel:
                            a0[ch.m:], o.time_step, *ch.args(), o.damping_mass,
                            beta, K0, RHO_INF, o.newton_tol, MAX_NEWTON, *out,
                            work=steps * ch.n**2)
-        return self._response(arm, ch, t, out, None, nstat, qf0)
+        resp = self._response(arm, ch, t, out, None, nstat, qf0)
+        if not arm.joints.has_friction:
+            return resp
+        from dataclasses import replace
+
+        from flexarm.dynamics.friction import with_friction
+
+        # the motor torque: the joint rows of eq. (5.2) plus the joint friction
+        return replace(resp, tau=with_friction(arm.joints, resp.dq, resp.tau))
 
     def open_loop(self, arm: Arm, t, tau, q0, dq0=None) -> Response:
         """Joints driven by torques tau (N, m) at times t (N,), linear in between."""
+        from flexarm.dynamics.friction import refuse_open_loop
+
+        refuse_open_loop(arm)
         ch = self.chain(arm)
         t = np.ascontiguousarray(t, dtype=float)
         tau = np.ascontiguousarray(tau, dtype=float)

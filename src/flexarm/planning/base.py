@@ -406,10 +406,21 @@ class PlanningProblem:
         self._model = None
         #: The model's links deform (:class:`~flexarm.dynamics.protocol.Model`): rest poses
         #: and holding torques from its static state, a simulated hold, an integration grid.
-        self.deforms = bool(self.model.deforms)
+        #: Elastic joints (``joints.stiffness``) count: their springs sag and ring on.
+        self.deforms = bool(self.model.deforms or scenario.arm.joints.elastic)
         #: Use the rigid closed forms (bands, affine payload; the model's capability
         #: ``closed_form``); False forces the simulation-based searches (also on "rigid").
         self.closed_form = bool(self.model.closed_form)
+        from .motor import extra_constraints, needs_search
+
+        if needs_search(scenario.arm):
+            # motor limits, friction or elastic joints: the torque is not h / T^2 + Q
+            # against a constant limit, so the closed forms do not apply; the searches do
+            self.closed_form = False
+        extra = extra_constraints(scenario.arm, fixed_time="velocity" in self.con_names)
+        if extra:
+            #: the margins of limits.jerk / torque_speed / power join the constraints
+            self.con_names = tuple(type(self).con_names) + extra
         closed = tuple(k for k in self.strategies if k != "search")
         if rigid_strategy not in closed:
             raise ConfigError("rigid_strategy", rigid_strategy,
@@ -603,6 +614,10 @@ class PlanningProblem:
             values = {k: kin[k][0] for k in ("position", "velocity", "acceleration",
                                              "singularity")}
             values["order"] = order_margin(X, self.profile)["order"][0][0]
+        if "jerk" in self.con_names:
+            from .motor import jerk_margin
+
+            values["jerk"] = jerk_margin(pp, Ta, self.scenario.arm.limits)["jerk"][0][0]
         g = np.zeros(self.n_con)
         for i, k in enumerate(self.con_names):
             if k in values:
@@ -671,6 +686,10 @@ class PlanningProblem:
         values = {"order": order_margin(X, self.profile)["order"][0],
                   "endpoint": endpoint_margin(tip, task.goal, task.tolerance, T)["endpoint"][0],
                   "torque": sampled["torque"][0]}
+        if "jerk" in self.con_names:
+            from .motor import jerk_margin
+
+            values["jerk"] = jerk_margin(pp, T, self.scenario.arm.limits)["jerk"][0]
         g = -np.stack([np.asarray(values[k] if k in values else kin[k])
                        for k in self.con_names], axis=-1)
         return np.where(np.isposinf(-g), -1.0, g)
@@ -741,7 +760,8 @@ class PlanningProblem:
         apart (:meth:`static_g`), are not computed.
         """
         parts = response_torque_endpoint(self.scenario, resp, T, self.holding_torques(mass))
-        return float(min(parts["torque"][0][0], parts["endpoint"][0][0]))
+        # with motor limits their margins too (torque_speed, power: same samples)
+        return float(min(v[0][0] for v in parts.values()))
 
     # -- evaluation ------------------------------------------------------------------
     #: Evaluation strategies of the objective, by name: "closed-form" (rigid closed
@@ -771,8 +791,11 @@ class PlanningProblem:
         (:mod:`.flexible_nlp`, forward sensitivities); SLSQP uses it when present.
         """
         from .flexible_nlp import flexible_epigraph_nlp
+        from .motor import needs_search
         from .smooth import epigraph_nlp
 
+        if self.scenario.arm.limits.jerk is not None or needs_search(self.scenario.arm):
+            return None              # its rows do not cover the jerk and motor limits
         return epigraph_nlp(self) if self.closed_form else flexible_epigraph_nlp(self)
 
     def value_of(self, F: np.ndarray) -> np.ndarray:
