@@ -534,8 +534,9 @@ from flexarm.cli_bound import bound as _bound; cli.add_command(_bound)  # noqa: 
 from flexarm.cli_export import export as _export; cli.add_command(_export)  # noqa: E402,E702,I001
 from flexarm.cli_study import register as _register_study  # noqa: E402, I001
 _register_study(cli)
-from flexarm.cli_report import register as _register_report; _register_report(cli)  # noqa: E402,E702,I001
 from flexarm.cli_robustness import robustness as _rb; cli.add_command(_rb)  # noqa: E402,E702,I001
+# last: --no-report on every command of cli_report.REPORT_COMMANDS registered above
+from flexarm.cli_report import register as _register_report; _register_report(cli)  # noqa: E402,E702,I001
 # ----------------------------------------------------------------------------- entry point
 def main(argv: list[str] | None = None) -> int:
     """Console entry point; returns the exit code.

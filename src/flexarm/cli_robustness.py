@@ -26,6 +26,7 @@ def robustness(run_dir, varies, workers, fmt, no_plots, quiet, out) -> None:
     """Re-simulate the motion of RUN_DIR (a plan or simulate output) over model errors."""
     from flexarm import io
     from flexarm.perturb import FactorRange
+    from flexarm.report.html import after_run
     from flexarm.study.robustness import COLUMNS, load_motion, sensitivity
 
     io.check_output_dir(out)
@@ -39,6 +40,7 @@ def robustness(run_dir, varies, workers, fmt, no_plots, quiet, out) -> None:
             from flexarm.study.robustness_plots import sensitivity_figure
 
             sensitivity_figure(Path(stage) / f"robustness.{fmt}", [res])
+        after_run(stage)
     if not quiet:
         click.echo(f"{res.summary()}\n-> {out}")
 

@@ -115,3 +115,29 @@ def test_run_dir_without_result(tmp_path, capsys):
     assert main(["robustness", str(tmp_path), "--vary", "payload.mass=0.8:1.2:3",
                  "--out", str(tmp_path / "o"), "-q"]) == 2
     assert "result.json" in capsys.readouterr().err
+
+
+def test_robustness_writes_its_report_with_the_curves(flexible_run, tmp_path):
+    """report.html of a robustness run: the four sensitivity curves, each key a trace with
+    the values of robustness.csv, the limits drawn; --no-report skips it; ``flexarm report``
+    takes the directory."""
+    import json
+    import re
+
+    run, out = flexible_run
+    page = (out / "report.html").read_text()
+    figs = json.loads(re.search(r"<script>window\.FLEXARM = (.*?);</script>", page,
+                                re.S).group(1))["figures"]
+    for col in ("residual_amplitude", "settling_time", "peak_torque", "worst_margin"):
+        assert f"fig-robust-{col}" in page
+    rows = list(csv.DictReader((out / "robustness.csv").open()))
+    fig = next(f for f in figs if f["id"] == "fig-robust-peak_torque")
+    stiff = next(t for t in fig["data"] if t["name"] == "links.stiffness")
+    want = [float(r["peak_torque"]) for r in rows if r["key"] == "links.stiffness"]
+    np.testing.assert_allclose(stiff["y"], want, rtol=1e-5)
+    assert any(t["name"].startswith("limit") and t["y"] == [1.0, 1.0] for t in fig["data"])
+    quiet = tmp_path / "q"
+    assert main(["robustness", str(run), "--vary", "payload.mass=0.9:1.1:2", "--no-report",
+                 "--out", str(quiet), "-q"]) == 0
+    assert (quiet / "robustness.json").is_file() and not (quiet / "report.html").exists()
+    assert main(["report", str(quiet)]) == 0 and (quiet / "report.html").is_file()

@@ -36,7 +36,7 @@ PLOTLY_ASSET = "plotly-basic.min.js"
 
 _ENABLED: contextvars.ContextVar[bool] = contextvars.ContextVar("flexarm_report", default=True)
 _MARKERS = {"compare.json": "compare", "reproduce.json": "reproduce", "sweep.json": "sweep",
-            "pareto.json": "pareto", "result.json": "motion"}
+            "pareto.json": "pareto", "robustness.json": "robustness", "result.json": "motion"}
 
 
 def enabled() -> bool:
@@ -103,7 +103,7 @@ def _note(text: str) -> None:
 
 def run_kind(run_dir: str | Path) -> str:
     """What wrote ``run_dir``: "motion" (simulate, plan, bound), "compare", "reproduce",
-    "sweep" or "pareto".
+    "sweep", "pareto" or "robustness".
 
     Raises
     ------

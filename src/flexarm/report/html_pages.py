@@ -531,5 +531,53 @@ def reproduce_page(d: Path) -> dict:
             "figures": figs}
 
 
+def robustness_page(d: Path) -> dict:
+    """The page of ``robustness``: the sensitivity curves (residual amplitude, settling
+    time, peak torque over tau_max, worst margin) against each key's factor, with the
+    limits, and the table of every re-simulation."""
+    info = _json(d / "robustness.json")
+    if not isinstance(info, dict) or "rows" not in info:
+        raise ConfigError(str(d / "robustness.json"), "<unreadable>", "holds no rows")
+    rows, lim = info["rows"], info.get("limits", {})
+    keys = list(dict.fromkeys(r.get("key") for r in rows))
+    panels = (("residual_amplitude", "residual amplitude over the hold [m]", 1.0,
+               lim.get("tolerance"), "ε"),
+              ("settling_time", "settling time after T [s]", 1.0, lim.get("settle_time"),
+               "hold"),
+              ("peak_torque", "peak |τ| / τ_max", 1.0, lim.get("torque"), "τ_max"),
+              ("worst_margin", "worst margin", 1.0, lim.get("margin"), "0"))
+    figures, divs = [], []
+    for col, ytitle, scale, limit, lname in panels:
+        data = []
+        for i, key in enumerate(keys):
+            rs = sorted((r for r in rows if r.get("key") == key), key=lambda r: r["factor"])
+            data.append(_line([r["factor"] for r in rs],
+                              [scale * _float(r.get(col)) for r in rs], key,
+                              _COLORS[i % len(_COLORS)], mode="lines+markers"))
+        if limit is not None and rows:
+            lo = min(r["factor"] for r in rows)
+            hi = max(r["factor"] for r in rows)
+            data.append(_line([lo, hi], [limit, limit], f"limit ({lname})", "#c00", "dash"))
+        fid = f"fig-robust-{col}"
+        figures.append({"id": fid, "time": False, "data": data,
+                        "layout": _layout(ytitle, "factor on the nominal value", ytitle,
+                                          hovermode="closest", height=320)})
+        divs.append(f'<div class="plot" id="{fid}"></div>')
+    nom = info.get("nominal", {})
+    cols = ["key", "factor", "residual_amplitude", "settling_time", "peak_torque",
+            "worst_margin", "worst_constraint", "feasible", "error"]
+    trs = [[r.get(c) for c in cols] for r in rows]
+    sections = [f'<section id="summary"><h2>Sensitivity of the {escape(str(info.get("profile")))}'
+                f' motion of {escape(str(info.get("source")))}</h2><p>Nominal: worst margin '
+                f'{_fmt(nom.get("worst_margin"))} ({escape(str(nom.get("worst_constraint")))}),'
+                f' residual amplitude {_fmt(nom.get("residual_amplitude"))} m.</p></section>',
+                '<section id="plots">' + "".join(divs) + "</section>",
+                '<section id="points"><h2>Re-simulations</h2>' + _table(cols, trs, "margins")
+                + "</section>", _files(d)]
+    return {"title": "flexarm robustness", "subtitle": ", ".join(str(k) for k in keys),
+            "sections": sections, "figures": figures}
+
+
 BUILDERS = {"motion": motion_page, "sweep": sweep_page, "pareto": pareto_page,
-            "compare": compare_page, "reproduce": reproduce_page}
+            "compare": compare_page, "reproduce": reproduce_page,
+            "robustness": robustness_page}
