@@ -70,6 +70,46 @@ def dense_trajectory(sol: Solution, refine: int = 10) -> Trajectory:
                       ddq=np.vstack([ddq.reshape(-1, m), sol.a1[-1]]))
 
 
+def check_task_args(scenario, objective: str, duration, payload, mass_max
+                    ) -> tuple[float, float, float, np.ndarray, np.ndarray]:
+    """The checks of a bound's T, tip mass and mass cap, shared by the rigid and the
+    flexible bound: what the objective finds (its ObjectiveSpec, as in plan) may not be
+    given; T > 0, mass >= 0, 0 < cap <= MAX_MAGNITUDE; a min-time goal away from the start.
+
+    Returns
+    -------
+    cap, T, mass : float
+        The mass cap (default :data:`MASS_MAX`), T and the tip mass (the scenario's
+        where not given).
+    q0, q1 : arrays, shape (m,)
+        The rest poses (:func:`joint_endpoints`).
+    """
+    spec = PLAN_OBJECTIVES[objective].spec
+    if "payload" in spec.finds and payload is not None:
+        raise ConfigError("--payload", payload, f"is not used by --objective {objective}, "
+                          "which finds the largest tip mass")
+    if "duration" in spec.finds and duration is not None:
+        raise ConfigError("--duration", duration, f"is not used by --objective {objective}, "
+                          "which finds the shortest T")
+    cap = MASS_MAX if mass_max is None else mass_max
+    if isinstance(cap, bool) or not isinstance(cap, (int, float, np.floating, np.integer)) \
+            or not (math.isfinite(cap) and 0 < cap <= MAX_MAGNITUDE):
+        raise ConfigError("--mass-max", mass_max, "must be a positive number of kg, at most "
+                          f"{MAX_MAGNITUDE:g}")
+    T = float(scenario.task.duration if duration is None else duration)
+    if not (math.isfinite(T) and T > 0):
+        raise ConfigError("--duration", duration, "must be a positive number of seconds")
+    mass = float(scenario.arm.payload.mass if payload is None else payload)
+    if not (math.isfinite(mass) and mass >= 0):
+        raise ConfigError("--payload", payload, "must be a number >= 0 (kg)")
+    q0, q1 = joint_endpoints(scenario)
+    if "duration" in spec.finds and np.allclose(q0, q1, rtol=0.0, atol=1e-12):
+        raise ConfigError("task.goal", list(scenario.task.goal),
+                          "equals task.start: a motion of zero length has no minimum "
+                          "transfer time (T* = 0); give a goal away from the start")
+    return float(cap), T, mass, q0, q1
+
+
 def bound(scenario: Scenario, objective: str, *, duration: float | None = None,
           payload: float | None = None, intervals: int = 200, jerk: float | None = None,
           refine: int = 10, max_iter: int = 3000, tol: float = 1e-9,
@@ -121,26 +161,14 @@ def bound(scenario: Scenario, objective: str, *, duration: float | None = None,
     if scenario.model.kind != "rigid":
         raise ConfigError("--model", scenario.model.kind,
                           "the bound is computed for the rigid model only: use --model rigid")
-    # what the objective fixes and finds, as in plan (its ObjectiveSpec)
     spec = PLAN_OBJECTIVES[objective].spec
-    if "payload" in spec.finds and payload is not None:
-        raise ConfigError("--payload", payload, f"is not used by --objective {objective}, "
-                          "which finds the largest tip mass")
-    if "duration" in spec.finds and duration is not None:
-        raise ConfigError("--duration", duration, f"is not used by --objective {objective}, "
-                          "which finds the shortest T")
     if isinstance(refine, bool) or not isinstance(refine, int) or not 1 <= refine <= 1000:
         raise ConfigError("refine", refine, "must be an integer in [1, 1000]")
     if mass_max is not None and "payload" not in spec.finds:
         raise ConfigError("--mass-max", mass_max, "only applies to --objective "
                           + "|".join(n for n in OBJECTIVES
                                      if "payload" in PLAN_OBJECTIVES[n].spec.finds))
-    cap = MASS_MAX if mass_max is None else mass_max
-    if isinstance(cap, bool) or not isinstance(cap, (int, float, np.floating, np.integer)) \
-            or not (math.isfinite(cap) and 0 < cap <= MAX_MAGNITUDE):
-        raise ConfigError("--mass-max", mass_max, "must be a positive number of kg, at most "
-                          f"{MAX_MAGNITUDE:g}")
-    cap = float(cap)
+    cap, T, mass, q0, q1 = check_task_args(scenario, objective, duration, payload, mass_max)
     from flexarm.planning.motor import needs_search
 
     if needs_search(scenario.arm):
@@ -151,17 +179,6 @@ def bound(scenario: Scenario, objective: str, *, duration: float | None = None,
         jerk = tuple(scenario.arm.limits.jerk)       # the same limit as plan's, per joint
     settings = TranscriptionSettings(intervals=intervals, jerk=jerk, max_iter=max_iter,
                                      tol=tol, verbose=verbose)
-    T = float(scenario.task.duration if duration is None else duration)
-    if not (math.isfinite(T) and T > 0):
-        raise ConfigError("--duration", duration, "must be a positive number of seconds")
-    mass = float(scenario.arm.payload.mass if payload is None else payload)
-    if not (math.isfinite(mass) and mass >= 0):
-        raise ConfigError("--payload", payload, "must be a number >= 0 (kg)")
-    q0, q1 = joint_endpoints(scenario)
-    if "duration" in spec.finds and np.allclose(q0, q1, rtol=0.0, atol=1e-12):
-        raise ConfigError("task.goal", list(scenario.task.goal),
-                          "equals task.start: a motion of zero length has no minimum "
-                          "transfer time (T* = 0); give a goal away from the start")
     sol = solve_transcription(scenario.arm, scenario.task, q0, q1, objective,
                               duration=None if "duration" in spec.finds else T,
                               payload=None if "payload" in spec.finds else mass,

@@ -20,16 +20,15 @@ the optimal joint motion:
 
 from __future__ import annotations
 
-import math
 import time
 
 import numpy as np
 
-from flexarm.arm import MAX_MAGNITUDE, Scenario
+from flexarm.arm import Scenario
 from flexarm.errors import ConfigError, SimulationError
 from flexarm.models import get_model
-from flexarm.planning.problems import joint_endpoints
 
+from .api import check_task_args
 from .flexible import (
     FLEX_OBJECTIVES,
     FlexibleSettings,
@@ -40,7 +39,7 @@ from .flexible import (
 )
 from .flexible_result import FlexibleBoundResult
 from .flexible_verify import simulate_steps, verify_solution
-from .transcription import MASS_MAX, TranscriptionSettings, _rest_to_rest_time, solve_transcription
+from .transcription import TranscriptionSettings, _rest_to_rest_time, solve_transcription
 
 __all__ = ["BETA_RTOL", "flexible_bound"]
 
@@ -119,31 +118,10 @@ def flexible_bound(scenario: Scenario, objective: str, *, duration: float | None
         raise ConfigError("task.compensate", scenario.task.compensate,
                           "is not supported by the flexible bound (its poses would depend "
                           "on the tip mass); use task.compensate = \"none\"")
-    if objective == "dlcc" and payload is not None:
-        raise ConfigError("--payload", payload, "is not used by --objective dlcc, which finds "
-                          "the largest tip mass")
-    if objective == "min-time" and duration is not None:
-        raise ConfigError("--duration", duration, "is not used by --objective min-time, "
-                          "which finds the shortest T")
-    cap = MASS_MAX if mass_max is None else mass_max
-    if isinstance(cap, bool) or not isinstance(cap, (int, float, np.floating, np.integer)) \
-            or not (math.isfinite(cap) and 0 < cap <= MAX_MAGNITUDE):
-        raise ConfigError("--mass-max", mass_max, "must be a positive number of kg, at most "
-                          f"{MAX_MAGNITUDE:g}")
-    T = float(scenario.task.duration if duration is None else duration)
-    if not (math.isfinite(T) and T > 0):
-        raise ConfigError("--duration", duration, "must be a positive number of seconds")
-    mass = float(scenario.arm.payload.mass if payload is None else payload)
-    if not (math.isfinite(mass) and mass >= 0):
-        raise ConfigError("--payload", payload, "must be a number >= 0 (kg)")
-    q0, q1 = joint_endpoints(scenario)
-    if objective == "min-time" and np.allclose(q0, q1, rtol=0.0, atol=1e-12):
-        raise ConfigError("task.goal", list(scenario.task.goal),
-                          "equals task.start: a motion of zero length has no minimum "
-                          "transfer time (T* = 0); give a goal away from the start")
+    cap, T, mass, q0, q1 = check_task_args(scenario, objective, duration, payload, mass_max)
     model = get_model(scenario.model)
     N = settings.intervals
-    rig, a = _rigid_warm(scenario, objective, q0, q1, N, T, mass, settings.jerk, float(cap))
+    rig, a = _rigid_warm(scenario, objective, q0, q1, N, T, mass, settings.jerk, cap)
     T_w = rig.T
     m_w = rig.mass if objective == "dlcc" else mass
     grid = step_grid(T_w if objective == "min-time" else T, scenario.task,
@@ -159,7 +137,7 @@ def flexible_bound(scenario: Scenario, objective: str, *, duration: float | None
                              duration=T if objective == "dlcc" else None,
                              payload=mass if objective == "min-time" else None,
                              settings=settings, warm=warm, beta=beta, K0=K0,
-                             mass_max=float(cap))
+                             mass_max=cap)
         rounds.append({"beta": beta, "value": sol.mass if objective == "dlcc" else sol.T,
                        "status": sol.status, "iterations": sol.iterations,
                        "solve_s": sol.solve_s})
