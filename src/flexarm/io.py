@@ -136,6 +136,33 @@ def read_timeseries(path: str | Path) -> tuple[list[str], np.ndarray]:
     return header, data
 
 
+def read_input_csv(path: str | Path, source: str, need: list[str]
+                   ) -> tuple[list[str], np.ndarray]:
+    """A user's input CSV (``--torques``, ``--motion``) with the columns ``need``.
+
+    Errors name ``source`` (the option and the file, e.g. ``"--motion FILE"``): a
+    directory, an unreadable file (:func:`read_timeseries`), missing columns.
+
+    Returns
+    -------
+    header : list of str
+    data : array, shape (N, len(header))
+    """
+    from flexarm.errors import ConfigError
+
+    if Path(path).is_dir():
+        raise ConfigError(source, str(path), "is a directory; give the CSV file")
+    try:
+        header, data = read_timeseries(path)
+    except ConfigError as exc:
+        raise ConfigError(source, exc.value, exc.allowed) from None
+    missing = [c for c in need if c not in header]
+    if missing:
+        raise ConfigError(source, ",".join(header), "needs columns " + ",".join(need)
+                          + " (missing " + ",".join(missing) + ")")
+    return header, data
+
+
 #: Hidden file in an output directory listing the entries flexarm published there.
 MANIFEST = ".flexarm-files"
 

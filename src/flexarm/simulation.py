@@ -127,17 +127,8 @@ def read_torques(path: str | Path, n_joints: int, source: str | None = None) -> 
     from flexarm import io
 
     source = source or f"--torques {path}"
-    if Path(path).is_dir():
-        raise ConfigError(source, str(path), "is a directory; give the CSV file")
-    try:
-        header, data = io.read_timeseries(path)
-    except ConfigError as exc:
-        raise ConfigError(source, exc.value, exc.allowed) from None
     need = ["t"] + [f"tau{j + 1}" for j in range(n_joints)]
-    missing = [c for c in need if c not in header]
-    if missing:
-        raise ConfigError(source, ",".join(header), "needs columns " + ",".join(need)
-                          + " (missing " + ",".join(missing) + ")")
+    header, data = io.read_input_csv(path, source, need)
     extra = sorted(c for c in header if c.startswith("tau") and c[3:].isdigit()
                    and int(c[3:]) > n_joints)
     if extra:

@@ -166,17 +166,8 @@ def read_motion(path: str | Path, n_joints: int) -> Table:
     from flexarm import io
 
     source = f"--motion {path}"
-    if Path(path).is_dir():
-        raise ConfigError(source, str(path), "is a directory; give the CSV file")
-    try:
-        header, data = io.read_timeseries(path)
-    except ConfigError as exc:
-        raise ConfigError(source, exc.value, exc.allowed) from None
-    need = ["t"] + [f"q{j + 1}" for j in range(n_joints)]
-    missing = [c for c in need if c not in header]
-    if missing:
-        raise ConfigError(source, ",".join(header), "needs columns " + ",".join(need)
-                          + " (missing " + ",".join(missing) + ")")
+    header, data = io.read_input_csv(path, source,
+                                     ["t"] + [f"q{j + 1}" for j in range(n_joints)])
 
     def cols(prefix):
         names = [f"{prefix}{j + 1}" for j in range(n_joints)]
