@@ -540,19 +540,18 @@ def robustness_page(d: Path) -> dict:
         raise ConfigError(str(d / "robustness.json"), "<unreadable>", "holds no rows")
     rows, lim = info["rows"], info.get("limits", {})
     keys = list(dict.fromkeys(r.get("key") for r in rows))
-    panels = (("residual_amplitude", "residual amplitude over the hold [m]", 1.0,
+    panels = (("residual_amplitude", "residual amplitude over the hold [m]",
                lim.get("tolerance"), "ε"),
-              ("settling_time", "settling time after T [s]", 1.0, lim.get("settle_time"),
-               "hold"),
-              ("peak_torque", "peak |τ| / τ_max", 1.0, lim.get("torque"), "τ_max"),
-              ("worst_margin", "worst margin", 1.0, lim.get("margin"), "0"))
+              ("settling_time", "settling time after T [s]", lim.get("settle_time"), "hold"),
+              ("peak_torque", "peak |τ| / τ_max", lim.get("torque"), "τ_max"),
+              ("worst_margin", "worst margin", lim.get("margin"), "0"))
     figures, divs = [], []
-    for col, ytitle, scale, limit, lname in panels:
+    for col, ytitle, limit, lname in panels:
         data = []
         for i, key in enumerate(keys):
             rs = sorted((r for r in rows if r.get("key") == key), key=lambda r: r["factor"])
             data.append(_line([r["factor"] for r in rs],
-                              [scale * _float(r.get(col)) for r in rs], key,
+                              [_float(r.get(col)) for r in rs], key,
                               _COLORS[i % len(_COLORS)], mode="lines+markers"))
         if limit is not None and rows:
             lo = min(r["factor"] for r in rows)
